@@ -1,0 +1,30 @@
+# The two commands of the README. Each creates the virtual environment when it is missing or stale.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+export PATH := $(CURDIR)/$(BIN):$(PATH)
+export MLFLOW_DISABLE_TELEMETRY := true
+export DVC_NO_ANALYTICS := 1
+
+.PHONY: run test venv clean-outputs
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	@touch $(STAMP)
+
+## run: the whole pipeline on the simulated rig (profile from params.yaml, default full)
+run: $(STAMP)
+	$(BIN)/dvc repro
+
+## test: the test suite
+test: $(STAMP)
+	$(BIN)/python -m pytest
+
+## clean-outputs: remove pipeline outputs (data/raw, reports, ...) but not the venv
+clean-outputs:
+	rm -rf data/raw data/interim data/processed reports mlflow.db

@@ -1,0 +1,35 @@
+# Dynalloy Flexinol NiTi, 70 C ("LT") alloy: thermal, mechanical, electrical and kinetic parameters.
+# Sources: [DS] Dynalloy "Technical characteristics of Flexinol actuator wires" data sheet;
+#          [MAS] Saarland University MAS-model parameter sets (Mueller-Achenbach-Seelecke family);
+#          [ISO] fit to the measured isobaric curves in data/reference/flexinol_isobaric/
+#                (scripts/calibrate_isobaric.py prints the fit; tests/rig/test_calibration.py checks it).
+name: flexinol_lt
+density_kg_per_m3: 6450                 # [DS]
+specific_heat_J_per_kgK: 837            # [DS]
+latent_heat_J_per_kg: 24200             # [DS]
+youngs_modulus_austenite_GPa: 70        # [MAS]
+youngs_modulus_martensite_GPa: 30       # [MAS]
+transformation_strain: 0.0411           # [ISO] recoverable strain minus the elastic difference
+thermal_expansion_per_K: 8.8e-6         # [DS] mean of 11e-6 (A) and 6.6e-6 (M)
+resistivity_austenite_ohm_m: 8.9e-7     # [MAS]
+resistivity_martensite_ohm_m: 10.2e-7   # [MAS] rho_M > rho_A: gives the non-monotonic R(D) of seed Fig. 1a
+resistivity_tempco_austenite_per_K: 2.0e-4    # [MAS]
+resistivity_tempco_martensite_per_K: 3.0e-4   # [MAS]
+resistivity_reference_C: 20             # temperature at which the two resistivities above hold
+kinetics:
+  # Thermally activated M+ <-> A transitions, p = exp(-V_L*B/(k_B*T))/tau_x, with the barrier
+  # B = B0*(1 -+ theta/theta_c)^2 of a piecewise-parabolic (MAS) free energy tilted by the superheat
+  # theta = T - T_eq(sigma); N elements in series with spread equilibrium temperatures (polycrystal).
+  equilibrium_temperature_C: 66.52      # [ISO] zero-stress midpoint of heating and cooling 50 % points
+  clausius_clapeyron_MPa_per_K: 7.711   # [ISO] mean of 8.1 (heating) and 7.4 (cooling)
+  spinodal_superheat_K: 9.66            # [ISO] theta_c: with B0, sets the ~20 K thermal hysteresis
+  barrier_MJ_per_m3: 2.4                # [ISO] B0: V_L*B0/(k_B*350 K) = 25, no creep at equilibrium
+  activation_volume_m3: 5.0e-23         # [MAS]
+  attempt_time_s: 0.01                  # [MAS] tau_x
+  n_elements: 64                        # evenly over +-3 spreads: 0.75-1.7 K apart, smooth curves
+  # Spread of the element equilibrium temperatures: a split normal whose lower (first to transform on
+  # heating) and upper widths vary linearly with stress, as the measured curves widen at high stress. [ISO]
+  spread_lower_K: 7.86
+  spread_lower_K_per_MPa: 0.0391
+  spread_upper_K: 11.80
+  spread_upper_K_per_MPa: -0.0092

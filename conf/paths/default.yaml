@@ -1,0 +1,8 @@
+# Every path a stage reads or writes, relative to the project root (absolute ones are kept).
+root: ${oc.env:SMASENSE_ROOT,.}   # Hydra does not chdir (version_base 1.3): relative to the launch folder
+raw: ${paths.root}/data/raw
+interim: ${paths.root}/data/interim
+processed: ${paths.root}/data/processed
+models: ${paths.root}/models
+reports: ${paths.root}/reports
+reference: ${paths.root}/data/reference

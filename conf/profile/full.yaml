@@ -1,0 +1,6 @@
+# Paper scale (the default of `make run`): at least 20 min train, 5 min validation, 5 min test per wire.
+name: full
+simulate:
+  train_s: 1200
+  val_s: 300
+  test_s: 300

@@ -1,0 +1,26 @@
+# Wire type 2 of the seed: Dynalloy Flexinol, 38 um, 100 mm, As 70 C. The seed gives no spring or current
+# range for it: same 180 MPa initial stress, a spring that raises the stress by ~40 MPa over the stroke as
+# for type 1, and a current range that reaches full contraction below 150 C.
+defaults:
+  - /material@material: flexinol
+  - _self_
+name: type2
+description: "Flexinol 38 um, 100 mm, As 70 C (seed type 2)"
+material:
+  transformation_strain: 0.0290         # same trained Flexinol as type 1
+geometry:
+  diameter_um: 38
+  length_austenite_mm: 100
+spring:
+  stiffness_N_per_mm: 0.059             # 40 MPa * 2 * A / 1.55 mm stroke
+  initial_wire_stress_MPa: 180
+thermal:
+  convection_W_per_m2K: 228             # type 1 value (180) scaled by the Churchill-Chu ratio 335/264 (38 vs 50 um)
+limits:
+  current_max_mA: 62
+  max_temperature_C: 150
+characterization:
+  current_min_mA: 4
+  current_max_mA: 62
+  frequency_min_Hz: 0.02
+  frequency_max_Hz: 0.2

@@ -1,0 +1,25 @@
+# Wire type 3 of the seed: SAES Getters SmartFlex, 76 um, 100 mm, As 90 C. Spring and current range chosen
+# as for type 2 (180 MPa initial stress, ~40 MPa rise over the stroke, full contraction below 150 C).
+defaults:
+  - /material@material: saes_ht
+  - _self_
+name: type3
+description: "SAES SmartFlex 76 um, 100 mm, As 90 C (seed type 3)"
+material:
+  transformation_strain: 0.0330         # SAES rates SmartFlex wire for 3.5-4 % in actuators; trained: 3.3 %
+geometry:
+  diameter_um: 76
+  length_austenite_mm: 100
+spring:
+  stiffness_N_per_mm: 0.22              # 40 MPa * 2 * A / 1.65 mm stroke
+  initial_wire_stress_MPa: 180
+thermal:
+  convection_W_per_m2K: 125             # type 1 value (180) scaled by the Churchill-Chu ratio 184/264 (76 vs 50 um)
+limits:
+  current_max_mA: 140
+  max_temperature_C: 165                # HT alloy: transforms ~20 K hotter than Flexinol LT
+characterization:
+  current_min_mA: 8
+  current_max_mA: 140
+  frequency_min_Hz: 0.02
+  frequency_max_Hz: 0.2

@@ -1,0 +1,14 @@
+"""Compose the project's Hydra configs outside a Hydra app (tests, notebooks, benchmarks)."""
+
+from __future__ import annotations
+
+from hydra import compose, initialize_config_dir
+from omegaconf import DictConfig
+
+from smasense.paths import conf_dir
+
+
+def compose_config(config_name: str, overrides: list[str] | None = None) -> DictConfig:
+    """The config ``conf/<config_name>.yaml`` with ``overrides``, exactly as the entry point sees it."""
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+        return compose(config_name=config_name, overrides=list(overrides or []))

@@ -1,0 +1,1 @@
+"""Raw rig logs: the on-disk format (schema), writers and (later) readers and validation."""

@@ -1,0 +1,97 @@
+"""Figures of the simulated rig: R-D and P-D loops (seed Fig. 1), time series (Fig. 5), isobaric curves."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from smasense.logs.calibration import card_to_physical  # noqa: E402
+from smasense.rig.calibration import isobaric_curve, load_measured_isobaric, transformation_points  # noqa: E402
+from smasense.rig.model import RigTrace  # noqa: E402
+from smasense.rig.params import RigParams, WireParams  # noqa: E402
+
+_DISPLAY_SMOOTHING = 25  # samples of moving average, for display only (the pipeline filters causally)
+
+
+def _measured(trace: RigTrace, card: dict) -> dict[str, np.ndarray]:
+    """What the rig logged, in physical units, lightly smoothed for display."""
+    kernel = np.ones(_DISPLAY_SMOOTHING) / _DISPLAY_SMOOTHING
+    smooth = lambda a: np.convolve(a, kernel, mode="same")  # noqa: E731
+    v = smooth(card_to_physical(card, "v", trace.v_adc))
+    i = smooth(card_to_physical(card, "i", trace.i_adc))
+    d = smooth(card_to_physical(card, "laser", trace.laser_adc))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        R = np.where(i > 2.0, v / (i * 1e-3), np.nan)
+    return {"v_V": v, "i_mA": i, "d_mm": d, "R_ohm": R, "P_mW": v * i}
+
+
+def _save(fig, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def loops(trace: RigTrace, card: dict, path: Path, title: str, max_seconds: float = 600.0) -> Path:
+    """Resistance-displacement and power-displacement planes, coloured by time: outer and inner loops."""
+    m = _measured(trace, card)
+    n = min(len(trace), int(max_seconds * card["sample_rate_Hz"]))
+    sl = slice(_DISPLAY_SMOOTHING, n, 10)
+    t = np.arange(len(trace))[sl] / card["sample_rate_Hz"]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for ax, key, label in ((axes[0], "R_ohm", "resistance R = v/i [Ω]"), (axes[1], "P_mW", "power P = v·i [mW]")):
+        sc = ax.scatter(m["d_mm"][sl], m[key][sl], c=t, s=0.6, cmap="viridis", rasterized=True)
+        ax.set_xlabel("displacement D (laser) [mm]")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    fig.colorbar(sc, ax=axes, label="time [s]")
+    fig.suptitle(f"{title}: hysteresis with inner loops (first {n / card['sample_rate_Hz']:.0f} s of training run)")
+    return _save(fig, path)
+
+
+def time_series(trace: RigTrace, card: dict, path: Path, title: str, seconds: float = 180.0) -> Path:
+    """Current, voltage, resistance, power and displacement over the first ``seconds`` of a run."""
+    m = _measured(trace, card)
+    n = min(len(trace), int(seconds * card["sample_rate_Hz"]))
+    t = np.arange(n) / card["sample_rate_Hz"]
+    rows = (("i_mA", "current [mA]"), ("v_V", "voltage [V]"), ("R_ohm", "R [Ω]"), ("P_mW", "P [mW]"),
+            ("d_mm", "D [mm]"))
+    fig, axes = plt.subplots(len(rows), 1, figsize=(10, 9), sharex=True)
+    for ax, (key, label) in zip(axes, rows):
+        ax.plot(t[::5], m[key][:n:5], lw=0.7)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[-1].plot(t[::5], trace.d_true_mm[:n:5], lw=0.5, color="k", alpha=0.5, label="true")
+    axes[-1].legend(loc="upper right")
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(f"{title}: characterization data (random amplitude and frequency)")
+    return _save(fig, path)
+
+
+def isobaric(specimen: WireParams, rig: RigParams, stresses_MPa: list[float], reference_dir: Path,
+             path: Path) -> tuple[Path, dict]:
+    """Simulated against measured isobaric strain-temperature curves; returns the figure and the errors."""
+    fig, ax = plt.subplots(figsize=(7.5, 5))
+    max_err, max_strain_err = 0.0, 0.0
+    for k, stress in enumerate(stresses_MPa):
+        color = f"C{k}"
+        measured = load_measured_isobaric(reference_dir / f"filtered_data_{int(stress)}MPa.txt")
+        sim = isobaric_curve(specimen, rig, float(stress))
+        ax.plot(measured.temperature_C, measured.strain * 100, ".", ms=2, color=color, alpha=0.6)
+        ax.plot(sim.temperature_C, sim.strain * 100, "-", lw=1.2, color=color, label=f"{stress:g} MPa")
+        pm, ps = transformation_points(measured), transformation_points(sim)
+        errs = np.abs(np.r_[pm["heating_C"], pm["cooling_C"]] - np.r_[ps["heating_C"], ps["cooling_C"]])
+        max_err = max(max_err, float(np.max(errs)))
+        max_strain_err = max(max_strain_err, abs(pm["recoverable_strain"] - ps["recoverable_strain"]))
+    ax.set_xlabel("temperature [°C]")
+    ax.set_ylabel("strain [%]")
+    ax.set_title(f"Isobaric curves: simulated (lines) vs measured Flexinol (dots)\n"
+                 f"max transformation-point error {max_err:.1f} K, recoverable strain {max_strain_err * 100:.2f} %")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    return _save(fig, path), {"max_error_K": max_err, "max_recoverable_strain_error": max_strain_err}

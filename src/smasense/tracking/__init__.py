@@ -1,0 +1,1 @@
+"""MLflow helpers shared by every stage."""

@@ -1,0 +1,59 @@
+"""One way for every stage to talk to MLflow: the tracking URI, a stage run, params, figures.
+
+The default store is ``sqlite:///<project root>/mlflow.db`` (MLflow 3.18 refuses the file store);
+``MLFLOW_TRACKING_URI`` or the stage's ``tracking.tracking_uri`` override it. Absolute paths keep
+queued DVC experiments and Hydra multirun children pointing at the same store.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from pathlib import Path
+from typing import Any, Iterator, Mapping
+
+from omegaconf import DictConfig, OmegaConf
+
+os.environ.setdefault("MLFLOW_DISABLE_TELEMETRY", "true")
+
+
+def tracking_uri(configured: str | None = None, root: Path | None = None) -> str:
+    """``$MLFLOW_TRACKING_URI``, else ``configured``, else the SQLite store in ``root`` (the cwd)."""
+    env = os.environ.get("MLFLOW_TRACKING_URI")
+    if env:
+        return env
+    if configured:
+        return configured
+    root = Path(root or Path.cwd()).resolve()
+    return f"sqlite:///{root / 'mlflow.db'}"
+
+
+def flatten(cfg: Mapping | DictConfig, prefix: str = "") -> dict[str, Any]:
+    """Nested config to ``{"a.b.c": value}`` (lists as their text), for ``mlflow.log_params``."""
+    if isinstance(cfg, DictConfig):
+        cfg = OmegaConf.to_container(cfg, resolve=True)
+    out: dict[str, Any] = {}
+    for key, value in cfg.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            out.update(flatten(value, f"{name}."))
+        else:
+            out[name] = str(value)[:6000]
+    return out
+
+
+@contextlib.contextmanager
+def stage_run(tracking_cfg: Mapping | DictConfig, run_name: str, params: Mapping | None = None,
+              tags: Mapping[str, str] | None = None) -> Iterator[Any]:
+    """Start an MLflow run in the stage's experiment; yields the ``mlflow`` module, or None if disabled."""
+    if not tracking_cfg.get("enabled", True):
+        yield None
+        return
+    import mlflow
+
+    mlflow.set_tracking_uri(tracking_uri(tracking_cfg.get("tracking_uri")))
+    mlflow.set_experiment(tracking_cfg.get("experiment", "default"))
+    with mlflow.start_run(run_name=run_name, tags=dict(tags or {})):
+        if params:
+            mlflow.log_params(flatten(params))
+        yield mlflow
