@@ -9,6 +9,7 @@ defaults:
   - wire@wires.type2: type2
   - wire@wires.type3: type3
   - wire@specimen: flexinol_specimen   # the measured isobaric specimen (calibration figure)
+  - override hydra/help: smasense
   - _self_
 
 simulate:
@@ -23,3 +24,10 @@ simulate:
 
 tracking:
   experiment: simulate
+
+hydra:
+  help:
+    header: |-
+      simulate: the simulated SMA rig. For every wire in simulate.wires, independent train, validation and
+      test characterization runs (the seed's random-amplitude, random-frequency current) written as raw
+      logs to data/raw/<wire>/ (CSV of ADC counts + run card), with figures and an MLflow run.

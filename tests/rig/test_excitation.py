@@ -57,3 +57,18 @@ def test_bad_arguments_are_rejected():
     with pytest.raises(ValueError, match="high > low"):
         ex.random_amplitude_frequency(1, RATE, np.random.default_rng(0), low=5, high=5,
                                       frequency_min_Hz=0.1, frequency_max_Hz=0.2)
+
+
+@pytest.mark.parametrize("name", ["random_amplitude_frequency", "sine", "staircase", "hold", "step",
+                                  "multisine_with_holds"])
+def test_every_excitation_config_instantiates(name):
+    from hydra.utils import instantiate
+
+    from smasense.config import compose_config
+
+    cfg = compose_config("simulate", [f"excitation={name}"])
+    generator = instantiate(cfg.excitation)
+    extra = {"low": 5, "high": 90, "frequency_min_Hz": 0.02, "frequency_max_Hz": 0.2} \
+        if name == "random_amplitude_frequency" else {}
+    y = generator(30.0, RATE, np.random.default_rng(0), **extra)
+    assert y.shape == (30_000,) and np.all(np.isfinite(y))
