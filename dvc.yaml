@@ -21,3 +21,29 @@ stages:
     metrics:
       - reports/simulate.json:
           cache: false
+  ingest:
+    cmd: python pipelines/ingest.py
+    deps:
+      - pipelines/ingest.py
+      - src/smasense/logs
+      - conf/ingest.yaml
+      - data/raw
+    outs:
+      - data/interim
+    metrics:
+      - reports/ingest.json:
+          cache: false
+  preprocess:
+    cmd: python pipelines/preprocess.py
+    deps:
+      - pipelines/preprocess.py
+      - src/smasense/features
+      - conf/preprocess.yaml
+      - conf/features
+      - data/interim
+    outs:
+      - data/processed
+      - reports/figures/preprocess
+    metrics:
+      - reports/preprocess.json:
+          cache: false

@@ -42,3 +42,24 @@ def specimen(sim_cfg):
     from smasense.rig.params import wire_from_config
 
     return wire_from_config(sim_cfg.specimen)
+
+
+@pytest.fixture(scope="session")
+def smoke_data(tmp_path_factory):
+    """simulate -> ingest -> preprocess at profile=smoke for wires type1 and type2, in a temporary root.
+
+    Returns ``(root, overrides)``: the overrides point any stage config at this root.
+    """
+    from smasense.config import compose_config
+    from smasense.features.preprocess import run_stage as preprocess
+    from smasense.logs.ingest import run_stage as ingest
+    from smasense.paths import reference_dir
+    from smasense.rig.simulate import run_stage as simulate
+
+    root = tmp_path_factory.mktemp("smoke")
+    common = [f"paths.root={root}", f"paths.reference={reference_dir()}", "tracking.enabled=false"]
+    simulate(compose_config("simulate", ["profile=smoke", "simulate.wires=[type1,type2]", "simulate.figures=false",
+                                         *common]))
+    ingest(compose_config("ingest", common))
+    preprocess(compose_config("preprocess", common))
+    return root, common

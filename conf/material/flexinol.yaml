@@ -20,16 +20,16 @@ kinetics:
   # Thermally activated M+ <-> A transitions, p = exp(-V_L*B/(k_B*T))/tau_x, with the barrier
   # B = B0*(1 -+ theta/theta_c)^2 of a piecewise-parabolic (MAS) free energy tilted by the superheat
   # theta = T - T_eq(sigma); N elements in series with spread equilibrium temperatures (polycrystal).
-  equilibrium_temperature_C: 66.52      # [ISO] zero-stress midpoint of heating and cooling 50 % points
-  clausius_clapeyron_MPa_per_K: 7.711   # [ISO] mean of 8.1 (heating) and 7.4 (cooling)
-  spinodal_superheat_K: 9.66            # [ISO] theta_c: with B0, sets the ~20 K thermal hysteresis
+  equilibrium_temperature_C: 66.65      # [ISO] zero-stress midpoint of heating and cooling 50 % points
+  clausius_clapeyron_MPa_per_K: 7.650   # [ISO] mean of 8.1 (heating) and 7.4 (cooling)
+  spinodal_superheat_K: 9.70            # [ISO] theta_c: with B0, sets the ~20 K thermal hysteresis
   barrier_MJ_per_m3: 2.4                # [ISO] B0: V_L*B0/(k_B*350 K) = 25, no creep at equilibrium
   activation_volume_m3: 5.0e-23         # [MAS]
   attempt_time_s: 0.01                  # [MAS] tau_x
-  n_elements: 64                        # evenly over +-3 spreads: 0.75-1.7 K apart, smooth curves
+  n_elements: 128                       # evenly over +-3 spreads: 0.4-0.85 K apart, no visible steps
   # Spread of the element equilibrium temperatures: a split normal whose lower (first to transform on
   # heating) and upper widths vary linearly with stress, as the measured curves widen at high stress. [ISO]
-  spread_lower_K: 7.86
-  spread_lower_K_per_MPa: 0.0391
-  spread_upper_K: 11.80
-  spread_upper_K_per_MPa: -0.0092
+  spread_lower_K: 7.91
+  spread_lower_K_per_MPa: 0.0394
+  spread_upper_K: 11.77
+  spread_upper_K_per_MPa: -0.0113

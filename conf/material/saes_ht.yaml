@@ -6,4 +6,4 @@ defaults:
   - _self_
 name: saes_ht
 kinetics:
-  equilibrium_temperature_C: 86.5       # SAES data sheet As 90 C vs Flexinol LT As 70 C: +20 K
+  equilibrium_temperature_C: 86.65      # SAES data sheet As 90 C vs Flexinol LT As 70 C: +20 K

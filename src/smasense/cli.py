@@ -8,7 +8,7 @@ from typing import Callable
 
 from omegaconf import DictConfig, errors as oc_errors
 
-from smasense.rig.params import ConfigError
+from smasense.errors import ConfigError, SmasenseError
 
 log = logging.getLogger("smasense")
 
@@ -19,6 +19,9 @@ def run_entry(stage: Callable[[DictConfig], object], cfg: DictConfig) -> None:
         stage(cfg)
     except ConfigError as exc:
         log.error("configuration error: %s", exc)
+        sys.exit(2)
+    except SmasenseError as exc:
+        log.error("%s", exc)
         sys.exit(2)
     except oc_errors.MissingMandatoryValue as exc:
         log.error("configuration error: missing value for '%s'", exc.full_key)

@@ -13,12 +13,10 @@ from typing import Any, Mapping
 
 from omegaconf import DictConfig, OmegaConf
 
+from smasense.errors import ConfigError
+
 K_BOLTZMANN_J_PER_K = 1.380649e-23
 ZERO_C_IN_K = 273.15
-
-
-class ConfigError(ValueError):
-    """A configuration value is missing, of the wrong type or physically impossible."""
 
 
 def _as_dict(cfg: Any) -> Mapping:

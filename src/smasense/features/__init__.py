@@ -1,0 +1,1 @@
+"""Features: the causal half-Gaussian filter, R and P, input windows, splits and normalization."""

@@ -1,0 +1,67 @@
+"""Run cards (``<run_id>.run.yaml``): loading and checking against the folder and the pipeline."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import yaml
+
+from smasense.logs.errors import IngestError
+from smasense.logs.schema import CHANNELS, RUN_CARD_SUFFIX, SPLITS
+
+
+def card_path_for(data_path: Path) -> Path:
+    """``x/run.csv`` or ``x/run.parquet`` -> ``x/run.run.yaml``."""
+    return data_path.with_name(data_path.name.rsplit(".", 1)[0] + RUN_CARD_SUFFIX)
+
+
+def _number(card: dict, path: Path, *keys: str, positive: bool = False) -> float:
+    node = card
+    for k in keys:
+        if not isinstance(node, dict) or k not in node:
+            raise IngestError(path, f"run card is missing '{'.'.join(keys)}'", field=".".join(keys))
+        node = node[k]
+    if isinstance(node, bool) or not isinstance(node, (int, float)) or not math.isfinite(node):
+        raise IngestError(path, f"run card field '{'.'.join(keys)}' must be a finite number, got {node!r}",
+                          field=".".join(keys))
+    if positive and node <= 0:
+        raise IngestError(path, f"run card field '{'.'.join(keys)}' must be > 0, got {node}", field=".".join(keys))
+    return float(node)
+
+
+def load_run_card(data_path: Path, folder_wire: str, known_wires: set[str], sample_rate_Hz: float) -> dict:
+    """The run card beside ``data_path``, checked: present, complete, consistent with folder and pipeline."""
+    path = card_path_for(data_path)
+    if not path.exists():
+        raise IngestError(data_path, f"missing run card {path.name} (every log needs one: wire, split, "
+                          "sampling rate, ADC and calibration; see README 'Raw-log format')")
+    try:
+        card = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        line = getattr(getattr(exc, "problem_mark", None), "line", None)
+        raise IngestError(path, f"run card is not valid YAML: {exc}", line=None if line is None else line + 1)
+    if not isinstance(card, dict):
+        raise IngestError(path, "run card must be a mapping of fields")
+    wire = card.get("wire")
+    if wire not in known_wires:
+        raise IngestError(path, f"run card wire {wire!r} is not a known wire type "
+                          f"({', '.join(sorted(known_wires))}; add conf/wire/<name>.yaml)", field="wire")
+    if wire != folder_wire:
+        raise IngestError(path, f"run card wire '{wire}' does not match its folder data/raw/{folder_wire}/",
+                          field="wire")
+    if card.get("split") not in SPLITS:
+        raise IngestError(path, f"run card split {card.get('split')!r} must be one of {', '.join(SPLITS)}",
+                          field="split")
+    rate = _number(card, path, "sample_rate_Hz", positive=True)
+    if abs(rate - sample_rate_Hz) > 1e-9 * sample_rate_Hz:
+        raise IngestError(path, f"run card sample_rate_Hz = {rate:g}, but the pipeline works at "
+                          f"{sample_rate_Hz:g} Hz (ingest.sample_rate_Hz)", field="sample_rate_Hz")
+    bits = _number(card, path, "adc", "bits", positive=True)
+    if bits != int(bits) or not 8 <= bits <= 24:
+        raise IngestError(path, f"run card adc.bits must be an integer in 8..24, got {bits}", field="adc.bits")
+    _number(card, path, "adc", "reference_V", positive=True)
+    for channel in CHANNELS:
+        _number(card, path, "calibration", channel, "gain_per_V")
+        _number(card, path, "calibration", channel, "offset")
+    return card

@@ -1,0 +1,79 @@
+"""The preprocess stage and the training dataset built on its outputs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+import torch
+
+from smasense.features.dataset import WindowDataset, window_loader
+from smasense.features.preprocess import load_spec
+
+
+def test_normalization_comes_from_training_runs_only(smoke_data):
+    root, _ = smoke_data
+    d = root / "data" / "processed" / "type1"
+    spec = load_spec(d)
+    train = pq.read_table(d / "train.parquet")
+    for k, name in enumerate(spec["normalization"]["names"]):
+        col = train.column(name).to_numpy()
+        col = col[np.isfinite(col)]
+        assert spec["normalization"]["mean"][k] == pytest.approx(col.mean(), rel=1e-12)
+        assert spec["normalization"]["std"][k] == pytest.approx(col.std(), rel=1e-12)
+    val = pq.read_table(d / "val.parquet").column("R_ohm").to_numpy()
+    assert spec["normalization"]["mean"][0] != pytest.approx(np.nanmean(val), rel=1e-9)
+    assert set(np.unique(train.column("run_id").to_pylist())) == {"type1_train"}
+
+
+def test_splits_are_by_run_and_windows_stay_inside_runs(smoke_data):
+    root, _ = smoke_data
+    d = root / "data" / "processed" / "type2"
+    spec = load_spec(d)
+    assert spec["counts"]["train"]["runs"] == ["type2_train"] and spec["counts"]["val"]["runs"] == ["type2_val"]
+    table = pq.read_table(d / "val.parquet")
+    seg = table.column("segment").to_numpy()
+    ends = np.flatnonzero(table.column("window_end").to_numpy(zero_copy_only=False))
+    assert len(ends) == spec["counts"]["val"]["windows"] > 0
+    assert np.all(seg[ends - 900] == seg[ends])
+    assert ends.min() >= 900 + spec["filter"]["window_samples"]
+
+
+def test_dataset_batches_equal_the_processed_samples(smoke_data):
+    root, _ = smoke_data
+    d = root / "data" / "processed" / "type1"
+    spec = load_spec(d)
+    ds = WindowDataset.from_processed(d, "val", inputs=("R_ohm", "P_W"))
+    table = pq.read_table(d / "val.parquet")
+    R, P, D = (table.column(c).to_numpy() for c in ("R_ohm", "P_W", "d_mm"))
+    ends = np.flatnonzero(table.column("window_end").to_numpy(zero_copy_only=False))
+    (mR, mP), (sR, sP) = spec["normalization"]["mean"], spec["normalization"]["std"]
+    rng = np.random.default_rng(0)
+    for k in rng.integers(0, len(ds), 20):
+        x, y = ds[int(k)]
+        t = ends[k]
+        lags = t - np.arange(900, -1, -100)
+        np.testing.assert_allclose(x[:, 0].numpy(), (R[lags] - mR) / sR, rtol=1e-5, atol=1e-5)
+        np.testing.assert_allclose(x[:, 1].numpy(), (P[lags] - mP) / sP, rtol=1e-5, atol=1e-5)
+        assert y.item() == pytest.approx(D[t], abs=1e-6)
+    r_only = WindowDataset.from_processed(d, "val", inputs=("R_ohm",))
+    assert r_only[0][0].shape == (10, 1)
+
+
+def test_window_loader_yields_whole_batches(smoke_data):
+    root, _ = smoke_data
+    ds = WindowDataset.from_processed(root / "data" / "processed" / "type1", "train")
+    loader = window_loader(ds, batch_size=256, shuffle=True, seed=3)
+    x, y = next(iter(loader))
+    assert x.shape == (256, 10, 2) and x.dtype == torch.float32 and y.shape == (256,)
+    x2, _ = next(iter(window_loader(ds, batch_size=256, shuffle=True, seed=3)))
+    assert torch.equal(x, x2)  # seeded
+    assert sum(len(b[1]) for b in window_loader(ds, 4096, shuffle=False)) == len(ds)
+
+
+def test_unknown_input_is_rejected(smoke_data):
+    from smasense.errors import SmasenseError
+
+    root, _ = smoke_data
+    with pytest.raises(SmasenseError, match="unknown input"):
+        WindowDataset.from_processed(root / "data" / "processed" / "type1", "train", inputs=("T_C",))

@@ -1,0 +1,219 @@
+"""A corpus of bad logs: each gives a specific message naming file, line and field, or a documented
+repair, and the row accounting (rows in = kept + quarantined) always holds."""
+
+from __future__ import annotations
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+import yaml
+
+from smasense.logs.errors import IngestError
+from smasense.logs.ingest import IngestSettings, ingest_file
+
+N = 50
+CARD = {
+    "run_id": "run", "wire": "type1", "split": "train", "sample_rate_Hz": 1000.0,
+    "adc": {"bits": 16, "reference_V": 3.0},
+    "calibration": {"v": {"unit": "V", "gain_per_V": 5.0, "offset": 0.0},
+                    "i": {"unit": "mA", "gain_per_V": 66.6667, "offset": 0.0},
+                    "laser": {"unit": "mm", "gain_per_V": 3.33333, "offset": -2.0}},
+}
+SETTINGS = IngestSettings(1000.0, {"v_V": (-0.05, 30.0), "i_mA": (-0.5, 300.0), "laser_mm": (-1.0, 11.0)},
+                          "fail", {"type1", "type2", "type3"})
+
+
+def adc_lines(n=N):
+    return ["sample,v_adc,i_adc,laser_adc"] + [f"{k},{10000 + k},{20000 + k},{13000 + k}" for k in range(n)]
+
+
+def physical_lines(n=N):
+    return ["t_s,v_V,i_mA,laser_mm"] + [f"{k / 1000:.3f},{5 + k * 1e-3:.4f},{50 + k * 0.01:.3f},{0.1 * k:.3f}"
+                                       for k in range(n)]
+
+
+def write(tmp_path, lines, card=CARD, name="run.csv", wire="type1"):
+    folder = tmp_path / "raw" / wire
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / name
+    path.write_text("\n".join(lines) + ("\n" if lines else ""))
+    if card is not None:
+        (folder / (name.rsplit(".", 1)[0] + ".run.yaml")).write_text(yaml.safe_dump(card))
+    return path
+
+
+def ingest(path, wire="type1"):
+    result, card, entry = ingest_file(path, wire, SETTINGS)
+    assert entry["rows_in"] == entry["rows_kept"] + entry["rows_quarantined"]
+    return result, entry
+
+
+def only_quarantined(result):
+    assert len(result.quarantine) == 1, result.quarantine
+    return result.quarantine[0]
+
+
+def test_clean_log_keeps_every_row(tmp_path):
+    result, entry = ingest(write(tmp_path, adc_lines()))
+    assert entry["rows_in"] == entry["rows_kept"] == N and entry["warnings"] == []
+    assert result.v_V[0] == pytest.approx(10000 * 3.0 / 65535 * 5.0)
+    assert result.d_mm[0] == pytest.approx(13000 * 3.0 / 65535 * 3.33333 - 2.0)
+
+
+def test_truncated_last_line(tmp_path):
+    lines = adc_lines()
+    lines[-1] = lines[-1].rsplit(",", 2)[0]  # "49,10049"
+    result, entry = ingest(write(tmp_path, lines))
+    line, reason, field, value = only_quarantined(result)
+    assert (line, reason) == (N + 1, "malformed_row") and "2 fields where the header has 4" in value
+    assert entry["rows_in"] == N and entry["rows_kept"] == N - 1
+
+
+def test_non_numeric_field(tmp_path):
+    lines = adc_lines()
+    lines[10] = "9,abc,20009,13009"
+    result, _ = ingest(write(tmp_path, lines))
+    assert only_quarantined(result) == (11, "non_numeric", "v_adc", "abc")
+
+
+def test_nan_and_empty_fields(tmp_path):
+    lines = adc_lines()
+    lines[5] = "4,NaN,20004,13004"
+    lines[6] = "5,10005,,13005"
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[:3] for r in result.quarantine] == [(6, "missing_value", "v_adc"), (7, "missing_value", "i_adc")]
+    assert entry["reasons"] == {"missing_value": 2}
+
+
+def test_missing_column_fails_naming_it(tmp_path):
+    lines = [",".join(l.split(",")[:3]) for l in adc_lines()]
+    with pytest.raises(IngestError, match=r"run.csv, line 1: missing column\(s\) laser_adc") as exc:
+        ingest(write(tmp_path, lines))
+    assert exc.value.field == "laser_adc"
+
+
+def test_unknown_extra_column_is_ignored_with_a_warning(tmp_path):
+    lines = [l + (",temp_C" if k == 0 else ",23.1") for k, l in enumerate(adc_lines())]
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_kept"] == N and entry["warnings"] == ["ignored unknown column(s): temp_C"]
+
+
+def test_duplicate_ticks_keep_the_first(tmp_path):
+    lines = adc_lines()
+    lines.insert(12, "10,11111,20010,13010")  # second row for tick 10
+    result, entry = ingest(write(tmp_path, lines))
+    assert only_quarantined(result)[:3] == (13, "duplicate_tick", "sample")
+    assert entry["rows_in"] == N + 1 and entry["rows_kept"] == N
+    assert result.v_V[10] == pytest.approx(10010 * 3.0 / 65535 * 5.0)  # the first one
+
+
+def test_out_of_order_ticks(tmp_path):
+    lines = adc_lines()
+    lines[21], lines[22] = lines[22], lines[21]  # ticks ..., 19, 21, 20, 22 ...
+    result, _ = ingest(write(tmp_path, lines))
+    assert only_quarantined(result)[:3] == (23, "tick_out_of_order", "sample")
+
+
+def test_gaps_split_into_segments_without_losing_rows(tmp_path):
+    lines = adc_lines()
+    del lines[31:36]  # ticks 30..34 missing
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_quarantined"] == 0 and entry["gaps"] == {"count": 1, "missing_ticks": 5, "largest_ticks": 5}
+    assert list(np.unique(result.segment)) == [0, 1] and result.segment[29] == 0 and result.segment[30] == 1
+    assert "1 gap(s), 5 missing ticks: split into 2 segments" in entry["warnings"]
+
+
+def test_adc_saturation_and_range(tmp_path):
+    lines = adc_lines()
+    lines[3] = "2,65535,20002,13002"   # voltage channel at full scale
+    lines[4] = "3,10003,20003,0"       # laser at zero: beam out of range
+    lines[5] = "4,10004,70000,13004"   # beyond a 16-bit converter
+    lines[6] = "5,10005,-3,13005"      # negative current counts
+    lines[7] = "6,10006.5,20006,13006"  # fractional count
+    result, _ = ingest(write(tmp_path, lines))
+    assert [r[:3] for r in result.quarantine] == [
+        (4, "adc_saturated", "v_adc"), (5, "adc_saturated", "laser_adc"), (6, "adc_out_of_range", "i_adc"),
+        (7, "adc_out_of_range", "i_adc"), (8, "non_integer", "v_adc")]
+
+
+def test_zero_current_is_kept_for_the_low_current_policy(tmp_path):
+    lines = adc_lines()
+    lines[8] = "7,0,0,13007"
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_quarantined"] == 0 and result.i_mA[7] == 0.0
+
+
+@pytest.mark.parametrize("content, message", [
+    ("", r"run.csv: empty file \(0 bytes\)"),
+    ("sample,v_adc,i_adc,laser_adc", r"run.csv, line 1: header only: no data rows"),
+])
+def test_empty_and_header_only_files(tmp_path, content, message):
+    path = tmp_path / "raw" / "type1" / "run.csv"
+    write(tmp_path, adc_lines())
+    path.write_text(content + ("\n" if content else ""))
+    with pytest.raises(IngestError, match=message):
+        ingest(path)
+
+
+def test_missing_run_card(tmp_path):
+    with pytest.raises(IngestError, match=r"run.csv: missing run card run.run.yaml"):
+        ingest(write(tmp_path, adc_lines(), card=None))
+
+
+@pytest.mark.parametrize("change, message, field", [
+    ({"sample_rate_Hz": 500.0}, r"run card sample_rate_Hz = 500, but the pipeline works at 1000 Hz", "sample_rate_Hz"),
+    ({"wire": "type7"}, r"run card wire 'type7' is not a known wire type", "wire"),
+    ({"wire": "type2"}, r"run card wire 'type2' does not match its folder data/raw/type1/", "wire"),
+    ({"split": "holdout"}, r"run card split 'holdout' must be one of train, val, test", "split"),
+    ({"adc": {"bits": 16}}, r"run card is missing 'adc.reference_V'", "adc.reference_V"),
+])
+def test_run_card_inconsistent_with_data_or_pipeline(tmp_path, change, message, field):
+    with pytest.raises(IngestError, match=message) as exc:
+        ingest(write(tmp_path, adc_lines(), card={**CARD, **change}))
+    assert exc.value.field == field and exc.value.path.endswith("run.run.yaml")
+
+
+def test_physical_unit_file(tmp_path):
+    result, entry = ingest(write(tmp_path, physical_lines()))
+    assert entry["variant"] == "physical" and entry["rows_kept"] == N
+    np.testing.assert_array_equal(result.sample, np.arange(N))
+    assert result.d_mm[10] == pytest.approx(1.0)
+
+
+def test_physical_unit_values_out_of_range_and_negative_current(tmp_path):
+    lines = physical_lines()
+    lines[3] = "0.002,99.0,50.02,0.2"    # 99 V across a wire
+    lines[4] = "0.003,5.003,-5.0,0.3"    # negative current
+    lines[5] = "0.004,5.004,50.04,42.0"  # beyond the laser's range
+    result, _ = ingest(write(tmp_path, lines))
+    assert [r[:3] for r in result.quarantine] == [(4, "out_of_physical_range", "v_V"),
+                                                  (5, "out_of_physical_range", "i_mA"),
+                                                  (6, "out_of_physical_range", "laser_mm")]
+
+
+def test_physical_unit_time_step_inconsistent_with_run_card(tmp_path):
+    lines = ["t_s,v_V,i_mA,laser_mm"] + [f"{k / 500:.4f},5,50,0.1" for k in range(N)]  # a 500 Hz log
+    with pytest.raises(IngestError, match=r"time stamps are 0.002 s apart but the run card says sample_rate_Hz = 1000"):
+        ingest(write(tmp_path, lines))
+
+
+def test_parquet_log_equals_csv_log(tmp_path):
+    csv_result, _ = ingest(write(tmp_path, adc_lines()))
+    data = np.array([[int(x) for x in l.split(",")] for l in adc_lines()[1:]])
+    table = pa.table({c: data[:, k] for k, c in enumerate(("sample", "v_adc", "i_adc", "laser_adc"))})
+    pq.write_table(table, tmp_path / "raw" / "type1" / "run2.parquet")
+    (tmp_path / "raw" / "type1" / "run2.run.yaml").write_text(yaml.safe_dump(CARD))
+    pq_result, entry = ingest(tmp_path / "raw" / "type1" / "run2.parquet")
+    np.testing.assert_array_equal(pq_result.v_V, csv_result.v_V)
+    np.testing.assert_array_equal(pq_result.sample, csv_result.sample)
+
+
+def test_parquet_with_text_column_names_the_row(tmp_path):
+    table = pa.table({"sample": [0, 1, 2], "v_adc": ["10", "x", "12"], "i_adc": [1, 2, 3], "laser_adc": [5, 6, 7]})
+    path = tmp_path / "raw" / "type1" / "run.parquet"
+    path.parent.mkdir(parents=True)
+    pq.write_table(table, path)
+    (path.parent / "run.run.yaml").write_text(yaml.safe_dump(CARD))
+    result, _ = ingest(path)
+    assert only_quarantined(result) == (2, "non_numeric", "v_adc", "x")

@@ -1,0 +1,117 @@
+"""The ingest stage over whole folders: outputs, accounting, policies, atomic and repeatable writes."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+import yaml
+
+from smasense.config import compose_config
+from smasense.logs.errors import IngestError
+from smasense.logs.ingest import read_interim, run_stage
+from smasense.paths import repo_root
+
+
+def test_interim_outputs_and_accounting(smoke_data):
+    root, _ = smoke_data
+    report = json.loads((root / "reports" / "ingest.json").read_text())
+    assert len(report["files"]) == 6 and report["rejected_files"] == []
+    for entry in report["files"]:
+        assert entry["rows_in"] == entry["rows_kept"] + entry["rows_quarantined"]
+        table, card = read_interim(root / "data" / "interim" / entry["wire"] / f"{entry['run_id']}.parquet")
+        assert table.column_names == ["sample", "t_s", "v_V", "i_mA", "d_mm", "segment"]
+        assert table.num_rows == entry["rows_kept"] and card["split"] == entry["split"]
+        raw_card = yaml.safe_load((root / "data" / "raw" / entry["wire"] / f"{entry['run_id']}.run.yaml").read_text())
+        assert card == raw_card
+    t = report["totals"]
+    assert t["rows_in"] == t["rows_kept"] + t["rows_quarantined"] == 2 * (30 + 10 + 10) * 1000
+
+
+def _copy_raw(smoke_data, tmp_path):
+    root, common = smoke_data
+    shutil.copytree(root / "data" / "raw", tmp_path / "data" / "raw")
+    return [f"paths.root={tmp_path}", "tracking.enabled=false"]
+
+
+def _add_bad_file(tmp_path):
+    folder = tmp_path / "data" / "raw" / "type1"
+    (folder / "broken.csv").write_text("sample,v_adc\n0,1\n")
+    card = yaml.safe_load((folder / "type1_val.run.yaml").read_text())
+    (folder / "broken.run.yaml").write_text(yaml.safe_dump({**card, "run_id": "broken"}))
+    (folder / "orphan.csv").write_text("sample,v_adc,i_adc,laser_adc\n0,1,2,3\n1,1,2,3\n")
+
+
+def test_fail_policy_lists_every_unusable_file(smoke_data, tmp_path):
+    overrides = _copy_raw(smoke_data, tmp_path)
+    _add_bad_file(tmp_path)
+    with pytest.raises(IngestError) as exc:
+        run_stage(compose_config("ingest", overrides))
+    msg = str(exc.value)
+    assert "2 unusable file(s)" in msg and "broken.csv, line 1: missing column(s) i_adc, laser_adc" in msg
+    assert "orphan.csv: missing run card orphan.run.yaml" in msg
+
+
+def test_skip_policy_quarantines_whole_files_and_keeps_accounting(smoke_data, tmp_path):
+    overrides = _copy_raw(smoke_data, tmp_path)
+    _add_bad_file(tmp_path)
+    report = run_stage(compose_config("ingest", [*overrides, "ingest.on_file_error=skip"]))
+    assert {r["file"].rsplit("/", 1)[-1] for r in report["rejected_files"]} == {"broken.csv", "orphan.csv"}
+    assert report["totals"]["files_rejected"] == 2 and report["totals"]["files"] == 6
+    t = report["totals"]
+    assert t["rows_in"] == t["rows_kept"] + t["rows_quarantined"] and t["rows_quarantined"] == 3
+    q = (tmp_path / "data" / "interim" / "quarantine" / "type1" / "orphan.csv").read_text()
+    assert "file_rejected" in q and "missing run card" in q
+
+
+def test_rerun_gives_identical_outputs_and_stale_outputs_go(smoke_data, tmp_path):
+    overrides = _copy_raw(smoke_data, tmp_path)
+    run_stage(compose_config("ingest", overrides))
+    interim = tmp_path / "data" / "interim"
+    first = {p: p.read_bytes() for p in interim.rglob("*.parquet")}
+    (tmp_path / "data" / "raw" / "type2" / "type2_test.csv").unlink()
+    (tmp_path / "data" / "raw" / "type2" / "type2_test.run.yaml").unlink()
+    run_stage(compose_config("ingest", overrides))
+    second = {p: p.read_bytes() for p in interim.rglob("*.parquet")}
+    assert set(first) - set(second) == {interim / "type2" / "type2_test.parquet"}
+    assert all(second[p] == first[p] for p in second)
+
+
+def test_interrupted_write_leaves_no_partial_file(smoke_data, tmp_path, monkeypatch):
+    overrides = _copy_raw(smoke_data, tmp_path)
+
+    def interrupted(src, dst):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "replace", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_stage(compose_config("ingest", overrides))
+    leftovers = [p for p in (tmp_path / "data").rglob("*") if p.is_file() and "raw" not in p.parts]
+    assert leftovers == []
+
+
+def test_entry_point_reports_bad_input_without_traceback(smoke_data, tmp_path):
+    _copy_raw(smoke_data, tmp_path)
+    _add_bad_file(tmp_path)
+    env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{tmp_path / 'mlflow.db'}"}
+    result = subprocess.run([sys.executable, str(repo_root() / "pipelines" / "ingest.py")], cwd=tmp_path, env=env,
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 2
+    assert "broken.csv, line 1: missing column(s) i_adc, laser_adc" in result.stdout + result.stderr
+    assert "Traceback" not in result.stdout + result.stderr
+
+
+def test_ingest_is_logged_to_mlflow(smoke_data, tmp_path):
+    import mlflow
+
+    overrides = [o for o in _copy_raw(smoke_data, tmp_path) if o != "tracking.enabled=false"]
+    report = run_stage(compose_config("ingest", overrides))
+    run = mlflow.search_runs(experiment_names=["ingest"], output_format="list")[0]
+    assert run.data.metrics["total.rows_in"] == report["totals"]["rows_in"]
+    assert run.data.metrics["type1_train.rows_kept"] == 30000
