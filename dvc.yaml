@@ -47,3 +47,25 @@ stages:
     metrics:
       - reports/preprocess.json:
           cache: false
+  sweep:
+    cmd: >-
+      python pipelines/train.py -m "model=glob(nn*)" wire=type1 profile=${profile}
+      && python pipelines/table1.py table1.wire=type1 profile=${profile}
+    deps:
+      - pipelines/train.py
+      - pipelines/table1.py
+      - src/smasense/nets
+      - src/smasense/export/onnx_export.py
+      - src/smasense/profiling
+      - conf/train.yaml
+      - conf/table1.yaml
+      - conf/model
+      - data/processed/type1
+    params:
+      - profile
+    outs:
+      - models/type1
+      - reports/figures/sweep
+    metrics:
+      - reports/table1.json:
+          cache: false

@@ -4,3 +4,8 @@ simulate:
   train_s: 1200
   val_s: 300
   test_s: 300
+train:
+  windows_per_epoch: 100000
+  max_epochs: 60
+  patience: 6
+  latency_calls: 2000

@@ -42,6 +42,12 @@ def flatten(cfg: Mapping | DictConfig, prefix: str = "") -> dict[str, Any]:
     return out
 
 
+def experiment_id(client, name: str) -> str:
+    """The id of experiment ``name``, created if missing."""
+    exp = client.get_experiment_by_name(name)
+    return exp.experiment_id if exp else client.create_experiment(name)
+
+
 @contextlib.contextmanager
 def stage_run(tracking_cfg: Mapping | DictConfig, run_name: str, params: Mapping | None = None,
               tags: Mapping[str, str] | None = None) -> Iterator[Any]:

@@ -1,0 +1,136 @@
+"""The reproduced Table 1: accuracy and cost of every architecture, beside the paper's figures.
+
+Reads the model cards under ``models/<wire>/`` and writes ``reports/table1.json`` and ``reports/table1.md``
+with the checks the paper makes (R and P against R alone, recurrent against simple H1, NN10's accuracy),
+the accuracy-versus-cost and NN5-versus-NN10 figures, and an MLflow run.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+from omegaconf import DictConfig
+
+from smasense.errors import SmasenseError
+from smasense.logs.writer import atomic_write_bytes
+
+PAPER_NN10_VAL_PCT = 0.63
+R_VS_RP_PAIRS = (("nn01", "nn06"), ("nn02", "nn07"), ("nn03", "nn08"), ("nn04", "nn09"), ("nn05", "nn10"))
+
+
+def embedded_column(models_dir: Path, wire: str, name: str, card: dict, mcu_profile: dict | None) -> dict:
+    """Measured Cortex-M7 time if the export stage profiled this model, else the labelled MAC estimate."""
+    if mcu_profile and name in mcu_profile.get("models", {}):
+        m = mcu_profile["models"][name]
+        return {"embedded_ms": m["time_ms_at_200MHz"], "embedded_source": "emulated Cortex-M7 (instructions)"}
+    return {"embedded_ms": card["metrics"]["embedded_estimate_ms"], "embedded_source": "estimate (MAC-based)"}
+
+
+def collect_rows(models_dir: Path, wire: str, mcu_profile: dict | None = None) -> list[dict]:
+    rows = []
+    for card_path in sorted((models_dir / wire).glob("*/model_card.json")):
+        card = json.loads(card_path.read_text())
+        m, a = card["metrics"], card["architecture"]
+        paper = card.get("paper") or {}
+        rows.append({
+            "name": card["name"], "inputs": a["inputs"],
+            "h1": f"{a['h1_units']} ({a['h1_kind']})", "h2": f"{a['h2_units']} ({a['h2_kind']})" if a["h2_units"] else "-",
+            "parameters": card["cost"]["parameters"], "macs": card["cost"]["macs"],
+            "torch_latency_us": m["torch_latency_us"], "onnxruntime_latency_us": m["onnxruntime_latency_us"],
+            **embedded_column(models_dir, wire, card["name"], card, mcu_profile),
+            "train_rmse_mm": m["train_rmse_mm"], "val_rmse_mm": m["val_rmse_mm"],
+            "test_rmse_mm": m.get("test_rmse_mm"), "val_rmse_pct_of_max": m["val_rmse_pct_of_max"],
+            "epochs": m["epochs"], "train_seconds": m["train_seconds"],
+            "paper_row": paper.get("table_row"), "paper_train_rmse_mm": paper.get("train_rmse_mm"),
+            "paper_val_rmse_mm": paper.get("val_rmse_mm"), "paper_execution_ms": paper.get("execution_time_ms"),
+        })
+    if not rows:
+        raise SmasenseError(f"{models_dir / wire}: no trained models (run pipelines/train.py first)")
+    return sorted(rows, key=lambda r: (r["paper_row"] is None, r["paper_row"] or 0, r["name"]))
+
+
+def checks(rows: list[dict]) -> list[dict]:
+    by = {r["name"]: r for r in rows}
+    out = []
+    if "nn10" in by:
+        pct = by["nn10"]["val_rmse_pct_of_max"]
+        out.append({"check": f"NN10 validation RMSE <= {PAPER_NN10_VAL_PCT} % of max displacement",
+                    "measured": f"{pct:.3f} %", "pass": bool(pct <= PAPER_NN10_VAL_PCT)})
+    for r_only, r_p in R_VS_RP_PAIRS:
+        if r_only in by and r_p in by:
+            a, b = by[r_only]["val_rmse_mm"], by[r_p]["val_rmse_mm"]
+            out.append({"check": f"R and P better than R alone: {r_p.upper()} vs {r_only.upper()}",
+                        "measured": f"{b:.4f} vs {a:.4f} mm", "pass": bool(b < a)})
+    if "nn08" in by and "nn10" in by:
+        a, b = by["nn08"]["val_rmse_mm"], by["nn10"]["val_rmse_mm"]
+        out.append({"check": "recurrent H1 better than simple H1: NN10 vs NN8", "measured": f"{b:.4f} vs {a:.4f} mm "
+                    f"({100 * (1 - b / a):.1f} % lower; paper 67.2 %)", "pass": bool(b < a)})
+    return out
+
+
+def _fmt(x, spec):
+    return "-" if x is None else format(x, spec)
+
+
+def markdown(rows: list[dict], wire: str, check_rows: list[dict], profile: str) -> str:
+    lines = [f"# Table 1 reproduced: self-sensing architectures on wire {wire} (profile {profile})", "",
+             "Measured here on the simulated rig; the paper's figures (type 1 wire, real rig, STM32H743 at 200 MHz) "
+             "beside them. Latencies: one window, one thread, median of many calls. Embedded column: "
+             + ("see its source column." if any("emulated" in r["embedded_source"] for r in rows)
+                else "**MAC-based estimate, not a measurement** (the export stage's Cortex-M7 profiler replaces it)."),
+             "",
+             "| NN | inputs | H1 sigmoid | H2 ReLU | params | MACs | torch [µs] | onnxruntime [µs] | embedded [ms] | "
+             "train RMSE [mm] | val RMSE [mm] | val [% max] | paper train / val [mm] | paper exec [ms] |",
+             "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        paper = (f"{r['paper_train_rmse_mm']:.3f} / {r['paper_val_rmse_mm']:.3f}" if r["paper_row"] else "-")
+        lines.append(
+            f"| {r['name'].upper()} | {', '.join(i.split('_')[0] for i in r['inputs'])} | {r['h1']} | {r['h2']} | "
+            f"{r['parameters']} | {r['macs']} | {r['torch_latency_us']:.1f} | {r['onnxruntime_latency_us']:.1f} | "
+            f"{r['embedded_ms']:.3f}{'*' if 'estimate' in r['embedded_source'] else ''} | {r['train_rmse_mm']:.4f} | "
+            f"{r['val_rmse_mm']:.4f} | {r['val_rmse_pct_of_max']:.2f} | {paper} | {_fmt(r['paper_execution_ms'], '.2f')} |")
+    lines += ["", "\\* MAC-based estimate (4 cycles per MAC, 60 per sigmoid, at 200 MHz).", "", "## Checks against the paper's claims",
+              "", "| claim | measured | holds |", "|---|---|---|"]
+    lines += [f"| {c['check']} | {c['measured']} | {'yes' if c['pass'] else '**no**'} |" for c in check_rows]
+    return "\n".join(lines) + "\n"
+
+
+def run_stage(cfg: DictConfig) -> dict:
+    from smasense.nets import figures
+    from smasense.tracking.mlflow_utils import stage_run
+
+    wire = str(cfg.table1.wire)
+    models_dir, reports = Path(cfg.paths.models), Path(cfg.paths.reports)
+    mcu_path = reports / "mcu_profile.json"
+    mcu = json.loads(mcu_path.read_text()) if mcu_path.exists() else None
+    rows = collect_rows(models_dir, wire, mcu)
+    check_rows = checks(rows)
+    result = {"wire": wire, "rows": rows, "checks": check_rows}
+    atomic_write_bytes(reports / "table1.json", json.dumps(result, indent=2).encode())
+    atomic_write_bytes(reports / "table1.md", markdown(rows, wire, check_rows, str(cfg.profile.name)).encode())
+    fig_dir = reports / "figures" / "sweep"
+    paths = [figures.accuracy_vs_cost(rows, fig_dir / "accuracy_vs_cost.png")]
+    names = {r["name"] for r in rows}
+    if {"nn05", "nn10"} <= names:
+        val = pq.read_table(Path(cfg.paths.processed) / wire / "val.parquet", columns=["R_ohm", "d_mm", "window_end"])
+        keep = val.column("window_end").to_numpy(zero_copy_only=False)
+        step = max(1, int(keep.sum() // 40_000))
+        plane = {c: val.column(c).to_numpy()[keep][::step] for c in ("R_ohm", "d_mm")}
+        preds = {n.upper(): np.load(models_dir / wire / n / "predictions_val.npz")["d_pred_mm"][::step]
+                 for n in ("nn05", "nn10")}
+        paths.append(figures.rd_plane(plane, preds, fig_dir / "nn05_vs_nn10_rd_plane.png",
+                                      "R-D plane: R only (NN5) vs R and P (NN10), validation data"))
+    with stage_run(cfg.tracking, run_name=f"table1-{wire}", tags={"stage": "sweep", "wire": wire,
+                                                                   "table": "table1"}) as mlf:
+        if mlf:
+            for r in rows:
+                mlf.log_metrics({f"{r['name']}.val_rmse_mm": r["val_rmse_mm"],
+                                 f"{r['name']}.val_rmse_pct_of_max": r["val_rmse_pct_of_max"]})
+            mlf.log_artifact(str(reports / "table1.md"))
+            mlf.log_artifact(str(reports / "table1.json"))
+            for p in paths:
+                mlf.log_artifact(str(p), artifact_path="figures")
+    return result

@@ -1,0 +1,84 @@
+"""A smoke Table 1 sweep through the real Hydra multirun (joblib) with MLflow in a temporary store."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from smasense.paths import repo_root
+
+
+@pytest.fixture(scope="module")
+def smoke_sweep(smoke_data, tmp_path_factory):
+    root, _ = smoke_data
+    out = tmp_path_factory.mktemp("sweep")
+    uri = f"sqlite:///{out / 'mlflow.db'}"
+    env = {**os.environ, "MLFLOW_TRACKING_URI": uri}
+    cmd = [sys.executable, str(repo_root() / "pipelines" / "train.py"), "-m", "model=nn01,nn10", "wire=type1",
+           "profile=smoke", f"paths.processed={root / 'data' / 'processed'}", f"paths.models={out / 'models'}",
+           f"hydra.sweep.dir={out / 'multirun'}", "train.progress_bar=false"]
+    result = subprocess.run(cmd, cwd=out, env=env, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    table = subprocess.run([sys.executable, str(repo_root() / "pipelines" / "table1.py"), "profile=smoke",
+                            f"paths.models={out / 'models'}", f"paths.reports={out / 'reports'}",
+                            f"paths.processed={root / 'data' / 'processed'}"],
+                           cwd=out, env=env, capture_output=True, text=True, timeout=300)
+    assert table.returncode == 0, table.stdout[-3000:] + table.stderr[-3000:]
+    return out, uri
+
+
+def test_parent_and_child_runs_with_metrics(smoke_sweep):
+    from mlflow import MlflowClient
+
+    out, uri = smoke_sweep
+    client = MlflowClient(uri)
+    exp = client.get_experiment_by_name("sweep")
+    runs = client.search_runs([exp.experiment_id])
+    parents = [r for r in runs if r.data.tags.get("sweep") == "parent"]
+    assert len(parents) == 1
+    parent = parents[0]
+    children = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id]
+    assert sorted(c.data.tags["architecture"] for c in children) == ["nn01", "nn10"]
+    assert parent.data.metrics["children"] == 2 and parent.info.status == "FINISHED"
+    for c in children:
+        for key in ("val_rmse_mm", "train_rmse_mm", "test_rmse_mm", "val_rmse_pct_of_max", "train_loss",
+                    "val_loss", "onnxruntime_latency_us", "torch_latency_us"):
+            assert key in c.data.metrics, key
+        assert c.data.params["model.name"] == c.data.tags["architecture"]
+        assert c.data.tags["wire"] == "type1" and len(c.data.tags["config_hash"]) == 12
+        artifacts = {a.path for a in client.list_artifacts(c.info.run_id)}
+        assert {"model_card.json", "prediction_vs_laser.png", "onnx"} <= artifacts
+
+
+def test_logged_metrics_equal_metrics_recomputed_from_saved_predictions(smoke_sweep):
+    from mlflow import MlflowClient
+
+    out, uri = smoke_sweep
+    client = MlflowClient(uri)
+    for arch in ("nn01", "nn10"):
+        model_dir = out / "models" / "type1" / arch
+        card = json.loads((model_dir / "model_card.json").read_text())
+        logged = client.get_run(card["mlflow_run_id"]).data.metrics
+        for split in ("train", "val", "test"):
+            p = np.load(model_dir / f"predictions_{split}.npz")
+            recomputed = np.sqrt(np.mean((p["d_pred_mm"].astype(float) - p["d_true_mm"]) ** 2))
+            assert logged[f"{split}_rmse_mm"] == pytest.approx(recomputed, rel=1e-9)
+            assert card["metrics"][f"{split}_rmse_mm"] == pytest.approx(recomputed, rel=1e-9)
+        assert card["normalization"]["names"] == card["architecture"]["inputs"]
+        assert set(card["data_sha256"]) >= {"train.parquet", "val.parquet"}
+
+
+def test_table1_reports(smoke_sweep):
+    out, _ = smoke_sweep
+    table = json.loads((out / "reports" / "table1.json").read_text())
+    assert [r["name"] for r in table["rows"]] == ["nn01", "nn10"]
+    md = (out / "reports" / "table1.md").read_text()
+    assert "| NN10 | R, P | 16 (recurrent) | 8 (simple) |" in md and "0.020 / 0.019" in md
+    assert "MAC-based estimate" in md
+    assert any(c["check"].startswith("NN10 validation RMSE") for c in table["checks"])
+    assert (out / "reports" / "figures" / "sweep" / "accuracy_vs_cost.png").exists()
