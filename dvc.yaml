@@ -48,24 +48,53 @@ stages:
       - reports/preprocess.json:
           cache: false
   sweep:
-    cmd: >-
-      python pipelines/train.py -m "model=glob(nn*)" wire=type1 profile=${profile}
-      && python pipelines/table1.py table1.wire=type1 profile=${profile}
+    cmd: python pipelines/train.py -m "model=glob(nn*)" wire=type1 profile=${profile}
     deps:
       - pipelines/train.py
-      - pipelines/table1.py
       - src/smasense/nets
       - src/smasense/export/onnx_export.py
-      - src/smasense/profiling
+      - src/smasense/profiling/latency.py
+      - src/smasense/profiling/embedded_estimate.py
       - conf/train.yaml
-      - conf/table1.yaml
       - conf/model
       - data/processed/type1
     params:
       - profile
     outs:
       - models/type1
+  export:
+    cmd: python pipelines/export.py
+    deps:
+      - pipelines/export.py
+      - src/smasense/export
+      - src/smasense/profiling/cortex_m7.py
+      - conf/export.yaml
+      - models/type1
+      - data/processed
+      - data/interim
+    outs:
+      - models/exports
+      - reports/export.md:
+          cache: false
+    metrics:
+      - reports/export.json:
+          cache: false
+      - reports/mcu_profile.json:
+          cache: false
+  table1:
+    cmd: python pipelines/table1.py table1.wire=type1 profile=${profile}
+    deps:
+      - pipelines/table1.py
+      - src/smasense/nets/table1.py
+      - conf/table1.yaml
+      - models/type1
+      - reports/mcu_profile.json
+    params:
+      - profile
+    outs:
       - reports/figures/sweep
+      - reports/table1.md:
+          cache: false
     metrics:
       - reports/table1.json:
           cache: false

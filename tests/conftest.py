@@ -63,3 +63,16 @@ def smoke_data(tmp_path_factory):
     ingest(compose_config("ingest", common))
     preprocess(compose_config("preprocess", common))
     return root, common
+
+
+@pytest.fixture(scope="session")
+def smoke_models(smoke_data):
+    """NN1 and NN10 trained on the smoke data (profile=smoke: seconds), under the smoke root's models/."""
+    from smasense.config import compose_config
+    from smasense.nets.train import train_one
+
+    root, common = smoke_data
+    for model in ("nn01", "nn10"):
+        train_one(compose_config("train", ["profile=smoke", f"model={model}", "wire=type1",
+                                           "train.progress_bar=false", *common]))
+    return root, common

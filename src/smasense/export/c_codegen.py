@@ -10,8 +10,8 @@
 
 Weights are ``static const`` (flash), state is the caller's struct (no malloc, no globals), loops have
 fixed bounds (no data-dependent loops), and no input (NaN, Inf, zero or negative current, out of
-range) can produce a NaN or Inf output. Not even ``math.h`` is needed: exp is a Cephes-style
-polynomial with range reduction, accurate to ~1 ulp.
+range) can produce a NaN or Inf output. Not even ``math.h`` is needed: exp is a degree-6
+polynomial with Cody-Waite range reduction, accurate to ~1 ulp.
 """
 
 from __future__ import annotations
@@ -42,89 +42,94 @@ def _array(name: str, values: np.ndarray) -> str:
     return f"static const float {name}{dims} = {{\n    {rows}\n}};\n"
 
 
-def _dense_code(name: str, layer: Dense, n_in: int, src: str, dst: str) -> str:
-    act = "sma_sigmoid" if layer.activation == "sigmoid" else "sma_relu"
-    n_out = layer.linear.out_features
-    return f"""    for (int o = 0; o < {n_out}; ++o) {{
-        float acc = {name}_b[o];
-        for (int k = 0; k < {n_in}; ++k) acc += {name}_W[o][k] * {src}[k];
-        {dst}[o] = {act}(acc);
+def _matvec(acc: str, weights_t: str, n_in: int, n_out: int, src: str) -> str:
+    """``acc[o] += sum_k W[o][k] src[k]`` with W stored transposed ``[k][o]``: each input is read once and
+    the accumulators stay in FPU registers (the loops are fully unrolled: fixed sizes, no branches)."""
+    return f"""    SMA_UNROLL({n_in})
+    for (int k = 0; k < {n_in}; ++k) {{
+        const float xk = {src}[k];
+        SMA_UNROLL({n_out})
+        for (int o = 0; o < {n_out}; ++o) {acc}[o] = SMA_FMA({weights_t}[k][o], xk, {acc}[o]);
     }}
 """
 
 
-def _weights(prefix: str, net: SelfSensingNet) -> tuple[str, list[tuple[str, torch.nn.Module]]]:
+def _dense_code(name: str, layer: Dense, n_in: int, src: str, dst: str) -> str:
+    act = "sma_sigmoid" if layer.activation == "sigmoid" else "sma_relu"
+    n_out = layer.linear.out_features
+    return (f"    float {dst}_acc[{n_out}];\n    SMA_UNROLL({n_out})\n"
+            f"    for (int o = 0; o < {n_out}; ++o) {dst}_acc[o] = {name}_b[o];\n"
+            + _matvec(f"{dst}_acc", f"{name}_Wt", n_in, n_out, src)
+            + f"    SMA_UNROLL({n_out})\n    for (int o = 0; o < {n_out}; ++o) {dst}[o] = {act}({dst}_acc[o]);\n")
+
+
+def _weights(net: SelfSensingNet, mean: np.ndarray, std: np.ndarray) -> str:
+    """The layers' weights as C arrays, transposed to ``[input][output]``; the input normalization
+    ``(x - mean) / std`` is folded into the first layer (W' = W / std, b' = b - W' mean)."""
     layers = [("h1", net.h1)] + ([("h2", net.h2)] if net.h2 is not None else [])
     out = []
     for name, layer in layers:
         lin = layer.input if isinstance(layer, Elman) else layer.linear
-        out.append(_array(f"{name}_W", lin.weight.detach().numpy()))
-        out.append(_array(f"{name}_b", lin.bias.detach().numpy()))
+        W = lin.weight.detach().double().numpy()
+        b = lin.bias.detach().double().numpy()
+        if name == "h1":
+            reps = W.shape[1] // len(mean)  # the flat layer sees the window row by row
+            W = W / np.tile(std, reps)
+            b = b - W @ np.tile(mean, reps)
+        out.append(_array(f"{name}_Wt", W.T))
+        out.append(_array(f"{name}_b", b))
         if isinstance(layer, Elman):
-            out.append(_array(f"{name}_U", layer.recurrent.weight.detach().numpy()))
+            out.append(_array(f"{name}_Ut", layer.recurrent.weight.detach().numpy().T))
     out.append(_array("out_W", net.out.weight.detach().numpy()[0]))
     out.append(f"static const float out_b = {float(net.out.bias.detach()[0])!r}f;\n")
-    return "".join(out), layers
+    return "".join(out)
+
+
+def _elman_code(name: str, layer: Elman, n_in: int, steps: int, src: str, dst_seq: str | None) -> str:
+    """An Elman layer over ``steps`` inputs ``src[t]``; leaves the last state in ``<name>`` (and every state
+    in ``dst_seq`` if given, for a recurrent layer on top)."""
+    act = "sma_sigmoid" if layer.activation == "sigmoid" else "sma_relu"
+    H = layer.n_hidden
+    keep = f"        SMA_UNROLL({H})\n        for (int o = 0; o < {H}; ++o) {dst_seq}[t][o] = {name}[o];\n" if dst_seq else ""
+    return f"""    float {name}[{H}];
+    SMA_UNROLL({H})
+    for (int o = 0; o < {H}; ++o) {name}[o] = 0.0f;   /* h_0 = 0 */
+    for (int t = 0; t < {steps}; ++t) {{
+        float acc[{H}];
+        SMA_UNROLL({H})
+        for (int o = 0; o < {H}; ++o) acc[o] = {name}_b[o];
+{_matvec("acc", f"{name}_Wt", n_in, H, f"{src}[t]")}        if (t > 0) {{                        /* U h_(t-1); h_0 = 0 contributes nothing */
+{_matvec("acc", f"{name}_Ut", H, H, name).replace(chr(10) + "    ", chr(10) + "        ").replace("    SMA_UNROLL", "        SMA_UNROLL", 1)}        }}
+        SMA_UNROLL({H})
+        for (int o = 0; o < {H}; ++o) {name}[o] = {act}(acc[o]);
+{keep}    }}
+"""
 
 
 def _network_body(net: SelfSensingNet) -> str:
     spec = net.spec
     W, F, H1 = spec.window_samples, spec.n_inputs, spec.h1_units
-    code = [f"    float x[{W}][{F}];\n",
-            f"    for (int t = 0; t < {W}; ++t)\n        for (int f = 0; f < {F}; ++f)\n"
-            f"            x[t][f] = (window[t][f] - norm_mean[f]) * norm_inv_std[f];\n"]
+    code = ["    const float (*x)[" + str(F) + "] = window;   /* normalization is folded into h1's weights */\n"]
+    seq = bool(spec.h2_units) and spec.h2_kind == "recurrent"
     if spec.h1_kind == "simple":
         code.append(f"    float h1[{H1}];\n" + _dense_code("h1", net.h1, F, f"x[{W - 1}]", "h1"))
     elif spec.h1_kind == "flat":
         code.append(f"    const float *xf = &x[0][0];\n    float h1[{H1}];\n" + _dense_code("h1", net.h1, W * F, "xf", "h1"))
     else:
-        seq = spec.h2_units and spec.h2_kind == "recurrent"
-        code.append(f"""    float h1[{H1}];
-    float h1_prev[{H1}];
-{"    float h1_seq[" + str(W) + "][" + str(H1) + "];" if seq else ""}
-    for (int o = 0; o < {H1}; ++o) {{   /* t = 0: h_0 = 0, U h_0 vanishes */
-        float acc = h1_b[o];
-        for (int k = 0; k < {F}; ++k) acc += h1_W[o][k] * x[0][k];
-        h1[o] = sma_sigmoid(acc);
-    }}
-{"    for (int o = 0; o < " + str(H1) + "; ++o) h1_seq[0][o] = h1[o];" if seq else ""}
-    for (int t = 1; t < {W}; ++t) {{
-        for (int o = 0; o < {H1}; ++o) h1_prev[o] = h1[o];
-        for (int o = 0; o < {H1}; ++o) {{
-            float acc = h1_b[o];
-            for (int k = 0; k < {F}; ++k) acc += h1_W[o][k] * x[t][k];
-            for (int k = 0; k < {H1}; ++k) acc += h1_U[o][k] * h1_prev[k];
-            h1[o] = sma_sigmoid(acc);
-        }}
-{"        for (int o = 0; o < " + str(H1) + "; ++o) h1_seq[t][o] = h1[o];" if seq else ""}
-    }}
-""")
+        if seq:
+            code.append(f"    float h1_seq[{W}][{H1}];\n")
+        code.append(_elman_code("h1", net.h1, F, W, "x", "h1_seq" if seq else None))
     last, last_n = "h1", H1
     if spec.h2_units:
         H2 = spec.h2_units
         if spec.h2_kind == "simple":
             code.append(f"    float h2[{H2}];\n" + _dense_code("h2", net.h2, H1, "h1", "h2"))
         else:
-            code.append(f"""    float h2[{H2}];
-    float h2_prev[{H2}];
-    for (int o = 0; o < {H2}; ++o) {{
-        float acc = h2_b[o];
-        for (int k = 0; k < {H1}; ++k) acc += h2_W[o][k] * h1_seq[0][k];
-        h2[o] = sma_relu(acc);
-    }}
-    for (int t = 1; t < {W}; ++t) {{
-        for (int o = 0; o < {H2}; ++o) h2_prev[o] = h2[o];
-        for (int o = 0; o < {H2}; ++o) {{
-            float acc = h2_b[o];
-            for (int k = 0; k < {H1}; ++k) acc += h2_W[o][k] * h1_seq[t][k];
-            for (int k = 0; k < {H2}; ++k) acc += h2_U[o][k] * h2_prev[k];
-            h2[o] = sma_relu(acc);
-        }}
-    }}
-""")
+            code.append(_elman_code("h2", net.h2, H1, W, "h1_seq", None))
         last, last_n = "h2", H2
     code.append(f"""    float y = out_b;
-    for (int k = 0; k < {last_n}; ++k) y += out_W[k] * {last}[k];
+    SMA_UNROLL({last_n})
+    for (int k = 0; k < {last_n}; ++k) y = SMA_FMA(out_W[k], {last}[k], y);
     return sma_relu(y);
 """)
     return "".join(code)
@@ -146,7 +151,7 @@ def generate_c(net: SelfSensingNet, card: dict, prefix: str) -> dict[str, str]:
     if card["low_current"]["policy"] != "hold":
         raise ValueError("the C streaming front end implements the 'hold' low-current policy only")
     P = prefix.upper()
-    weights, _ = _weights(prefix, net)
+    weights = _weights(net, mean, std)
     sources = {"R_ohm": 0, "P_W": 1}  # which filtered signal feeds each network input
     header = f"""/* {prefix}: self-sensing network {spec.name} for wire {card['wire']} (generated by smasense; do not edit).
  * Inputs: window of {W} samples {lag} ticks apart, oldest first, of {', '.join(inputs)} (physical units).
@@ -179,40 +184,54 @@ void {prefix}_stream_init({prefix}_stream_t *s);
 /* Returns the estimate [mm] (0 until *ready: {P}_READY_TICKS ticks of history). Never NaN or Inf. */
 float {prefix}_stream_step({prefix}_stream_t *s, float v_V, float i_mA, int *ready);
 
+/* Host conveniences (tests, closed-loop simulation): many windows or many ticks in one call. */
+void {prefix}_net_batch(const float *windows, int n, float *out);
+void {prefix}_stream_run({prefix}_stream_t *s, const float *v_V, const float *i_mA, int n, float *out, int *ready);
+unsigned {prefix}_stream_size(void);
+
+#endif
+#if defined(__ARM_FEATURE_FMA)
+#define SMA_FMA(a, b, c) __builtin_fmaf((a), (b), (c))   /* one VFMA on the Cortex-M7's FPU */
+#else
+#define SMA_FMA(a, b, c) ((a) * (b) + (c))
 #endif
 """
     source = f"""/* {prefix}: generated by smasense from {spec.name} ({card['wire']}); see {prefix}.h. */
 #include "{prefix}.h"
 
 #define SMA_FINITE(x) (((x) - (x)) == 0.0f)   /* false for NaN and +-Inf */
+#if defined(__GNUC__)
+#define SMA_PRAGMA(x) _Pragma(#x)
+#define SMA_UNROLL(n) SMA_PRAGMA(GCC unroll n)   /* fixed-size loops, fully unrolled: no loop overhead */
+#define SMA_INLINE static inline __attribute__((always_inline))
+#else
+#define SMA_UNROLL(n)
+#define SMA_INLINE static inline
+#endif
 
-/* exp(x) for float: Cody-Waite range reduction and the Cephes expf polynomial (~1 ulp); saturates
- * instead of overflowing, and maps NaN to exp(-87). */
-static float sma_expf(float x) {{
+/* exp(x) for float: Cody-Waite range reduction and a degree-6 polynomial (~1 ulp); saturates
+ * instead of overflowing, and maps NaN to exp(-87). No branches but the two clamps. */
+SMA_INLINE float sma_expf(float x) {{
     if (!(x > -87.0f)) x = -87.0f;
     if (x > 88.0f) x = 88.0f;
-    float fn = x * 1.44269504088896341f;
-    int n = (int)(fn + (fn >= 0.0f ? 0.5f : -0.5f));
-    float r = x - (float)n * 0.693359375f;
-    r = r - (float)n * -2.12194440e-4f;
-    float r2 = r * r;
-    float p = 1.9875691500e-4f;
-    p = p * r + 1.3981999507e-3f;
-    p = p * r + 8.3334519073e-3f;
-    p = p * r + 4.1665795894e-2f;
-    p = p * r + 1.6666665459e-1f;
-    p = p * r + 5.0000001201e-1f;
-    p = p * r2 + r + 1.0f;
-    union {{ float f; unsigned int u; }} scale;
+    union {{ float f; unsigned int u; }} k, scale;
+    k.f = SMA_FMA(x, 1.44269504088896341f, 12582912.0f);   /* 1.5 * 2^23: rounds x / ln 2 to an integer */
+    float fn = k.f - 12582912.0f;
+    int n = (int)(k.u - 0x4B400000u);
+    float r = SMA_FMA(fn, -0.693359375f, x);               /* Cody-Waite: x - n ln 2 in two steps */
+    r = SMA_FMA(fn, 2.12194440e-4f, r);
+    float p = SMA_FMA(1.3888888889e-3f, r, 8.3333333333e-3f);   /* 1/720, 1/120: r^7/5040 < 1.2e-7 */
+    p = SMA_FMA(p, r, 4.1666666667e-2f);
+    p = SMA_FMA(p, r, 1.6666666667e-1f);
+    p = SMA_FMA(p, r, 5.0e-1f);
+    p = SMA_FMA(p, r * r, r) + 1.0f;
     scale.u = (unsigned int)(n + 127) << 23;
     return p * scale.f;
 }}
 
-static float sma_sigmoid(float x) {{ return 1.0f / (1.0f + sma_expf(-x)); }}
-static float sma_relu(float x) {{ return x > 0.0f ? x : 0.0f; }}   /* NaN -> 0 */
+SMA_INLINE float sma_sigmoid(float x) {{ return 1.0f / (1.0f + sma_expf(-x)); }}
+SMA_INLINE float sma_relu(float x) {{ return x > 0.0f ? x : 0.0f; }}   /* NaN -> 0 */
 
-static const float norm_mean[{F}] = {{ {_floats(mean)} }};
-static const float norm_inv_std[{F}] = {{ {_floats(1.0 / std)} }};
 static const float input_low[{F}] = {{ {_floats(mean - INPUT_CLAMP_STD * std)} }};
 static const float input_high[{F}] = {{ {_floats(mean + INPUT_CLAMP_STD * std)} }};
 static const int input_source[{F}] = {{ {", ".join(str(sources[n]) for n in inputs)} }};   /* 0: R, 1: P */
@@ -275,5 +294,16 @@ float {prefix}_stream_step({prefix}_stream_t *s, float v_V, float i_mA, int *rea
     float y = {prefix}_net((const float (*)[{P}_INPUTS])window);
     return is_ready ? y : 0.0f;
 }}
+
+void {prefix}_net_batch(const float *windows, int n, float *out) {{
+    for (int k = 0; k < n; ++k)
+        out[k] = {prefix}_net((const float (*)[{P}_INPUTS])(windows + (long)k * {P}_WINDOW * {P}_INPUTS));
+}}
+
+void {prefix}_stream_run({prefix}_stream_t *s, const float *v_V, const float *i_mA, int n, float *out, int *ready) {{
+    for (int k = 0; k < n; ++k) out[k] = {prefix}_stream_step(s, v_V[k], i_mA[k], ready ? &ready[k] : 0);
+}}
+
+unsigned {prefix}_stream_size(void) {{ return (unsigned)sizeof({prefix}_stream_t); }}
 """
     return {f"{prefix}.h": header, f"{prefix}.c": source}

@@ -35,8 +35,8 @@ def export_onnx(net: nn.Module, normalization: Normalization, window_samples: in
     """Write ``path`` (checked with ``onnx.checker``); returns it."""
     import onnx
 
-    for name in ("onnx_ir", "onnxscript", "torch.onnx", "torch._export"):  # exporter chatter at INFO
-        logging.getLogger(name).setLevel(logging.WARNING)
+    for name in ("onnx_ir", "onnxscript", "torch.onnx", "torch._export"):  # exporter chatter
+        logging.getLogger(name).setLevel(logging.ERROR)
     model = NormalizedNet(net, normalization).eval()
     example = torch.tensor(np.asarray(normalization.mean, dtype=np.float32)).expand(2, window_samples, -1).contiguous()
     path = Path(path)

@@ -21,11 +21,13 @@ PAPER_NN10_VAL_PCT = 0.63
 R_VS_RP_PAIRS = (("nn01", "nn06"), ("nn02", "nn07"), ("nn03", "nn08"), ("nn04", "nn09"), ("nn05", "nn10"))
 
 
-def embedded_column(models_dir: Path, wire: str, name: str, card: dict, mcu_profile: dict | None) -> dict:
+def embedded_column(wire: str, name: str, card: dict, mcu_profile: dict | None) -> dict:
     """Measured Cortex-M7 time if the export stage profiled this model, else the labelled MAC estimate."""
-    if mcu_profile and name in mcu_profile.get("models", {}):
-        m = mcu_profile["models"][name]
-        return {"embedded_ms": m["time_ms_at_200MHz"], "embedded_source": "emulated Cortex-M7 (instructions)"}
+    key = f"{wire}/{name}"
+    if mcu_profile and key in mcu_profile.get("models", {}):
+        m = mcu_profile["models"][key]
+        return {"embedded_ms": m["time_ms_at_200MHz"], "embedded_source": "emulated Cortex-M7 (instructions)",
+                "m7_instructions": m["smasense"]["instructions_per_inference"]}
     return {"embedded_ms": card["metrics"]["embedded_estimate_ms"], "embedded_source": "estimate (MAC-based)"}
 
 
@@ -40,7 +42,7 @@ def collect_rows(models_dir: Path, wire: str, mcu_profile: dict | None = None) -
             "h1": f"{a['h1_units']} ({a['h1_kind']})", "h2": f"{a['h2_units']} ({a['h2_kind']})" if a["h2_units"] else "-",
             "parameters": card["cost"]["parameters"], "macs": card["cost"]["macs"],
             "torch_latency_us": m["torch_latency_us"], "onnxruntime_latency_us": m["onnxruntime_latency_us"],
-            **embedded_column(models_dir, wire, card["name"], card, mcu_profile),
+            **embedded_column(wire, card["name"], card, mcu_profile),
             "train_rmse_mm": m["train_rmse_mm"], "val_rmse_mm": m["val_rmse_mm"],
             "test_rmse_mm": m.get("test_rmse_mm"), "val_rmse_pct_of_max": m["val_rmse_pct_of_max"],
             "epochs": m["epochs"], "train_seconds": m["train_seconds"],
@@ -79,8 +81,10 @@ def markdown(rows: list[dict], wire: str, check_rows: list[dict], profile: str) 
     lines = [f"# Table 1 reproduced: self-sensing architectures on wire {wire} (profile {profile})", "",
              "Measured here on the simulated rig; the paper's figures (type 1 wire, real rig, STM32H743 at 200 MHz) "
              "beside them. Latencies: one window, one thread, median of many calls. Embedded column: "
-             + ("see its source column." if any("emulated" in r["embedded_source"] for r in rows)
-                else "**MAC-based estimate, not a measurement** (the export stage's Cortex-M7 profiler replaces it)."),
+             + ("executed instructions on an emulated Cortex-M7 (export stage) at 200 MHz, one instruction per cycle."
+                if all("emulated" in r["embedded_source"] for r in rows)
+                else "values marked * are a **MAC-based estimate, not a measurement** (the export stage's emulated "
+                     "Cortex-M7 profile replaces them when arm-none-eabi-gcc is installed)."),
              "",
              "| NN | inputs | H1 sigmoid | H2 ReLU | params | MACs | torch [µs] | onnxruntime [µs] | embedded [ms] | "
              "train RMSE [mm] | val RMSE [mm] | val [% max] | paper train / val [mm] | paper exec [ms] |",
