@@ -62,6 +62,26 @@ stages:
       - profile
     outs:
       - models/type1
+  crosswire:
+    cmd: python pipelines/crosswire.py profile=${profile}
+    deps:
+      - pipelines/crosswire.py
+      - src/smasense/nets
+      - conf/crosswire.yaml
+      - conf/train.yaml
+      - conf/model/nn10.yaml
+      - models/type1
+      - data/processed
+    params:
+      - profile
+    outs:
+      - models/type2
+      - models/type3
+      - reports/crosswire.md:
+          cache: false
+    metrics:
+      - reports/crosswire.json:
+          cache: false
   export:
     cmd: python pipelines/export.py
     deps:
@@ -70,6 +90,8 @@ stages:
       - src/smasense/profiling/cortex_m7.py
       - conf/export.yaml
       - models/type1
+      - models/type2
+      - models/type3
       - data/processed
       - data/interim
     outs:
@@ -97,4 +119,24 @@ stages:
           cache: false
     metrics:
       - reports/table1.json:
+          cache: false
+  closedloop:
+    cmd: python pipelines/closed_loop.py profile=${profile}
+    deps:
+      - pipelines/closed_loop.py
+      - src/smasense/control
+      - src/smasense/rig
+      - conf/closedloop.yaml
+      - conf/controller
+      - conf/scenario
+      - models/exports
+      - data/processed
+    params:
+      - profile
+    outs:
+      - reports/figures/closedloop
+      - reports/closed_loop.md:
+          cache: false
+    metrics:
+      - reports/closed_loop.json:
           cache: false

@@ -1,7 +1,8 @@
-# Seconds, not minutes: the whole pipeline in about a minute, for tests.
+# Seconds, not minutes: the whole pipeline in about a minute, for tests (60 s of training log: enough
+# heating and cooling for the feedforward fit of the closed loop).
 name: smoke
 simulate:
-  train_s: 30
+  train_s: 60
   val_s: 10
   test_s: 10
 train:
@@ -9,3 +10,8 @@ train:
   max_epochs: 2
   patience: 1
   latency_calls: 50
+crosswire:
+  few_shot_max_epochs: 2
+closedloop:
+  scenarios: [paper_multisine, step]
+  duration_scale: 0.15

@@ -31,7 +31,7 @@ def test_interim_outputs_and_accounting(smoke_data):
         raw_card = yaml.safe_load((root / "data" / "raw" / entry["wire"] / f"{entry['run_id']}.run.yaml").read_text())
         assert card == raw_card
     t = report["totals"]
-    assert t["rows_in"] == t["rows_kept"] + t["rows_quarantined"] == 2 * (30 + 10 + 10) * 1000
+    assert t["rows_in"] == t["rows_kept"] + t["rows_quarantined"] == 2 * (60 + 10 + 10) * 1000
 
 
 def _copy_raw(smoke_data, tmp_path):
@@ -114,4 +114,4 @@ def test_ingest_is_logged_to_mlflow(smoke_data, tmp_path):
     report = run_stage(compose_config("ingest", overrides))
     run = mlflow.search_runs(experiment_names=["ingest"], output_format="list")[0]
     assert run.data.metrics["total.rows_in"] == report["totals"]["rows_in"]
-    assert run.data.metrics["type1_train.rows_kept"] == 30000
+    assert run.data.metrics["type1_train.rows_kept"] == 60000

@@ -77,6 +77,30 @@ def load_net(model_dir: Path) -> tuple[SelfSensingNet, dict]:
     return net.eval(), card
 
 
+def fit(module: SelfSensingModule, train_ds: WindowDataset, val_ds: WindowDataset, t: DictConfig, out_dir: Path,
+        logger=False) -> tuple[int, float, int]:
+    """Adam with early stopping on the validation loss; loads the best weights into ``module``.
+
+    Returns (best epoch, fit seconds, epochs run)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    checkpoint = L.pytorch.callbacks.ModelCheckpoint(dirpath=out_dir, filename="best", monitor="val_loss",
+                                                     save_top_k=1, enable_version_counter=False)
+    stopper = L.pytorch.callbacks.EarlyStopping(monitor="val_loss", patience=int(t.patience), min_delta=0.0)
+    trainer = L.Trainer(max_epochs=int(t.max_epochs), accelerator="cpu", devices=1, logger=logger,
+                        callbacks=[checkpoint, stopper], deterministic=True, enable_progress_bar=bool(t.progress_bar),
+                        enable_model_summary=False, num_sanity_val_steps=0, log_every_n_steps=50,
+                        default_root_dir=str(out_dir))
+    started = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*does not have many workers.*")
+        trainer.fit(module, epoch_loader(train_ds, int(t.batch_size), int(t.windows_per_epoch), int(t.seed)),
+                    window_loader(subset(val_ds, int(t.val_stride)), int(t.eval_batch_size), shuffle=False))
+    seconds = time.perf_counter() - started
+    best = torch.load(checkpoint.best_model_path, weights_only=True)
+    module.load_state_dict(best["state_dict"])
+    return int(best["epoch"]) + 1, seconds, int(trainer.current_epoch)
+
+
 def train_one(cfg: DictConfig) -> dict:
     """Train ``cfg.model`` on ``cfg.wire``; returns the metrics."""
     from smasense.export.onnx_export import NormalizedNet, export_onnx
@@ -103,7 +127,7 @@ def train_one(cfg: DictConfig) -> dict:
     module = SelfSensingModule(arch, lr=float(t.lr), betas=tuple(t.betas),
                                output_bias_mm=float(train_ds.target.mean()))
 
-    tags = {"stage": "sweep", "wire": wire, "architecture": arch.name, "git_commit": git_commit(),
+    tags = {"stage": str(cfg.tracking.experiment), "wire": wire, "architecture": arch.name, "git_commit": git_commit(),
             "config_hash": config_hash(cfg), "profile": str(cfg.profile.name)}
     parent = parent_run_id()
     if parent:
@@ -119,30 +143,19 @@ def train_one(cfg: DictConfig) -> dict:
         client = MlflowClient(uri)
         run = client.create_run(experiment_id(client, cfg.tracking.experiment), run_name=f"{wire}-{arch.name}",
                                 tags=tags)
-        for key, value in flatten(cfg).items():
-            client.log_param(run.info.run_id, key, value)
+        from mlflow.entities import Param
+
+        params = [Param(k, str(v)) for k, v in flatten(cfg).items()]
+        for k in range(0, len(params), 100):  # MLflow's batch limit
+            client.log_batch(run.info.run_id, params=params[k:k + 100])
         logger = MLFlowLogger(tracking_uri=uri, run_id=run.info.run_id, log_model=False)
 
-    checkpoint = L.pytorch.callbacks.ModelCheckpoint(dirpath=out_dir, filename="best", monitor="val_loss",
-                                                     save_top_k=1, enable_version_counter=False)
-    stopper = L.pytorch.callbacks.EarlyStopping(monitor="val_loss", patience=int(t.patience), min_delta=0.0)
-    trainer = L.Trainer(max_epochs=int(t.max_epochs), accelerator="cpu", devices=1, logger=logger,
-                        callbacks=[checkpoint, stopper], deterministic=True, enable_progress_bar=bool(t.progress_bar),
-                        enable_model_summary=False, num_sanity_val_steps=0, log_every_n_steps=50,
-                        default_root_dir=str(out_dir))
-    started = time.perf_counter()
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message=".*does not have many workers.*")
-        trainer.fit(module, epoch_loader(train_ds, int(t.batch_size), int(t.windows_per_epoch), int(t.seed)),
-                    window_loader(subset(val_ds, int(t.val_stride)), int(t.eval_batch_size), shuffle=False))
-    train_seconds = time.perf_counter() - started
-    best = torch.load(checkpoint.best_model_path, weights_only=True)
-    module.load_state_dict(best["state_dict"])
+    best_epoch, train_seconds, epochs = fit(module, train_ds, val_ds, t, out_dir, logger)
     net = module.net.eval()
 
     d_max = float(spec["target_max_mm"])
-    metrics: dict[str, float] = {"train_seconds": train_seconds, "epochs": float(trainer.current_epoch),
-                                 "best_epoch": float(best["epoch"] + 1)}
+    metrics: dict[str, float] = {"train_seconds": train_seconds, "epochs": float(epochs),
+                                 "best_epoch": float(best_epoch)}
     predictions = {}
     for split, ds in data.items():
         pred = predict(net, ds, int(t.eval_batch_size))

@@ -1,0 +1,1 @@
+"""Closed-loop position control of the simulated rig: controllers, runner, tracking metrics."""

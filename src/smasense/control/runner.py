@@ -1,0 +1,116 @@
+"""The closed loop: the simulated rig stepped at 1 kHz with the same kernel as `simulate`.
+
+Each tick the rig applies the current chosen at the previous tick and its ADCs sample v, i and the laser;
+the controller sees either the laser reading (sensor-based) or the self-sensing estimate that the exported
+C streaming API computes from the measured v and i (what runs on the microcontroller). Errors are always
+scored against the simulator's true displacement.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from smasense.export.c_build import HostModel
+from smasense.rig import physics as ph
+from smasense.rig.model import SimulatedRig
+
+
+@dataclass
+class PlausibilityMonitor:
+    """Flags a self-sensing estimate it cannot trust: measured R or P outside the training range (with a
+    margin), or a jump faster than the actuator can move. While flagged (and ``holdoff_s`` after) the loop
+    applies ``fallback_mA`` (a safe current: the wire cools back to its cold position)."""
+
+    R_range_ohm: tuple[float, float]
+    P_range_W: tuple[float, float]
+    max_rate_mm_per_s: float
+    fallback_mA: float
+    holdoff_s: float
+    dt_s: float
+    min_current_mA: float = 2.0
+    _prev: float | None = None
+    _hold: int = 0
+    flags: int = 0
+
+    def reset(self) -> None:
+        self._prev, self._hold, self.flags = None, 0, 0
+
+    def check(self, estimate_mm: float, v_V: float, i_mA: float) -> bool:
+        """True if the estimate is usable now."""
+        bad = not np.isfinite(estimate_mm)
+        if i_mA >= self.min_current_mA:
+            R, P = v_V / (i_mA * 1e-3), v_V * i_mA * 1e-3
+            bad |= not (self.R_range_ohm[0] <= R <= self.R_range_ohm[1])
+            bad |= not (self.P_range_W[0] <= P <= self.P_range_W[1])
+        if self._prev is not None and abs(estimate_mm - self._prev) > self.max_rate_mm_per_s * self.dt_s:
+            bad = True
+        self._prev = estimate_mm
+        if bad:
+            self.flags += 1
+            self._hold = int(self.holdoff_s / self.dt_s)
+            return False
+        if self._hold > 0:
+            self._hold -= 1
+            return False
+        return True
+
+
+def run_closed_loop(rig: SimulatedRig, controller, target_mm: np.ndarray, feedback: str,
+                    estimator: HostModel | None = None, monitor: PlausibilityMonitor | None = None,
+                    card: dict | None = None, warmup_s: float = 2.0, warmup_current_mA: float = 0.0,
+                    disturbance: tuple[int, int, float] | None = None) -> dict:
+    """Run one scenario; returns per-tick arrays (after the warm-up) and the monitor's flag count.
+
+    ``card`` is the run card of the rig (its calibration turns ADC counts into V, mA, mm). During the
+    warm-up the rig carries ``warmup_current_mA`` so the estimator's window fills (1 s of history).
+    ``disturbance = (tick, parameter index, value)`` changes one rig parameter at that tick (e.g. a load
+    step on the bias-spring preload ``physics.P_FPRE``).
+    """
+    if feedback not in ("laser", "self_sensing"):
+        raise ValueError(f"feedback must be 'laser' or 'self_sensing', got {feedback!r}")
+    if feedback == "self_sensing" and estimator is None:
+        raise ValueError("self-sensing feedback needs an estimator (the exported C streaming model)")
+    cal, adc = card["calibration"], card["adc"]
+    volts_per_count = adc["reference_V"] / ((1 << int(adc["bits"])) - 1)
+    # the run card's linear calibration as (gain per count, offset) scalars: this loop runs 1000 times a second
+    (gv, ov), (gi, oi), (gl, ol) = ((cal[ch]["gain_per_V"] * volts_per_count, cal[ch]["offset"])
+                                    for ch in ("v", "i", "laser"))
+
+    dt = rig.dt_s
+    n_warm = int(warmup_s / dt)
+    n = len(target_mm)
+    out = {k: np.empty(n) for k in ("target_mm", "true_mm", "laser_mm", "estimate_mm", "current_mA", "T_C")}
+    out["fallback"] = np.zeros(n, dtype=bool)
+    if estimator is not None:
+        estimator.reset()
+    controller.reset()
+    if monitor:
+        monitor.reset()
+    i_cmd = warmup_current_mA
+    for k in range(n_warm + n):
+        row = rig.step(i_cmd)
+        v = gv * row[ph.O_VADC] + ov
+        i = gi * row[ph.O_IADC] + oi
+        laser = gl * row[ph.O_LADC] + ol
+        est = estimator.step(v, i)[0] if estimator is not None else np.nan
+        if k < n_warm:
+            continue
+        j = k - n_warm
+        if disturbance is not None and j == disturbance[0]:
+            rig.params[disturbance[1]] = disturbance[2]
+        fb = laser if feedback == "laser" else est
+        target_next = target_mm[min(j + 1, n - 1)]
+        i_cmd = controller.step(target_next, fb)
+        if feedback == "self_sensing" and monitor is not None and not monitor.check(est, v, i):
+            i_cmd = monitor.fallback_mA
+            out["fallback"][j] = True
+        out["target_mm"][j] = target_mm[j]
+        out["true_mm"][j] = row[ph.O_D_MM]
+        out["laser_mm"][j] = laser
+        out["estimate_mm"][j] = est
+        out["current_mA"][j] = row[ph.O_I_MA]
+        out["T_C"][j] = row[ph.O_T_C]
+    out["monitor_flags"] = monitor.flags if monitor else 0
+    return out

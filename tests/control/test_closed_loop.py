@@ -1,0 +1,139 @@
+"""Closed loop: metrics by hand, controllers against open loop, determinism, safety and the monitor."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from smasense.control.controllers import NNDirectOnline, PIFeedforward, SlidingModeNNInverse, fit_cubic_feedforward, \
+    train_inverse_model
+from smasense.control.metrics import static_error_after_holds, step_metrics, tracking_metrics
+from smasense.control.runner import PlausibilityMonitor, run_closed_loop
+from smasense.rig.excitation import multisine_with_holds
+from smasense.rig.model import SimulatedRig
+from smasense.rig.simulate import RunSpec, run_card
+
+RATE = 1000.0
+
+
+def test_tracking_metrics_by_hand():
+    m = tracking_metrics(np.zeros(4), np.array([0.1, -0.1, 0.2, 0.0]))
+    assert m["rmse_mm"] == pytest.approx(np.sqrt(0.06 / 4))
+    assert m["mae_mm"] == pytest.approx(0.1)
+    assert m["pe95_mm"] == pytest.approx(np.percentile([0.1, 0.1, 0.2, 0.0], 95))
+    assert m["max_abs_mm"] == pytest.approx(0.2)
+
+
+def test_step_and_hold_metrics_by_hand():
+    t = np.r_[np.zeros(1000), np.ones(4000)]
+    y = t.copy()
+    y[1000:1500] = np.linspace(0, 1.1, 500)  # overshoots 10 %, then settles at 1.5 s... 
+    y[1500:2000] = 1.1 - np.linspace(0, 0.1, 500)
+    m = step_metrics(t, y, RATE)
+    assert m["overshoot_pct"] == pytest.approx(10.0, abs=0.1)
+    assert m["settling_time_s"] == pytest.approx(0.9, abs=0.01)  # inside +-2 % from 1.0 + 0.9 s on
+    target = np.r_[np.linspace(0, 1, 1000), np.ones(5000)]
+    actual = target + np.r_[np.zeros(1000), np.full(5000, 0.01)]
+    assert static_error_after_holds(target, actual, RATE) == pytest.approx(0.01)
+
+
+@pytest.fixture(scope="module")
+def setup(wires, rig_params):
+    from smasense.rig.excitation import random_amplitude_frequency
+    from smasense.rig.simulate import simulate_run
+
+    wire = wires["type1"]
+    trace, _ = simulate_run(wire, rig_params, random_amplitude_frequency, RunSpec("type1", "train", 300.0), 5)
+    char = trace.i_true_mA, trace.d_true_mm  # characterization data for the feedforward and inverse models
+    card = run_card(wire, rig_params, RunSpec("type1", "test", 1.0), {"_target_": "x"}, 0)
+    target = multisine_with_holds(12, RATE, np.random.default_rng(2), low=0.6, high=2.2)
+    return wire, card, char, target
+
+
+def run(setup, rig_params, controller, feedback="laser", seed=1, **kw):
+    wire, card, char, target = setup
+    return run_closed_loop(SimulatedRig(wire, rig_params, seed=seed), controller, target, feedback, card=card,
+                           warmup_current_mA=float(np.polyval(fit_cubic_feedforward(*char), target[0])), **kw)
+
+
+def controllers(setup):
+    wire, card, (i, d), _ = setup
+    ff = fit_cubic_feedforward(i, d)
+    return {
+        "open_loop": PIFeedforward(0.0, 0.0, 0.0, ff, 0.0, wire.current_max_mA, 1e-3),
+        "pi_feedforward": PIFeedforward(27.0, 108.0, 10.8, ff, 0.0, wire.current_max_mA, 1e-3),
+        "sliding_mode_nn": SlidingModeNNInverse(train_inverse_model(i, d), 4.0, 10.0, 5.0, 0.5, 5.0, 0.5, 0.0,
+                                                wire.current_max_mA, 1e-3),
+        "nn_direct_online": NNDirectOnline(0.0, wire.current_max_mA, 1e-3),
+    }
+
+
+def test_feedback_controllers_track_better_than_open_loop(setup, rig_params):
+    results = {name: tracking_metrics(out["target_mm"], out["true_mm"])["rmse_mm"]
+               for name, out in ((n, run(setup, rig_params, c)) for n, c in controllers(setup).items())}
+    for name in ("pi_feedforward", "sliding_mode_nn", "nn_direct_online"):
+        assert results[name] < results["open_loop"], results
+
+
+@pytest.mark.parametrize("name", ["pi_feedforward", "sliding_mode_nn", "nn_direct_online"])
+def test_current_within_bounds_and_wire_below_its_temperature_limit(setup, rig_params, name):
+    wire = setup[0]
+    out = run(setup, rig_params, controllers(setup)[name])
+    noise = 6 * rig_params.source_noise_rms_mA
+    assert out["current_mA"].min() >= 0.0 and out["current_mA"].max() <= wire.current_max_mA + noise
+    assert out["T_C"].max() < wire.max_temperature_C
+
+
+def test_runner_is_deterministic(setup, rig_params):
+    a = run(setup, rig_params, controllers(setup)["pi_feedforward"])
+    b = run(setup, rig_params, controllers(setup)["pi_feedforward"])
+    for key in ("true_mm", "current_mA", "laser_mm"):
+        np.testing.assert_array_equal(a[key], b[key])
+
+
+class JumpyEstimator:
+    """A stand-in self-sensing model that reports an implausible jump after 3 s."""
+
+    def __init__(self):
+        self.k = 0
+
+    def reset(self):
+        self.k = 0
+
+    def step(self, v, i):
+        self.k += 1
+        return (1.0 if self.k < 5000 else 2.9), True
+
+
+def test_monitor_flags_implausible_estimates_and_falls_back_to_a_safe_current(setup, rig_params):
+    wire = setup[0]
+    monitor = PlausibilityMonitor((50.0, 150.0), (0.0, 1.0), 50.0, fallback_mA=0.0, holdoff_s=0.5, dt_s=1e-3)
+    out = run(setup, rig_params, controllers(setup)["pi_feedforward"], feedback="self_sensing",
+              estimator=JumpyEstimator(), monitor=monitor)
+    flagged = np.flatnonzero(out["fallback"])
+    assert out["monitor_flags"] >= 1 and len(flagged) >= 500  # the jump, then the hold-off
+    assert flagged[0] == 5000 - 2000 - 1  # the tick of the jump (after the 2 s warm-up)
+    assert np.all(out["current_mA"][flagged[1:] + 1][:400] < 1.0)  # the safe current was applied
+    # inputs outside the training range are flagged too
+    narrow = PlausibilityMonitor((10.0, 20.0), (0.0, 1.0), 50.0, 0.0, 0.5, 1e-3)
+    assert narrow.check(1.0, 5.0, 50.0) is False  # R = 100 ohm, outside 10-20
+    del wire
+
+
+def test_closed_loop_stage_with_the_exported_estimator(smoke_models):
+    from smasense.config import compose_config
+    from smasense.control.stage import run_stage
+    from smasense.export.stage import run_stage as export
+
+    root, common = smoke_models
+    export(compose_config("export", [*common, "export.mcu.enabled=false", "export.models=[nn10]"]))
+    result = run_stage(compose_config("closedloop", [*common, "profile=smoke", "closedloop.wires=[type1]",
+                                                     "closedloop.controllers=[pi_feedforward]"]))
+    runs = {(r["scenario"], r["feedback"]): r for r in result["runs"]}
+    assert set(runs) == {("paper_multisine", "laser"), ("paper_multisine", "self_sensing"), ("step", "laser"),
+                         ("step", "self_sensing")}
+    assert all(np.isfinite(r["rmse_mm"]) for r in result["runs"])
+    md = (root / "reports" / "closed_loop.md").read_text()
+    assert "Table 2" in md and "Self-sensing / laser RMSE" in md
