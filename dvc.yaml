@@ -11,10 +11,11 @@ stages:
       - conf/wire
       - conf/material
       - conf/excitation
-      - conf/profile
       - data/reference/flexinol_isobaric
     params:
       - profile
+      - conf/profile/${profile}.yaml:
+          - simulate
     outs:
       - data/raw
       - reports/figures/simulate
@@ -60,6 +61,8 @@ stages:
       - data/processed/type1
     params:
       - profile
+      - conf/profile/${profile}.yaml:
+          - train
     outs:
       - models/type1
   crosswire:
@@ -74,6 +77,9 @@ stages:
       - data/processed
     params:
       - profile
+      - conf/profile/${profile}.yaml:
+          - train
+          - crosswire
     outs:
       - models/type2
       - models/type3
@@ -83,7 +89,7 @@ stages:
       - reports/crosswire.json:
           cache: false
   export:
-    cmd: python pipelines/export.py
+    cmd: python pipelines/export.py profile=${profile}
     deps:
       - pipelines/export.py
       - src/smasense/export
@@ -94,6 +100,10 @@ stages:
       - models/type3
       - data/processed
       - data/interim
+    params:
+      - profile
+      - conf/profile/${profile}.yaml:
+          - export
     outs:
       - models/exports
       - reports/export.md:
@@ -133,10 +143,31 @@ stages:
       - data/processed
     params:
       - profile
+      - conf/profile/${profile}.yaml:
+          - closedloop
     outs:
       - reports/figures/closedloop
       - reports/closed_loop.md:
           cache: false
     metrics:
       - reports/closed_loop.json:
+          cache: false
+  report:
+    cmd: python pipelines/report.py
+    deps:
+      - pipelines/report.py
+      - src/smasense/report.py
+      - conf/report.yaml
+      - reports/simulate.json
+      - reports/ingest.json
+      - reports/table1.md
+      - reports/crosswire.md
+      - reports/export.md
+      - reports/closed_loop.md
+      - models/exports
+    outs:
+      - reports/REPORT.md:
+          cache: false
+    metrics:
+      - reports/report.json:
           cache: false

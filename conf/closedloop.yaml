@@ -10,6 +10,7 @@ defaults:
   - controller@controllers.pi_feedforward: pi_feedforward
   - controller@controllers.sliding_mode_nn: sliding_mode_nn
   - controller@controllers.nn_direct_online: nn_direct_online
+  - controller@controllers.preisach_mrac: preisach_mrac
   - scenario@scenarios.paper_multisine: paper_multisine
   - scenario@scenarios.sine_15s: sine_15s
   - scenario@scenarios.sine_30s: sine_30s
@@ -27,7 +28,7 @@ defaults:
 closedloop:
   main_wire: type1
   wires: [type1, type2, type3]
-  controllers: [pi_feedforward, sliding_mode_nn, nn_direct_online]
+  controllers: [pi_feedforward, sliding_mode_nn, nn_direct_online, preisach_mrac]
   scenarios: ${profile.closedloop.scenarios}
   all_wire_controllers: [pi_feedforward]       # on every wire: the paper's controller ...
   all_wire_scenarios: [paper_multisine]        # ... on the paper's scenario

@@ -7,7 +7,7 @@ defaults:
   - profile: full
   - wire: type1
   - model: nn10
-  - override hydra/launcher: joblib
+  - override hydra/launcher: local_parallel
   - override hydra/help: smasense
   - _self_
 
@@ -29,8 +29,6 @@ tracking:
   experiment: sweep
 
 hydra:
-  launcher:
-    n_jobs: 2                 # both cores
   callbacks:
     mlflow_sweep:
       _target_: smasense.tracking.hydra_callbacks.MlflowSweepCallback

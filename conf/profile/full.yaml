@@ -14,3 +14,6 @@ crosswire:
 closedloop:
   scenarios: [paper_multisine, sine_15s, sine_30s, sine_60s, sine_120s, staircase_load, step, ambient_18C, ambient_28C, noise_x2, preload_120]
   duration_scale: 1.0
+export:
+  mcu_models: null
+  emx: true

@@ -15,3 +15,6 @@ crosswire:
 closedloop:
   scenarios: [paper_multisine, step]
   duration_scale: 0.15
+export:
+  mcu_models: [nn10]
+  emx: false

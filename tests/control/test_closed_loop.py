@@ -9,6 +9,7 @@ import pytest
 
 from smasense.control.controllers import NNDirectOnline, PIFeedforward, SlidingModeNNInverse, fit_cubic_feedforward, \
     train_inverse_model
+from smasense.control.preisach import Preisach, PreisachMRAC, identify_inverse
 from smasense.control.metrics import static_error_after_holds, step_metrics, tracking_metrics
 from smasense.control.runner import PlausibilityMonitor, run_closed_loop
 from smasense.rig.excitation import multisine_with_holds
@@ -67,17 +68,18 @@ def controllers(setup):
         "sliding_mode_nn": SlidingModeNNInverse(train_inverse_model(i, d), 4.0, 10.0, 5.0, 0.5, 5.0, 0.5, 0.0,
                                                 wire.current_max_mA, 1e-3),
         "nn_direct_online": NNDirectOnline(0.0, wire.current_max_mA, 1e-3),
+        "preisach_mrac": PreisachMRAC(identify_inverse(i, d), 2.0, 2.0, 3.14, 3.14, 2.0, 0.0, wire.current_max_mA, 1e-3),
     }
 
 
 def test_feedback_controllers_track_better_than_open_loop(setup, rig_params):
     results = {name: tracking_metrics(out["target_mm"], out["true_mm"])["rmse_mm"]
                for name, out in ((n, run(setup, rig_params, c)) for n, c in controllers(setup).items())}
-    for name in ("pi_feedforward", "sliding_mode_nn", "nn_direct_online"):
+    for name in ("pi_feedforward", "sliding_mode_nn", "nn_direct_online", "preisach_mrac"):
         assert results[name] < results["open_loop"], results
 
 
-@pytest.mark.parametrize("name", ["pi_feedforward", "sliding_mode_nn", "nn_direct_online"])
+@pytest.mark.parametrize("name", ["pi_feedforward", "sliding_mode_nn", "nn_direct_online", "preisach_mrac"])
 def test_current_within_bounds_and_wire_below_its_temperature_limit(setup, rig_params, name):
     wire = setup[0]
     out = run(setup, rig_params, controllers(setup)[name])
@@ -137,3 +139,16 @@ def test_closed_loop_stage_with_the_exported_estimator(smoke_models):
     assert all(np.isfinite(r["rmse_mm"]) for r in result["runs"])
     md = (root / "reports" / "closed_loop.md").read_text()
     assert "Table 2" in md and "Self-sensing / laser RMSE" in md
+
+
+def test_preisach_model_has_return_point_memory_and_fits_a_hysteresis():
+    model = Preisach(0.0, 1.0, 20)
+    u = np.r_[np.linspace(0, 1, 200), np.linspace(1, 0, 200)]
+    y = np.r_[np.linspace(0, 1, 200) ** 2, 1 - (1 - np.linspace(1, 0, 200)) ** 2]  # a counter-clockwise loop
+    model.fit(np.tile(u, 3), np.tile(y, 3), ridge=1e-6)
+    model.reset()
+    out = np.array([model(x) for x in u])
+    assert np.sqrt(np.mean((out - y) ** 2)) < 0.05
+    model.reset()
+    first = [model(x) for x in (0.0, 0.7, 0.4, 0.7)]
+    assert first[3] == pytest.approx(first[1])  # back at 0.7 after a minor loop: the same output

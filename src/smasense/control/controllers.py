@@ -10,6 +10,7 @@ the wire's current range ``[i_min_mA, i_max_mA]``.
   ``-rho tanh(a r)`` and the first-order feedforward ``k_f (T dy_d/dt + y_d)``.
 - :class:`NNDirectOnline` (seed 003): three error inputs, four sigmoid hidden neurons, a sigmoid output,
   back-propagation online with the sign of the plant Jacobian, no pre-training.
+- ``smasense.control.preisach.PreisachMRAC`` (seed 004): inverse Preisach feedforward and MRAC (MIT rule).
 """
 
 from __future__ import annotations

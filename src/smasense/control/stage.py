@@ -21,6 +21,7 @@ from tqdm.auto import tqdm
 
 from smasense.control.controllers import (NNDirectOnline, PIFeedforward, SlidingModeNNInverse, fit_cubic_feedforward,
                                           train_inverse_model)
+from smasense.control.preisach import PreisachMRAC, identify_inverse
 from smasense.control.metrics import static_error_after_holds, step_metrics, tracking_metrics
 from smasense.control.runner import PlausibilityMonitor, run_closed_loop
 from smasense.errors import ConfigError, SmasenseError
@@ -49,6 +50,9 @@ def build_controller(name: str, c: DictConfig, wire, dt: float, characterization
         inverse = train_inverse_model(i_char, d_char, hidden=tuple(c.hidden))
         return SlidingModeNNInverse(inverse, c.lam_per_s, c.k_d * g, c.rho_mA * current_scale, c.a_per_mm / stroke_scale * 1.0,
                                     c.k_f * g, c.T_s, 0.0, i_max, dt)
+    if name == "preisach_mrac":
+        return PreisachMRAC(identify_inverse(i_char, d_char, int(c.n_intervals)), c.a_per_s, c.b_per_s, c.am_per_s,
+                            c.bm_per_s, c.gamma / stroke_scale, 0.0, i_max, dt)
     if name == "nn_direct_online":
         return NNDirectOnline(0.0, i_max, dt, eta=c.eta, eta_final=c.eta_final, eta_decay_s=c.eta_decay_s,
                               error_scale_per_mm=c.error_scale_per_mm / stroke_scale, window_step_s=c.window_step_s,

@@ -150,8 +150,11 @@ def export_model(model_dir: Path, out_dir: Path, processed_wire: Path, interim_w
         from mlflow.models import infer_signature
 
         signature = infer_signature(windows[:4], ort_out[:4])
-        mlf.onnx.log_model(onnx.load(str(onnx_path)), name=f"{card['wire']}-{card['name']}",
-                           onnx_execution_providers=["CPUExecutionProvider"], signature=signature)
+        info = mlf.onnx.log_model(onnx.load(str(onnx_path)), name=f"{card['wire']}-{card['name']}",
+                                  onnx_execution_providers=["CPUExecutionProvider"], signature=signature)
+        if card["name"] in cfg.export.register:  # the chosen model of each wire, as a registered version
+            version = mlf.register_model(info.model_uri, f"smasense-{card['wire']}-{card['name']}")
+            result["registered_model"] = {"name": version.name, "version": int(version.version)}
         mlf.log_metrics({f"{card['wire']}.{card['name']}.{k}": v for k, v in result.items()
                          if isinstance(v, float)})
         mlf.log_artifacts(str(c_dir), artifact_path=f"c/{card['wire']}/{card['name']}")
