@@ -1,4 +1,12 @@
 # The pipeline (DESIGN section 2). Each stage is a thin Hydra entry point; its configs are deps.
+# `dvc plots show`: accuracy against cost of Table 1, and the figures of the sweep and the closed loop.
+plots:
+  - reports/plots/table1.json:
+      x: macs
+      y: val_rmse_mm
+      title: "Table 1: validation RMSE [mm] against multiply-accumulates"
+  - reports/figures/sweep
+  - reports/figures/closedloop
 stages:
   simulate:
     cmd: python pipelines/simulate.py profile=${profile}
@@ -125,6 +133,8 @@ stages:
       - profile
     outs:
       - reports/figures/sweep
+      - reports/plots/table1.json:
+          cache: false
       - reports/table1.md:
           cache: false
     metrics:

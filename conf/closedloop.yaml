@@ -39,7 +39,8 @@ closedloop:
   seed: 11
   plot_scenarios: [paper_multisine, step, staircase_load]
   monitor:                                     # plausibility of the self-sensing estimate
-    range_margin: 0.05                         # R and P within the training range +-5 %
+    range_margin: 0.3                          # R and P within the training range +-30 % (a step to full
+                                               # current on a cold wire gives ~20 % more power than training saw)
     max_rate_mm_per_s: 50.0                    # faster than the actuator can move
     fallback_mA: 0.0                           # safe current: the wire cools to its cold position
     holdoff_s: 0.5

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
+from smasense.plotting import save_figure  # noqa: I001  (selects the headless backend)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -28,10 +26,7 @@ def tracking(out: dict, rate: float, path: Path, title: str, metrics: dict) -> P
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.suptitle(f"{title}: RMSE {metrics['rmse_mm']:.4f} mm, MAE {metrics['mae_mm']:.4f}, PE95 {metrics['pe95_mm']:.4f}")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=100)
 
 
 def markdown(result: dict, main_wire: str) -> str:

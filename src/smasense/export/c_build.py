@@ -50,6 +50,8 @@ class HostModel:
         size = getattr(self.lib, f"{prefix}_stream_size")
         size.restype = ctypes.c_uint
         self._state = ctypes.create_string_buffer(int(size()))
+        self._ready = ctypes.c_int(0)
+        self._ready_ref = ctypes.byref(self._ready)
         self.reset()
 
     def net(self, windows: np.ndarray) -> np.ndarray:
@@ -74,6 +76,6 @@ class HostModel:
         return out, ready.astype(bool)
 
     def step(self, v_V: float, i_mA: float) -> tuple[float, bool]:
-        ready = ctypes.c_int(0)
-        y = self._step(self._state, v_V, i_mA, ctypes.byref(ready))
-        return float(y), bool(ready.value)
+        """One tick (the closed loop's call: no allocation here)."""
+        y = self._step(self._state, v_V, i_mA, self._ready_ref)
+        return y, self._ready.value != 0

@@ -4,22 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
+from smasense.plotting import save_figure  # noqa: I001  (selects the headless backend)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pyarrow.parquet as pq  # noqa: E402
 
 from smasense.features.electrical import resistance_power  # noqa: E402
 from smasense.logs.ingest import read_interim  # noqa: E402
-
-
-def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return path
 
 
 def raw_vs_filtered(interim_run: Path, processed_split: Path, settings, path: Path, seconds: float = 8.0) -> Path:
@@ -51,7 +42,7 @@ def raw_vs_filtered(interim_run: Path, processed_split: Path, settings, path: Pa
     axes[-1].set_xlabel("time [s]")
     fig.suptitle(f"raw vs causal half-Gaussian filter (window {settings.filter_window_samples} samples, "
                  f"sigma {settings.filter_sigma_samples:g})")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def planes(processed_split: Path, path: Path, title: str, max_points: int = 60_000) -> Path:
@@ -69,7 +60,7 @@ def planes(processed_split: Path, path: Path, title: str, max_points: int = 60_0
         ax.set_xlabel("D (filtered laser) [mm]")
         ax.grid(alpha=0.3)
     fig.suptitle(f"{title}: processed training data at the window ends")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def preprocess_figures(interim_wire: Path, processed_wire: Path, settings, figure_dir: Path, wire: str) -> list[Path]:

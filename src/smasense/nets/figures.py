@@ -4,18 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
+from smasense.plotting import save_figure  # noqa: I001  (selects the headless backend)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-
-
-def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return path
 
 
 def prediction_vs_laser(predictions: dict, spec: dict, path: Path, title: str, seconds: float = 150.0) -> Path:
@@ -39,7 +30,7 @@ def prediction_vs_laser(predictions: dict, spec: dict, path: Path, title: str, s
         for ax in axes[:, col]:
             ax.grid(alpha=0.3)
     fig.suptitle(f"{title}: self-sensing estimate vs laser")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def rd_plane(processed_val: dict, models: dict[str, np.ndarray], path: Path, title: str) -> Path:
@@ -55,7 +46,7 @@ def rd_plane(processed_val: dict, models: dict[str, np.ndarray], path: Path, tit
         ax.legend(loc="upper right", markerscale=15)
         ax.grid(alpha=0.3)
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def accuracy_vs_cost(rows: list[dict], path: Path) -> Path:
@@ -75,4 +66,4 @@ def accuracy_vs_cost(rows: list[dict], path: Path) -> Path:
     axes[0].scatter([], [], color="C3", label="R only")
     axes[0].legend()
     fig.suptitle("Accuracy versus cost (Table 1 sweep)")
-    return _save(fig, path)
+    return save_figure(fig, path)

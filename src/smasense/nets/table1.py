@@ -115,6 +115,9 @@ def run_stage(cfg: DictConfig) -> dict:
     result = {"wire": wire, "rows": rows, "checks": check_rows}
     atomic_write_bytes(reports / "table1.json", json.dumps(result, indent=2).encode())
     atomic_write_bytes(reports / "table1.md", markdown(rows, wire, check_rows, str(cfg.profile.name)).encode())
+    points = [{k: r[k] for k in ("name", "macs", "parameters", "val_rmse_mm", "train_rmse_mm", "embedded_ms")}
+              for r in rows]  # `dvc plots show`: accuracy against cost
+    atomic_write_bytes(reports / "plots" / "table1.json", json.dumps(points, indent=2).encode())
     fig_dir = reports / "figures" / "sweep"
     paths = [figures.accuracy_vs_cost(rows, fig_dir / "accuracy_vs_cost.png")]
     names = {r["name"] for r in rows}

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
+from smasense.plotting import save_figure  # noqa: I001  (selects the headless backend)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -14,6 +12,7 @@ from smasense.logs.calibration import card_to_physical  # noqa: E402
 from smasense.rig.calibration import isobaric_curve, load_measured_isobaric, transformation_points  # noqa: E402
 from smasense.rig.model import RigTrace  # noqa: E402
 from smasense.rig.params import RigParams, WireParams  # noqa: E402
+
 
 _DISPLAY_SMOOTHING = 25  # samples of moving average, for display only (the pipeline filters causally)
 
@@ -30,13 +29,6 @@ def _measured(trace: RigTrace, card: dict) -> dict[str, np.ndarray]:
     return {"v_V": v, "i_mA": i, "d_mm": d, "R_ohm": R, "P_mW": v * i}
 
 
-def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return path
-
-
 def loops(trace: RigTrace, card: dict, path: Path, title: str, max_seconds: float = 600.0) -> Path:
     """Resistance-displacement and power-displacement planes, coloured by time: outer and inner loops."""
     m = _measured(trace, card)
@@ -51,7 +43,7 @@ def loops(trace: RigTrace, card: dict, path: Path, title: str, max_seconds: floa
         ax.grid(alpha=0.3)
     fig.colorbar(sc, ax=axes, label="time [s]")
     fig.suptitle(f"{title}: hysteresis with inner loops (first {n / card['sample_rate_Hz']:.0f} s of training run)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def time_series(trace: RigTrace, card: dict, path: Path, title: str, seconds: float = 180.0) -> Path:
@@ -70,7 +62,7 @@ def time_series(trace: RigTrace, card: dict, path: Path, title: str, seconds: fl
     axes[-1].legend(loc="upper right")
     axes[-1].set_xlabel("time [s]")
     fig.suptitle(f"{title}: characterization data (random amplitude and frequency)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def isobaric(specimen: WireParams, rig: RigParams, stresses_MPa: list[float], reference_dir: Path,
@@ -94,4 +86,4 @@ def isobaric(specimen: WireParams, rig: RigParams, stresses_MPa: list[float], re
                  f"max transformation-point error {max_err:.1f} K, recoverable strain {max_strain_err * 100:.2f} %")
     ax.legend()
     ax.grid(alpha=0.3)
-    return _save(fig, path), {"max_error_K": max_err, "max_recoverable_strain_error": max_strain_err}
+    return save_figure(fig, path), {"max_error_K": max_err, "max_recoverable_strain_error": max_strain_err}

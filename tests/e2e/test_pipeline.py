@@ -1,0 +1,173 @@
+"""End to end: `dvc repro` of every stage at profile=smoke in a temporary copy of the repository; the outputs
+agree with each other and with MLflow, which a real `mlflow server` on 127.0.0.1 serves through its REST API."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import urllib.parse
+import urllib.request
+from pathlib import Path
+
+import pytest
+import yaml
+
+from smasense.paths import repo_root
+
+STAGES = ("simulate", "ingest", "preprocess", "sweep", "crosswire", "export", "table1", "closedloop", "report")
+
+
+def _tracked_files(root: Path) -> list[str]:
+    out = subprocess.run(["git", "ls-files"], cwd=root, capture_output=True, text=True)
+    if out.returncode != 0:
+        pytest.skip("needs the repository's git metadata to copy the tracked files")
+    return [f for f in out.stdout.splitlines() if (root / f).exists()]
+
+
+@pytest.fixture(scope="module")
+def pipeline(tmp_path_factory):
+    src = repo_root()
+    dst = tmp_path_factory.mktemp("repo")
+    for rel in _tracked_files(src):
+        (dst / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(src / rel, dst / rel)
+    params = yaml.safe_load((dst / "params.yaml").read_text())
+    (dst / "params.yaml").write_text(yaml.safe_dump({**params, "profile": "smoke"}))
+    for f in ("dvc.lock",):
+        (dst / f).unlink(missing_ok=True)
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
+           "MLFLOW_TRACKING_URI": f"sqlite:///{dst / 'mlflow.db'}", "SMASENSE_ROOT": str(dst),
+           "DVC_NO_ANALYTICS": "1", "GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t",
+           "GIT_COMMITTER_EMAIL": "t@t"}
+    for cmd in (["git", "init", "-q"], ["git", "add", "-A"], ["git", "commit", "-qm", "copy"]):
+        subprocess.run(cmd, cwd=dst, env=env, check=True, capture_output=True)
+    started = time.perf_counter()
+    result = subprocess.run([sys.executable, "-m", "dvc", "repro"], cwd=dst, env=env, capture_output=True, text=True,
+                            timeout=1500)
+    assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-4000:]
+    again = subprocess.run([sys.executable, "-m", "dvc", "repro"], cwd=dst, env=env, capture_output=True, text=True)
+    return dst, env, result.stdout, again.stdout, time.perf_counter() - started
+
+
+def test_every_stage_ran_and_a_second_repro_does_nothing(pipeline):
+    root, _, first, second, _ = pipeline
+    for stage in STAGES:
+        assert f"Running stage '{stage}'" in first, stage
+    assert "Running stage" not in second and "up to date" in second
+    for path in ("data/raw/type1/type1_train.csv", "data/interim/type1/type1_train.parquet",
+                 "data/processed/type1/spec.json", "models/type1/nn10/model_card.json",
+                 "models/type2/nn10/model_card.json", "models/exports/type1/nn10/c/sma_nn10.c",
+                 "reports/table1.md", "reports/crosswire.md", "reports/export.md", "reports/closed_loop.md",
+                 "reports/REPORT.md"):
+        assert (root / path).exists(), path
+
+
+def test_outputs_agree_with_each_other(pipeline):
+    root, *_ = pipeline
+    report = json.loads((root / "reports" / "report.json").read_text())["reported_model"]
+    onnx = root / "models" / "exports" / "type1" / "nn10" / "model.onnx"
+    assert report["onnx_sha256"] == hashlib.sha256(onnx.read_bytes()).hexdigest()  # the exported model
+    card = json.loads((root / "models" / "type1" / "nn10" / "model_card.json").read_text())
+    table = json.loads((root / "reports" / "table1.json").read_text())
+    nn10 = next(r for r in table["rows"] if r["name"] == "nn10")
+    assert nn10["val_rmse_mm"] == card["metrics"]["val_rmse_mm"] == report["val_rmse_mm"]
+    cross = json.loads((root / "reports" / "crosswire.json").read_text())
+    assert cross["per_wire"]["type1"]["val_rmse_mm"] == card["metrics"]["val_rmse_mm"]
+    spec = json.loads((root / "data" / "processed" / "type1" / "spec.json").read_text())
+    assert card["data_sha256"]["train.parquet"] == spec["sha256"]["train.parquet"]
+    assert "Table 2" in (root / "reports" / "REPORT.md").read_text()
+
+
+def test_metrics_in_reports_equal_metrics_in_mlflow(pipeline):
+    from mlflow import MlflowClient
+
+    root, env, *_ = pipeline
+    client = MlflowClient(env["MLFLOW_TRACKING_URI"])
+    card = json.loads((root / "models" / "type1" / "nn10" / "model_card.json").read_text())
+    assert client.get_run(card["mlflow_run_id"]).data.metrics["val_rmse_mm"] == card["metrics"]["val_rmse_mm"]
+    closed = json.loads((root / "reports" / "closed_loop.json").read_text())["runs"][0]
+    run = client.search_runs([client.get_experiment_by_name("closedloop").experiment_id])[0]
+    key = f"{closed['wire']}.{closed['scenario']}.{closed['controller']}.{closed['feedback']}.rmse_mm"
+    assert run.data.metrics[key] == pytest.approx(closed["rmse_mm"])
+    for stage in ("simulate", "ingest", "preprocess", "sweep", "crosswire", "export", "closedloop"):
+        assert client.get_experiment_by_name(stage) is not None, stage
+    versions = client.search_model_versions("name = 'smasense-type1-nn10'")
+    assert versions and int(versions[0].version) == 1
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_mlflow_server_serves_the_runs_metrics_and_artifacts(pipeline):
+    root, env, *_ = pipeline
+    port = _free_port()
+    server = subprocess.Popen([sys.executable, "-m", "mlflow", "server", "--backend-store-uri",
+                               env["MLFLOW_TRACKING_URI"], "--host", "127.0.0.1", "--port", str(port),
+                               "--workers", "1"], cwd=root, env=env, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)
+    base = f"http://127.0.0.1:{port}/api/2.0/mlflow"
+
+    def get(path, **query):
+        url = f"{base}/{path}?{urllib.parse.urlencode(query)}"
+        with urllib.request.urlopen(url, timeout=10) as r:
+            return json.loads(r.read())
+
+    def post(path, body):
+        req = urllib.request.Request(f"{base}/{path}", data=json.dumps(body).encode(),
+                                     headers={"Content-Type": "application/json"})
+        with urllib.request.urlopen(req, timeout=10) as r:
+            return json.loads(r.read())
+
+    try:
+        for _ in range(120):  # bounded wait for the server to come up
+            try:
+                get("experiments/get-by-name", experiment_name="sweep")
+                break
+            except OSError:
+                time.sleep(0.5)
+        sweep = get("experiments/get-by-name", experiment_name="sweep")["experiment"]
+        runs = post("runs/search", {"experiment_ids": [sweep["experiment_id"]], "max_results": 100})["runs"]
+        parents = [r for r in runs if any(t["key"] == "sweep" and t["value"] == "parent"
+                                          for t in r["data"].get("tags", []))]
+        assert len(parents) == 1
+        children = [r for r in runs if any(t["key"] == "mlflow.parentRunId" and t["value"] == parents[0]["info"]["run_id"]
+                                           for t in r["data"].get("tags", []))]
+        assert len(children) == 12
+        child = next(c for c in children if any(t["key"] == "architecture" and t["value"] == "nn10"
+                                                for t in c["data"]["tags"]))
+        metrics = {m["key"]: m["value"] for m in child["data"]["metrics"]}
+        card = json.loads((root / "models" / "type1" / "nn10" / "model_card.json").read_text())
+        assert metrics["val_rmse_mm"] == pytest.approx(card["metrics"]["val_rmse_mm"])
+        history = get("metrics/get-history", run_id=child["info"]["run_id"], metric_key="val_loss")["metrics"]
+        assert len(history) >= 1
+        artifacts = {f["path"] for f in get("artifacts/list", run_id=child["info"]["run_id"]).get("files", [])}
+        assert {"model_card.json", "prediction_vs_laser.png"} <= artifacts
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
+
+
+def test_dvc_metrics_plots_and_targeted_invalidation(pipeline):
+    root, env, *_ = pipeline
+    metrics = subprocess.run([sys.executable, "-m", "dvc", "metrics", "show", "--json"], cwd=root, env=env,
+                             capture_output=True, text=True)
+    assert metrics.returncode == 0 and "reports/table1.json" in metrics.stdout
+    plots = subprocess.run([sys.executable, "-m", "dvc", "plots", "show", "-o", str(root / "dvc_plots")], cwd=root,
+                           env=env, capture_output=True, text=True)
+    assert plots.returncode == 0 and (root / "dvc_plots" / "index.html").exists(), plots.stderr[-2000:]
+    # a controller gain is read by the closed loop only: only it (and the report after it) would rerun
+    path = root / "conf" / "controller" / "pi_feedforward.yaml"
+    path.write_text(path.read_text().replace("kp: 27.0", "kp: 30.0"))
+    status = subprocess.run([sys.executable, "-m", "dvc", "status", "--json"], cwd=root, env=env,
+                            capture_output=True, text=True)
+    changed = set(json.loads(status.stdout))
+    assert changed == {"closedloop"}, changed
