@@ -21,8 +21,8 @@ from tqdm.auto import tqdm
 
 from smasense.control.controllers import (NNDirectOnline, PIFeedforward, SlidingModeNNInverse, fit_cubic_feedforward,
                                           train_inverse_model)
-from smasense.control.preisach import PreisachMRAC, identify_inverse
 from smasense.control.metrics import static_error_after_holds, step_metrics, tracking_metrics
+from smasense.control.preisach import PreisachMRAC, identify_inverse
 from smasense.control.runner import PlausibilityMonitor, run_closed_loop
 from smasense.errors import ConfigError, SmasenseError
 from smasense.export.c_build import HostModel, compile_shared
@@ -48,7 +48,7 @@ def build_controller(name: str, c: DictConfig, wire, dt: float, characterization
         return PIFeedforward(c.kp * g, c.ki * g, c.ka, fit_cubic_feedforward(i_char, d_char), 0.0, i_max, dt)
     if name == "sliding_mode_nn":
         inverse = train_inverse_model(i_char, d_char, hidden=tuple(c.hidden))
-        return SlidingModeNNInverse(inverse, c.lam_per_s, c.k_d * g, c.rho_mA * current_scale, c.a_per_mm / stroke_scale * 1.0,
+        return SlidingModeNNInverse(inverse, c.lam_per_s, c.k_d * g, c.rho_mA * current_scale, c.a_per_mm / stroke_scale,
                                     c.k_f * g, c.T_s, 0.0, i_max, dt)
     if name == "preisach_mrac":
         return PreisachMRAC(identify_inverse(i_char, d_char, int(c.n_intervals)), c.a_per_s, c.b_per_s, c.am_per_s,
@@ -115,8 +115,8 @@ def run_stage(cfg: DictConfig) -> dict:
                                                 Path(tmp) / f"{wire_name}.so"), f"sma_{c.estimator}", 10, 2)
                 R, P = table.column("R_ohm").to_numpy(), table.column("P_W").to_numpy()
                 cache[wire_name] = (wire, (i_char, d_char), host, (np.nanmin(R), np.nanmax(R)), (np.nanmin(P), np.nanmax(P)),
-                                    float(np.nanpercentile(d_char, 99.9)))
-            wire, char, host, R_rng, P_rng, stroke = cache[wire_name]
+                                    float(np.nanpercentile(d_char, 99.9)), fit_cubic_feedforward(i_char, d_char))
+            wire, char, host, R_rng, P_rng, stroke, feedforward = cache[wire_name]
             scenario = cfg.scenarios[scen_name]
             rig, w, r = scenario_rig(wire, rig0, scenario, seed=int(c.seed))
             card = run_card(w, r, RunSpec(wire_name, "test", 1.0), {"_target_": "closedloop"}, int(c.seed))
@@ -130,7 +130,7 @@ def run_stage(cfg: DictConfig) -> dict:
             t0 = time.perf_counter()
             out = run_closed_loop(rig, controller, target, fb, host, monitor, card,
                                   warmup_s=float(c.warmup_s),
-                                  warmup_current_mA=float(np.polyval(fit_cubic_feedforward(*char), float(target[0]))),
+                                  warmup_current_mA=float(np.polyval(feedforward, float(target[0]))),
                                   disturbance=(int(disturbance.at_s * c.duration_scale * r.sample_rate_Hz), ph.P_FPRE,
                                                rig.params[ph.P_FPRE] * float(disturbance.preload_factor))
                                   if disturbance else None)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import re
 import shutil
 import struct
+import sys
 import subprocess
 from dataclasses import dataclass
 from pathlib import Path
@@ -90,12 +91,11 @@ def _load_ihex(path: Path) -> list[tuple[int, bytes]]:
     chunks, base = [], 0
     for line in path.read_text().splitlines():
         raw = bytes.fromhex(line[1:])
-        count, addr, kind, data = raw[0], int.from_bytes(raw[1:3], "big"), raw[3], raw[4:4 + raw[0]]
+        addr, kind, data = int.from_bytes(raw[1:3], "big"), raw[3], raw[4:4 + raw[0]]  # raw[0]: byte count
         if kind == 0:
             chunks.append((base + addr, data))
-        elif kind == 4:
+        elif kind == 4:  # extended linear address: the upper 16 bits
             base = int.from_bytes(data, "big") << 16
-        del count
     return chunks
 
 
@@ -188,7 +188,7 @@ float harness_tick(float v, float i) {{ int ready; return {prefix}_stream_step(&
 def profile_emx(onnx_path: Path, window: np.ndarray, work: Path) -> dict:
     """The same ONNX model compiled by ``emx-onnx-cgen`` with the same flags: instructions per inference."""
     onnx_path, work = onnx_path.resolve(), work.resolve()
-    exe = shutil.which("emx-onnx-cgen") or str(Path(__import__("sys").executable).with_name("emx-onnx-cgen"))
+    exe = shutil.which("emx-onnx-cgen") or str(Path(sys.executable).with_name("emx-onnx-cgen"))  # the venv's
     c_file = work / "emx_model.c"
     cmd = [exe, "compile", "--input-dim", "batch=1", "--large-temp-threshold", "0", "--model-name", "emx_model",
            str(onnx_path), str(c_file)]
