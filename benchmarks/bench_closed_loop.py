@@ -1,5 +1,6 @@
-"""Closed-loop speed: a 60 s scenario with the self-sensing C model in the loop, on one core, against the
-laser-fed loop (ratio). Target (issue: closedloop): at least 200x real time.
+"""Closed-loop speed: a 60 s scenario with the self-sensing C model in the loop, on one core: the compiled
+loop (the default path for PI + feedforward) against the plain Python runner (ratio), and laser feedback.
+Target (issue: closedloop): at least 200x real time with self-sensing in the loop.
 
     python benchmarks/bench_closed_loop.py        # needs models/exports/type1/nn10 (the export stage)
 """
@@ -33,16 +34,19 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         host = HostModel(compile_shared(Path("models/exports/type1/nn10/c/sma_nn10.c"), Path(tmp) / "m.so"),
                          "sma_nn10", 10, 2)
-        SimulatedRig(wire, rig).run(np.zeros(10))  # JIT warm-up
-        rates = {}
-        for fb in ("laser", "self_sensing"):
+        def run(fb, compiled, tgt=target):
             t0 = time.perf_counter()
-            run_closed_loop(SimulatedRig(wire, rig, seed=1), PIFeedforward(27, 108, 10.8, ff, 0, 90, 1e-3), target, fb,
-                            estimator=host, card=card, warmup_s=2.0)
-            rates[fb] = 62.0 / (time.perf_counter() - t0)
-    print(f"62 s of closed loop (2 s warm-up + 60 s scenario), PI + feedforward, one core:")
-    print(f"laser feedback       : {rates['laser']:6.1f}x real time (the C estimator runs here too, unused)")
-    print(f"self-sensing feedback: {rates['self_sensing']:6.1f}x real time; target 200x")
+            run_closed_loop(SimulatedRig(wire, rig, seed=1), PIFeedforward(27, 108, 10.8, ff, 0, 90, 1e-3), tgt, fb,
+                            estimator=host, card=card, warmup_s=2.0, compiled=compiled)
+            return (2.0 + len(tgt) / 1000) / (time.perf_counter() - t0)
+
+        run("self_sensing", True, target[:1000])  # JIT warm-up of the compiled loop
+        rates = {(fb, c): run(fb, c) for fb in ("self_sensing", "laser") for c in (True, False)}
+    print("62 s of closed loop (2 s warm-up + 60 s scenario), PI + feedforward, one core:")
+    for fb in ("self_sensing", "laser"):
+        fast, slow = rates[(fb, True)], rates[(fb, False)]
+        print(f"{fb:12s} feedback: compiled {fast:6.1f}x real time, Python runner {slow:5.1f}x, ratio {fast / slow:.1f}")
+    print("target: >= 200x real time with self-sensing in the loop")
 
 
 if __name__ == "__main__":

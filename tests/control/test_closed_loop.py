@@ -152,3 +152,36 @@ def test_preisach_model_has_return_point_memory_and_fits_a_hysteresis():
     model.reset()
     first = [model(x) for x in (0.0, 0.7, 0.4, 0.7)]
     assert first[3] == pytest.approx(first[1])  # back at 0.7 after a minor loop: the same output
+
+
+@pytest.mark.parametrize("feedback", ["laser", "self_sensing"])
+def test_compiled_loop_equals_the_python_runner(setup, rig_params, tmp_path, feedback):
+    from smasense.export.c_build import HostModel, compile_shared
+    from smasense.export.c_codegen import generate_c
+    from smasense.nets.architectures import ArchSpec, SelfSensingNet
+    from smasense.rig import physics as ph
+
+    wire, card, (i, d), target = setup
+    spec = ArchSpec("nn10", ("R_ohm", "P_W"), 16, "recurrent", 8, "simple")
+    torch = pytest.importorskip("torch")
+    torch.manual_seed(0)
+    net_card = {"wire": "type1", "name": "nn10", "window": {"n_samples": 10, "lag_samples": 100},
+                "filter": {"window_samples": 64, "sigma_samples": 20.0}, "low_current": {"threshold_mA": 2.0,
+                                                                                         "policy": "hold"},
+                "normalization": {"names": ["R_ohm", "P_W"], "mean": [105.0, 0.25], "std": [6.0, 0.18]}}
+    for name, text in generate_c(SelfSensingNet(spec).eval(), net_card, "sma_nn10").items():
+        (tmp_path / name).write_text(text)
+    host = HostModel(compile_shared(tmp_path / "sma_nn10.c", tmp_path / "m.so"), "sma_nn10", 10, 2)
+    ff = fit_cubic_feedforward(i, d)
+    traces = []
+    for compiled in (False, True):
+        monitor = PlausibilityMonitor((80.0, 130.0), (0.0, 1.0), 50.0, 0.0, 0.5, 1e-3)
+        rig = SimulatedRig(wire, rig_params, seed=4)
+        traces.append(run_closed_loop(rig, PIFeedforward(27.0, 108.0, 10.8, ff, 0.0, wire.current_max_mA, 1e-3),
+                                      target[:6000], feedback, estimator=host, monitor=monitor, card=card,
+                                      warmup_current_mA=40.0, compiled=compiled,
+                                      disturbance=(3000, ph.P_FPRE, rig.params[ph.P_FPRE] * 1.2)))
+    python, fast = traces
+    for key in ("true_mm", "laser_mm", "estimate_mm", "current_mA", "T_C", "fallback"):
+        np.testing.assert_array_equal(python[key], fast[key], err_msg=key)
+    assert python["monitor_flags"] == fast["monitor_flags"]

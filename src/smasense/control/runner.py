@@ -60,13 +60,14 @@ class PlausibilityMonitor:
 def run_closed_loop(rig: SimulatedRig, controller, target_mm: np.ndarray, feedback: str,
                     estimator: HostModel | None = None, monitor: PlausibilityMonitor | None = None,
                     card: dict | None = None, warmup_s: float = 2.0, warmup_current_mA: float = 0.0,
-                    disturbance: tuple[int, int, float] | None = None) -> dict:
+                    disturbance: tuple[int, int, float] | None = None, compiled: bool = True) -> dict:
     """Run one scenario; returns per-tick arrays (after the warm-up) and the monitor's flag count.
 
     ``card`` is the run card of the rig (its calibration turns ADC counts into V, mA, mm). During the
     warm-up the rig carries ``warmup_current_mA`` so the estimator's window fills (1 s of history).
     ``disturbance = (tick, parameter index, value)`` changes one rig parameter at that tick (e.g. a load
-    step on the bias-spring preload ``physics.P_FPRE``).
+    step on the bias-spring preload ``physics.P_FPRE``). With ``compiled`` (the default), the paper's
+    PI + feedforward with the C estimator runs in the compiled loop of ``fast_loop`` (identical results).
     """
     if feedback not in ("laser", "self_sensing"):
         raise ValueError(f"feedback must be 'laser' or 'self_sensing', got {feedback!r}")
@@ -88,6 +89,13 @@ def run_closed_loop(rig: SimulatedRig, controller, target_mm: np.ndarray, feedba
     controller.reset()
     if monitor:
         monitor.reset()
+    from smasense.control.controllers import PIFeedforward
+
+    if compiled and isinstance(controller, PIFeedforward) and isinstance(estimator, HostModel):
+        from smasense.control.fast_loop import run_pi_compiled
+
+        return run_pi_compiled(rig, controller, target_mm, feedback, estimator, monitor, (gv, ov, gi, oi, gl, ol),
+                               n_warm, warmup_current_mA, disturbance)
     i_cmd = warmup_current_mA
     for k in range(n_warm + n):
         row = rig.step(i_cmd)

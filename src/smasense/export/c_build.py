@@ -52,6 +52,12 @@ class HostModel:
         self._state = ctypes.create_string_buffer(int(size()))
         self._ready = ctypes.c_int(0)
         self._ready_ref = ctypes.byref(self._ready)
+        # for compiled callers (numba): the tick function with plain pointers, and the addresses to pass
+        self.raw_step = self.lib[f"{prefix}_stream_step"]
+        self.raw_step.argtypes = [ctypes.c_void_p, ctypes.c_float, ctypes.c_float, ctypes.c_void_p]
+        self.raw_step.restype = ctypes.c_float
+        self.state_address = ctypes.addressof(self._state)
+        self.ready_address = ctypes.addressof(self._ready)
         self.reset()
 
     def net(self, windows: np.ndarray) -> np.ndarray:

@@ -1,0 +1,121 @@
+"""A compiled closed loop for the paper's PI + feedforward controller: rig kernel, exported C estimator and
+controller in one numba function, so a tick costs a few microseconds instead of Python's ~15.
+
+It is a specialization of :func:`smasense.control.runner.run_closed_loop` for ``PIFeedforward`` with the C
+streaming estimator, with the same tick order, the same arithmetic and the same noise stream; the runner
+dispatches to it, and ``tests/control`` checks that both give bit-identical traces.
+"""
+
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+from numba import njit
+
+from smasense.rig import physics as ph
+
+_compiled: dict = {}
+
+
+def _loop_for(step_fn):
+    """The njit loop bound to one C library's ``stream_step`` (a ctypes function is a compile-time constant)."""
+    key = ctypes.cast(step_fn, ctypes.c_void_p).value
+    if key in _compiled:
+        return _compiled[key]
+
+    @njit(cache=False)
+    def loop(state, x, z, w, p, noise, target, n_warm, warm_current, cal, ff, gains, monitor, use_laser, est_state,
+             ready_ptr, dist_tick, dist_index, dist_value, out):
+        kp, ki, ka, i_min, i_max, dt = gains[0], gains[1], gains[2], gains[3], gains[4], gains[5]
+        gv, ov, gi, oi, gl, ol = cal[0], cal[1], cal[2], cal[3], cal[4], cal[5]
+        use_monitor = monitor[0] > 0.5
+        r_lo, r_hi, p_lo, p_hi, max_step, fallback, holdoff, i_sense = (monitor[1], monitor[2], monitor[3], monitor[4],
+                                                                        monitor[5], monitor[6], monitor[7], monitor[8])
+        integral = 0.0
+        prev = np.nan
+        hold = 0
+        flags = 0
+        cmd = np.empty(1)
+        row = np.empty((1, ph.N_OUT))
+        i_cmd = warm_current
+        n = target.shape[0]
+        for k in range(n_warm + n):
+            cmd[0] = i_cmd
+            ph.advance(state, x, z, w, p, cmd, noise[k:k + 1], row)
+            v = gv * row[0, ph.O_VADC] + ov
+            i = gi * row[0, ph.O_IADC] + oi
+            laser = gl * row[0, ph.O_LADC] + ol
+            est = step_fn(est_state, v, i, ready_ptr)
+            if k < n_warm:
+                continue
+            j = k - n_warm
+            if j == dist_tick:
+                p[dist_index] = dist_value
+            fb = laser if use_laser else est
+            t_next = target[min(j + 1, n - 1)]
+            e = t_next - fb
+            i_ff = 0.0
+            for c in ff:
+                i_ff = i_ff * t_next + c
+            u = kp * e + integral + i_ff
+            i_cmd = min(max(u, i_min), i_max)
+            integral += dt * (ki * e - ka * (u - i_cmd))
+            fell_back = False
+            if not use_laser and use_monitor:
+                bad = not np.isfinite(est)
+                if i >= i_sense:
+                    R = v / (i * 1e-3)
+                    P = v * i * 1e-3
+                    bad = bad or not (r_lo <= R <= r_hi) or not (p_lo <= P <= p_hi)
+                if not np.isnan(prev) and abs(est - prev) > max_step:
+                    bad = True
+                prev = est
+                if bad:
+                    flags += 1
+                    hold = int(holdoff)
+                    fell_back = True
+                elif hold > 0:
+                    hold -= 1
+                    fell_back = True
+                if fell_back:
+                    i_cmd = fallback
+            out[j, 0] = target[j]
+            out[j, 1] = row[0, ph.O_D_MM]
+            out[j, 2] = laser
+            out[j, 3] = est
+            out[j, 4] = row[0, ph.O_I_MA]
+            out[j, 5] = row[0, ph.O_T_C]
+            out[j, 6] = 1.0 if fell_back else 0.0
+        return flags, integral
+
+    _compiled[key] = loop
+    return loop
+
+
+def run_pi_compiled(rig, controller, target_mm: np.ndarray, feedback: str, estimator, monitor, cal: tuple,
+                    n_warm: int, warmup_current_mA: float, disturbance) -> dict:
+    """The compiled path of the runner (same inputs, same outputs)."""
+    loop = _loop_for(estimator.raw_step)
+    n = len(target_mm)
+    gains = np.array([controller.kp, controller.ki, controller.ka, controller.i_min_mA, controller.i_max_mA,
+                      controller.dt_s])
+    mon = np.zeros(9)
+    if monitor is not None:
+        mon[:] = (1.0, *monitor.R_range_ohm, *monitor.P_range_W, monitor.max_rate_mm_per_s * monitor.dt_s,
+                  monitor.fallback_mA, monitor.holdoff_s / monitor.dt_s, monitor.min_current_mA)
+    noise = rig.noise.take(n_warm + n)
+    out = np.empty((n, 7))
+    dist = disturbance if disturbance is not None else (-1, 0, 0.0)
+    flags, integral = loop(rig.state, rig.x, rig.z, rig.w, rig.params, noise, np.ascontiguousarray(target_mm, float),
+                           n_warm, float(warmup_current_mA), np.asarray(cal, float),
+                           np.asarray(controller._ff, float), gains, mon, feedback == "laser", estimator.state_address,
+                           estimator.ready_address, int(dist[0]), int(dist[1]), float(dist[2]), out)
+    controller.integral = integral
+    if monitor is not None:
+        monitor.flags = int(flags)
+    names = ("target_mm", "true_mm", "laser_mm", "estimate_mm", "current_mA", "T_C")
+    result = {name: out[:, k].copy() for k, name in enumerate(names)}
+    result["fallback"] = out[:, 6] > 0.5
+    result["monitor_flags"] = int(flags)
+    return result
