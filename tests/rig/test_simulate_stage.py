@@ -60,6 +60,7 @@ def test_stage_writes_raw_logs_reports_and_mlflow_run(tmp_path):
     assert len(runs) == 1
     run = runs[0]
     assert run.data.tags["stage"] == "simulate" and run.data.params["profile.name"] == "smoke"
+    assert run.data.tags["git_commit"] and len(run.data.tags["config_hash"]) == 12
     assert run.data.metrics["type1_train.samples"] == 4000
     assert run.data.metrics["realtime_factor"] == pytest.approx(report["realtime_factor"])
     artifacts = {a.path for a in mlflow.MlflowClient().list_artifacts(run.info.run_id, "figures")}

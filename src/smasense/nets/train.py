@@ -7,10 +7,8 @@ of the maximum displacement, host latency, the prediction-vs-laser figure and th
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
-import subprocess
 import time
 import warnings
 from pathlib import Path
@@ -32,18 +30,6 @@ from smasense.profiling.embedded_estimate import estimated_time_ms
 
 log = logging.getLogger(__name__)
 SPLITS = ("train", "val", "test")
-
-
-def git_commit() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True,
-                              timeout=10).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-
-
-def config_hash(cfg: DictConfig) -> str:
-    return hashlib.sha256(OmegaConf.to_yaml(cfg, resolve=True).encode()).hexdigest()[:12]
 
 
 def subset(ds: WindowDataset, stride: int) -> WindowDataset:
@@ -107,7 +93,7 @@ def train_one(cfg: DictConfig) -> dict:
     from smasense.nets.figures import prediction_vs_laser
     from smasense.profiling.latency import onnxruntime_latency_us, torch_latency_us
     from smasense.tracking.hydra_callbacks import parent_run_id
-    from smasense.tracking.mlflow_utils import flatten, tracking_uri
+    from smasense.tracking.mlflow_utils import config_hash, flatten, git_commit, tracking_uri
 
     t = cfg.train
     wire = str(cfg.wire.name)

@@ -8,7 +8,9 @@ queued DVC experiments and Hydra multirun children pointing at the same store.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import os
+import subprocess
 from pathlib import Path
 from typing import Any, Iterator, Mapping
 
@@ -42,6 +44,22 @@ def flatten(cfg: Mapping | DictConfig, prefix: str = "") -> dict[str, Any]:
     return out
 
 
+def git_commit() -> str:
+    """The checkout's commit (``unknown`` outside git): every run is tagged with it."""
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True,
+                              timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def config_hash(cfg: Mapping | DictConfig) -> str:
+    """A short hash of a resolved config: runs with equal hashes ran the same configuration."""
+    if isinstance(cfg, DictConfig):
+        cfg = OmegaConf.to_container(cfg, resolve=True)
+    return hashlib.sha256(repr(sorted(flatten(cfg).items())).encode()).hexdigest()[:12]
+
+
 def experiment_id(client, name: str) -> str:
     """The id of experiment ``name``, created if missing."""
     exp = client.get_experiment_by_name(name)
@@ -59,7 +77,8 @@ def stage_run(tracking_cfg: Mapping | DictConfig, run_name: str, params: Mapping
 
     mlflow.set_tracking_uri(tracking_uri(tracking_cfg.get("tracking_uri")))
     mlflow.set_experiment(tracking_cfg.get("experiment", "default"))
-    with mlflow.start_run(run_name=run_name, tags=dict(tags or {})):
+    tags = {"git_commit": git_commit(), **({"config_hash": config_hash(params)} if params else {}), **dict(tags or {})}
+    with mlflow.start_run(run_name=run_name, tags=tags):
         if params:
             mlflow.log_params(flatten(params))
         yield mlflow
