@@ -40,10 +40,16 @@ def random_model(name: str, seed: int = 0):
     return net, card_for(spec)
 
 
-def build(tmp_path, net, card) -> HostModel:
+def write_c(folder, net, card) -> str:
+    """Generate the model's C into ``folder``; returns its prefix."""
     prefix = f"sma_{card['name']}"
     for fname, text in generate_c(net, card, prefix).items():
-        (tmp_path / fname).write_text(text)
+        (folder / fname).write_text(text)
+    return prefix
+
+
+def build(tmp_path, net, card) -> HostModel:
+    prefix = write_c(tmp_path, net, card)
     lib = compile_shared(tmp_path / f"{prefix}.c", tmp_path / f"{prefix}.so")  # -Wall -Wextra -Werror
     return HostModel(lib, prefix, 10, net.spec.n_inputs)
 
@@ -119,9 +125,7 @@ def test_generated_c_has_no_dynamic_memory_or_libraries(tmp_path):
 @needs_arm
 def test_cortex_m7_instruction_counts_beat_emx_and_meet_targets(tmp_path):
     net, card = random_model("nn10")
-    prefix = "sma_nn10"
-    for fname, text in generate_c(net, card, prefix).items():
-        (tmp_path / fname).write_text(text)
+    prefix = write_c(tmp_path, net, card)
     norm = Normalization.from_dict(card["normalization"])
     onnx_path = export_onnx(net, norm, 10, tmp_path / "m.onnx")
     w = windows(2, 1)[0]
@@ -140,9 +144,7 @@ def test_cortex_m7_instruction_counts_beat_emx_and_meet_targets(tmp_path):
 @needs_arm
 def test_streaming_tick_cost_does_not_depend_on_the_data(tmp_path):
     net, card = random_model("nn10")
-    prefix = "sma_nn10"
-    for fname, text in generate_c(net, card, prefix).items():
-        (tmp_path / fname).write_text(text)
+    prefix = write_c(tmp_path, net, card)
     w = windows(2, 1)[0]
     counts = []
     for v_last, i_last in ((5.0, 50.0), (0.0, 0.0), (float("nan"), 50.0), (1e30, -1e30)):

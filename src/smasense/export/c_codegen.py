@@ -17,7 +17,6 @@ polynomial with Cody-Waite range reduction, accurate to ~1 ulp.
 from __future__ import annotations
 
 import numpy as np
-import torch
 
 from smasense.features.filter import half_gaussian_weights
 from smasense.nets.architectures import SelfSensingNet

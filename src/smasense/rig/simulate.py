@@ -132,8 +132,8 @@ def run_stage(cfg: DictConfig) -> dict:
             trace, _ = simulate_run(wire, rig, excitation, spec, seed)
             sim_seconds += time.perf_counter() - t0
             total_samples += len(trace)
-            write_run(raw_dir / spec.wire, spec.run_id, trace.v_adc, trace.i_adc, trace.laser_adc,
-                      run_card(wire, rig, spec, cfg.excitation, seed))
+            card = run_card(wire, rig, spec, cfg.excitation, seed)
+            write_run(raw_dir / spec.wire, spec.run_id, trace.v_adc, trace.i_adc, trace.laser_adc, card)
             stats = {
                 "samples": len(trace),
                 "displacement_max_mm": float(trace.d_true_mm.max()),
@@ -148,7 +148,6 @@ def run_stage(cfg: DictConfig) -> dict:
             if mlf:
                 mlf.log_metrics({f"{spec.run_id}.{k}": float(v) for k, v in stats.items()})
             if cfg.simulate.figures and spec.split == "train":
-                card = run_card(wire, rig, spec, cfg.excitation, seed)
                 for path in (figures.loops(trace, card, figure_dir / f"{spec.wire}_loops.png", wire.name),
                              figures.time_series(trace, card, figure_dir / f"{spec.wire}_timeseries.png", wire.name)):
                     if mlf:
