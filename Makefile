@@ -7,7 +7,7 @@ export PATH := $(CURDIR)/$(BIN):$(PATH)
 export MLFLOW_DISABLE_TELEMETRY := true
 export DVC_NO_ANALYTICS := 1
 
-.PHONY: run test venv clean-outputs
+.PHONY: run test test-cluster venv clean-outputs
 
 venv: $(STAMP)
 
@@ -19,11 +19,19 @@ $(STAMP): pyproject.toml
 
 ## run: the whole pipeline on the simulated rig (profile from params.yaml, default full)
 run: $(STAMP)
+	@$(BIN)/python -m smasense.config
 	$(BIN)/dvc repro
 
 ## test: the test suite
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+## test-cluster: the launcher tests with the optional `cluster` extra (Ray, submitit; heavy) in .venv-cluster,
+## including a two-job multirun on a local Ray cluster
+test-cluster:
+	@test -x .venv-cluster/bin/python || $(PYTHON) -m venv .venv-cluster
+	.venv-cluster/bin/python -m pip install --quiet -e '.[dev,cluster]'
+	.venv-cluster/bin/python -m pytest tests/nets/test_launchers.py
 
 ## clean-outputs: remove pipeline outputs (data/raw, reports, ...) but not the venv
 clean-outputs:

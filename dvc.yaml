@@ -1,4 +1,9 @@
-# The pipeline (DESIGN section 2). Each stage is a thin Hydra entry point; its configs are deps.
+# The pipeline (DESIGN section 2). Each stage is a thin Hydra entry point that reads the pipeline parameters from
+# params.yaml (paths.params_file=params.yaml). `dvc exp run` composes params.yaml from conf/pipeline.yaml with any
+# `-S key=value` Hydra overrides (.dvc/config: hydra.enabled); `dvc repro` uses it as it stands. A stage's
+# `params` are the sections it reads, the same as `pipeline_sections` in its conf/<stage>.yaml (a test keeps the
+# two equal), so changing a parameter reruns exactly the stages that read it.
+#   dvc exp run -S train.lr=3e-3      dvc exp run -S models.nn10.h1.units=24      dvc exp run -S profile=smoke
 # `dvc plots show`: accuracy against cost of Table 1, and the figures of the sweep and the closed loop.
 plots:
   - reports/plots/table1.json:
@@ -9,21 +14,20 @@ plots:
   - reports/figures/closedloop
 stages:
   simulate:
-    cmd: python pipelines/simulate.py profile=${profile}
+    cmd: python pipelines/simulate.py paths.params_file=params.yaml
     deps:
       - pipelines/simulate.py
       - src/smasense/rig
       - src/smasense/logs
       - conf/simulate.yaml
-      - conf/rig
-      - conf/wire
-      - conf/material
-      - conf/excitation
       - data/reference/flexinol_isobaric
     params:
-      - profile
-      - conf/profile/${profile}.yaml:
-          - simulate
+      - simulate
+      - wires
+      - specimen
+      - rig
+      - excitation
+      - profile.name
     outs:
       - data/raw
       - reports/figures/simulate
@@ -31,25 +35,29 @@ stages:
       - reports/simulate.json:
           cache: false
   ingest:
-    cmd: python pipelines/ingest.py
+    cmd: python pipelines/ingest.py paths.params_file=params.yaml
     deps:
       - pipelines/ingest.py
       - src/smasense/logs
       - conf/ingest.yaml
       - data/raw
+    params:
+      - ingest
     outs:
       - data/interim
     metrics:
       - reports/ingest.json:
           cache: false
   preprocess:
-    cmd: python pipelines/preprocess.py
+    cmd: python pipelines/preprocess.py paths.params_file=params.yaml
     deps:
       - pipelines/preprocess.py
       - src/smasense/features
       - conf/preprocess.yaml
-      - conf/features
       - data/interim
+    params:
+      - preprocess
+      - features
     outs:
       - data/processed
       - reports/figures/preprocess
@@ -57,7 +65,7 @@ stages:
       - reports/preprocess.json:
           cache: false
   sweep:
-    cmd: python pipelines/train.py -m "model=glob(nn*)" wire=type1 profile=${profile}
+    cmd: python pipelines/train.py -m "model=glob(nn*)" wire=type1 paths.params_file=params.yaml
     deps:
       - pipelines/train.py
       - src/smasense/nets
@@ -65,29 +73,27 @@ stages:
       - src/smasense/profiling/latency.py
       - src/smasense/profiling/embedded_estimate.py
       - conf/train.yaml
-      - conf/model
       - data/processed/type1
     params:
-      - profile
-      - conf/profile/${profile}.yaml:
-          - train
+      - train
+      - models              # the architectures of Table 1, which the sweep runs over (conf/model/)
+      - profile.name
     outs:
       - models/type1
   crosswire:
-    cmd: python pipelines/crosswire.py profile=${profile}
+    cmd: python pipelines/crosswire.py paths.params_file=params.yaml
     deps:
       - pipelines/crosswire.py
       - src/smasense/nets
       - conf/crosswire.yaml
       - conf/train.yaml
-      - conf/model/nn10.yaml
       - models/type1
       - data/processed
     params:
-      - profile
-      - conf/profile/${profile}.yaml:
-          - train
-          - crosswire
+      - crosswire
+      - train
+      - models
+      - profile.name
     outs:
       - models/type2
       - models/type3
@@ -97,7 +103,7 @@ stages:
       - reports/crosswire.json:
           cache: false
   export:
-    cmd: python pipelines/export.py profile=${profile}
+    cmd: python pipelines/export.py paths.params_file=params.yaml
     deps:
       - pipelines/export.py
       - src/smasense/export
@@ -109,9 +115,7 @@ stages:
       - data/processed
       - data/interim
     params:
-      - profile
-      - conf/profile/${profile}.yaml:
-          - export
+      - export
     outs:
       - models/exports
       - reports/export.md:
@@ -122,7 +126,7 @@ stages:
       - reports/mcu_profile.json:
           cache: false
   table1:
-    cmd: python pipelines/table1.py table1.wire=type1 profile=${profile}
+    cmd: python pipelines/table1.py paths.params_file=params.yaml
     deps:
       - pipelines/table1.py
       - src/smasense/nets/table1.py
@@ -130,7 +134,8 @@ stages:
       - models/type1
       - reports/mcu_profile.json
     params:
-      - profile
+      - table1
+      - profile.name
     outs:
       - reports/figures/sweep
       - reports/plots/table1.json:
@@ -141,20 +146,20 @@ stages:
       - reports/table1.json:
           cache: false
   closedloop:
-    cmd: python pipelines/closed_loop.py profile=${profile}
+    cmd: python pipelines/closed_loop.py paths.params_file=params.yaml
     deps:
       - pipelines/closed_loop.py
       - src/smasense/control
       - src/smasense/rig
       - conf/closedloop.yaml
-      - conf/controller
-      - conf/scenario
       - models/exports
       - data/processed
     params:
-      - profile
-      - conf/profile/${profile}.yaml:
-          - closedloop
+      - closedloop
+      - controllers
+      - scenarios
+      - rig
+      - wires
     outs:
       - reports/figures/closedloop
       - reports/closed_loop.md:
@@ -163,7 +168,7 @@ stages:
       - reports/closed_loop.json:
           cache: false
   report:
-    cmd: python pipelines/report.py
+    cmd: python pipelines/report.py paths.params_file=params.yaml
     deps:
       - pipelines/report.py
       - src/smasense/report.py
@@ -175,6 +180,8 @@ stages:
       - reports/export.md
       - reports/closed_loop.md
       - models/exports
+    params:
+      - report
     outs:
       - reports/REPORT.md:
           cache: false

@@ -2,21 +2,13 @@
 defaults:
   - paths: default
   - tracking: mlflow
-  - profile: full
+  - pipeline          # every parameter of the pipeline: conf/pipeline.yaml
   - override hydra/help: smasense
   - _self_
 
-crosswire:
-  wires: [type1, type2, type3]
-  model: nn10
-  reuse_trained: [type1]        # the sweep's NN10 for type 1 (trained with the same config)
-  n_jobs: 2                     # trainings in parallel, one core each
-  few_shot_source: type1
-  few_shot_seconds: 60
-  few_shot_train:               # both the fine-tuned and the from-scratch model
-    windows_per_epoch: 20000
-    max_epochs: ${profile.crosswire.few_shot_max_epochs}
-    patience: 5
+# The sections this stage reads: its MLflow params and config_hash, and its params in dvc.yaml
+# (tests/test_pipeline_config.py keeps the two equal).
+pipeline_sections: [crosswire, train, models, profile.name]
 
 tracking:
   experiment: crosswire

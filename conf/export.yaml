@@ -2,23 +2,13 @@
 defaults:
   - paths: default
   - tracking: mlflow
-  - profile: full
+  - pipeline          # every parameter of the pipeline: conf/pipeline.yaml
   - override hydra/help: smasense
   - _self_
 
-export:
-  wires: null                 # null: every wire under models/
-  models: null                # null: every trained model; or a list, e.g. [nn10]
-  register: [nn10]            # registered in the MLflow model registry as smasense-<wire>-<model>
-  tolerance_mm:               # max |difference| on the test data
-    onnx_vs_torch: 1.0e-5
-    c_net_vs_onnxruntime: 1.0e-4
-    c_stream_vs_python: 1.0e-3
-  mcu:
-    enabled: auto             # auto: profile when arm-none-eabi-gcc and unicorn are there; true: require them
-    models: ${profile.export.mcu_models}   # null: all exported models
-    emx: ${profile.export.emx}     # also compile the ONNX with emx-onnx-cgen at the same flags
-    warmup_ticks: 1200        # streaming ticks before the counted one (the window must be full)
+# The sections this stage reads: its MLflow params and config_hash, and its params in dvc.yaml
+# (tests/test_pipeline_config.py keeps the two equal).
+pipeline_sections: [export]
 
 tracking:
   experiment: export

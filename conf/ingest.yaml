@@ -2,17 +2,13 @@
 defaults:
   - paths: default
   - tracking: mlflow
+  - pipeline          # every parameter of the pipeline: conf/pipeline.yaml
   - override hydra/help: smasense
   - _self_
 
-ingest:
-  wires: null                 # null: every folder under data/raw/; or a list, e.g. [type1]
-  sample_rate_Hz: 1000        # what the pipeline works at; a run card that says otherwise is rejected
-  on_file_error: fail         # fail: stop, listing every unusable file; skip: quarantine it whole and go on
-  physical_range:             # physical-unit logs (t_s,v_V,i_mA,laser_mm): rows outside are quarantined
-    v_V: [-0.05, 30.0]        # a unipolar source: small negative values are noise around 0
-    i_mA: [-0.5, 300.0]
-    laser_mm: [-1.0, 11.0]    # the laser's 10 mm range, with margin
+# The sections this stage reads: its MLflow params and config_hash, and its params in dvc.yaml
+# (tests/test_pipeline_config.py keeps the two equal).
+pipeline_sections: [ingest]
 
 tracking:
   experiment: ingest

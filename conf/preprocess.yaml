@@ -2,12 +2,13 @@
 defaults:
   - paths: default
   - tracking: mlflow
-  - features: default
+  - pipeline          # every parameter of the pipeline: conf/pipeline.yaml
   - override hydra/help: smasense
   - _self_
 
-preprocess:
-  wires: null                 # null: every wire under data/interim/
+# The sections this stage reads: its MLflow params and config_hash, and its params in dvc.yaml
+# (tests/test_pipeline_config.py keeps the two equal).
+pipeline_sections: [preprocess, features]
 
 tracking:
   experiment: preprocess

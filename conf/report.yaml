@@ -1,12 +1,13 @@
 # `python pipelines/report.py` -- reports/REPORT.md from every stage's report.
 defaults:
   - paths: default
+  - pipeline          # every parameter of the pipeline: conf/pipeline.yaml
   - override hydra/help: smasense
   - _self_
 
-report:
-  wire: type1
-  model: nn10
+# The sections this stage reads: its MLflow params and config_hash, and its params in dvc.yaml
+# (tests/test_pipeline_config.py keeps the two equal).
+pipeline_sections: [report]
 
 hydra:
   help:

@@ -1,26 +1,14 @@
 # `python pipelines/simulate.py` -- the simulated rig writes raw logs for every wire in `simulate.wires`.
 defaults:
   - paths: default
-  - rig: stm32h743
-  - excitation: random_amplitude_frequency
-  - profile: full
   - tracking: mlflow
-  - wire@wires.type1: type1
-  - wire@wires.type2: type2
-  - wire@wires.type3: type3
-  - wire@specimen: flexinol_specimen   # the measured isobaric specimen (calibration figure)
+  - pipeline          # every parameter of the pipeline: conf/pipeline.yaml
   - override hydra/help: smasense
   - _self_
 
-simulate:
-  wires: [type1, type2, type3]          # which of `wires` to simulate
-  seed: 20240601                        # base seed: each (wire, split) gets its own stream from it
-  splits:                               # characterization runs per wire and their lengths (profile)
-    train_s: ${profile.simulate.train_s}
-    val_s: ${profile.simulate.val_s}
-    test_s: ${profile.simulate.test_s}
-  figures: true                         # loops, time series and isobaric figures (to reports/figures/simulate)
-  isobaric_stresses_MPa: [50, 100, 150, 200]
+# The sections this stage reads: its MLflow params and config_hash, and its params in dvc.yaml
+# (tests/test_pipeline_config.py keeps the two equal).
+pipeline_sections: [simulate, wires, specimen, rig, excitation, profile.name]
 
 tracking:
   experiment: simulate

@@ -2,12 +2,13 @@
 defaults:
   - paths: default
   - tracking: mlflow
-  - profile: full
+  - pipeline          # every parameter of the pipeline: conf/pipeline.yaml
   - override hydra/help: smasense
   - _self_
 
-table1:
-  wire: type1
+# The sections this stage reads: its MLflow params and config_hash, and its params in dvc.yaml
+# (tests/test_pipeline_config.py keeps the two equal).
+pipeline_sections: [table1, profile.name]
 
 tracking:
   experiment: sweep

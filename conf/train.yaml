@@ -4,26 +4,19 @@
 defaults:
   - paths: default
   - tracking: mlflow
-  - profile: full
-  - wire: type1
+  - pipeline          # every parameter of the pipeline: conf/pipeline.yaml
+  - wire: type1       # which wire's processed data (data/processed/<wire>/) to train on
   - model: nn10
   - override hydra/launcher: local_parallel
   - override hydra/help: smasense
   - _self_
 
-train:
-  seed: 0
-  lr: 1.0e-3                  # seed: Adam, alpha 0.001, beta1 0.9, beta2 0.999
-  betas: [0.9, 0.999]
-  batch_size: 256
-  windows_per_epoch: ${profile.train.windows_per_epoch}   # a fresh random draw of training windows per epoch
-  max_epochs: ${profile.train.max_epochs}
-  patience: ${profile.train.patience}                     # early stopping on the validation loss
-  val_stride: 10              # validate on every 10th window (neighbours are nearly identical)
-  eval_batch_size: 8192
-  num_threads: 1              # per job: the joblib launcher runs one job per core
-  latency_calls: ${profile.train.latency_calls}
-  progress_bar: true
+# The sections this stage reads: its MLflow params and config_hash, and its params in dvc.yaml
+# (tests/test_pipeline_config.py keeps the two equal).
+pipeline_sections: [train, profile.name, model]   # the wire's name is a tag; its data is a dep
+# The chosen `model` (a group the sweep runs over) is the pipeline's `models.<name>`: under DVC, params.yaml's
+# entry (dvc exp run -S models.nn10.h1.units=24), unless the command line sets model.* itself.
+pipeline_choices: {model: models}
 
 tracking:
   experiment: sweep

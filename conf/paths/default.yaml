@@ -6,3 +6,6 @@ processed: ${paths.root}/data/processed
 models: ${paths.root}/models
 reports: ${paths.root}/reports
 reference: ${paths.root}/data/reference
+# The pipeline parameters DVC composed (params.yaml): every dvc.yaml stage passes paths.params_file=params.yaml,
+# and their values override conf/ (smasense.config.apply_params_file). null: conf/ alone (a stage run by hand).
+params_file: null

@@ -8,15 +8,27 @@ from typing import Callable
 
 from omegaconf import DictConfig, errors as oc_errors
 
+from smasense.config import apply_params_file
 from smasense.errors import ConfigError, SmasenseError
 
 log = logging.getLogger("smasense")
 
 
+def _command_line_overrides() -> list[str]:
+    """This job's ``key=value`` overrides (for a multirun job: its own, e.g. ``model=nn08``)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    return list(HydraConfig.get().overrides.task) if HydraConfig.initialized() else []
+
+
 def run_entry(stage: Callable[[DictConfig], object], cfg: DictConfig) -> None:
-    """Run ``stage(cfg)``; a bad config or input exits with status 2 and one clear line."""
+    """Run ``stage(cfg)``; a bad config or input exits with status 2 and one clear line.
+
+    Under DVC (``paths.params_file=params.yaml``) the pipeline parameters DVC composed are laid over ``cfg``
+    first; the command line's own overrides still win (:func:`smasense.config.apply_params_file`).
+    """
     try:
-        stage(cfg)
+        stage(apply_params_file(cfg, _command_line_overrides()))
     except ConfigError as exc:
         log.error("configuration error: %s", exc)
         sys.exit(2)

@@ -1,5 +1,6 @@
-"""End to end: `dvc repro` of every stage at profile=smoke in a temporary copy of the repository; the outputs
-agree with each other and with MLflow, which a real `mlflow server` on 127.0.0.1 serves through its REST API."""
+"""End to end: `dvc exp run -S profile=smoke` of every stage in a temporary copy of the repository (DVC composes
+params.yaml from the Hydra configs); the outputs agree with each other and with MLflow, which a real `mlflow server`
+on 127.0.0.1 serves through its REST API; an experiment on one Hydra key reruns only the stages that read it."""
 
 from __future__ import annotations
 
@@ -37,10 +38,7 @@ def pipeline(tmp_path_factory):
     for rel in _tracked_files(src):
         (dst / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(src / rel, dst / rel)
-    params = yaml.safe_load((dst / "params.yaml").read_text())
-    (dst / "params.yaml").write_text(yaml.safe_dump({**params, "profile": "smoke"}))
-    for f in ("dvc.lock",):
-        (dst / f).unlink(missing_ok=True)
+    (dst / "dvc.lock").unlink(missing_ok=True)
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
            "MLFLOW_TRACKING_URI": f"sqlite:///{dst / 'mlflow.db'}", "SMASENSE_ROOT": str(dst),
            "DVC_NO_ANALYTICS": "1", "GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t",
@@ -48,11 +46,17 @@ def pipeline(tmp_path_factory):
     for cmd in (["git", "init", "-q"], ["git", "add", "-A"], ["git", "commit", "-qm", "copy"]):
         subprocess.run(cmd, cwd=dst, env=env, check=True, capture_output=True)
     started = time.perf_counter()
-    result = subprocess.run([sys.executable, "-m", "dvc", "repro"], cwd=dst, env=env, capture_output=True, text=True,
+    # DVC composes params.yaml from conf/pipeline.yaml with the override, then reproduces every stage
+    result = _dvc(dst, env, "exp", "run", "-S", "profile=smoke")
+    again = _dvc(dst, env, "repro")
+    return dst, env, result.stdout, again.stdout, time.perf_counter() - started
+
+
+def _dvc(root: Path, env: dict, *args: str) -> subprocess.CompletedProcess:
+    result = subprocess.run([sys.executable, "-m", "dvc", *args], cwd=root, env=env, capture_output=True, text=True,
                             timeout=1500)
     assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-4000:]
-    again = subprocess.run([sys.executable, "-m", "dvc", "repro"], cwd=dst, env=env, capture_output=True, text=True)
-    return dst, env, result.stdout, again.stdout, time.perf_counter() - started
+    return result
 
 
 def test_every_stage_ran_and_a_second_repro_does_nothing(pipeline):
@@ -96,7 +100,16 @@ def test_metrics_in_reports_equal_metrics_in_mlflow(pipeline):
     key = f"{closed['wire']}.{closed['scenario']}.{closed['controller']}.{closed['feedback']}.rmse_mm"
     assert run.data.metrics[key] == pytest.approx(closed["rmse_mm"])
     for stage in ("simulate", "ingest", "preprocess", "sweep", "crosswire", "export", "closedloop"):
-        assert client.get_experiment_by_name(stage) is not None, stage
+        experiment = client.get_experiment_by_name(stage)
+        assert experiment is not None, stage
+        for run in client.search_runs([experiment.experiment_id]):
+            tags = run.data.tags
+            if tags.get("sweep") == "parent":
+                continue
+            assert tags["stage"] in (stage, "sweep") and tags["git_commit"] and tags["wire"], (stage, tags)
+            assert len(tags["config_hash"]) == 12 and run.data.params, (stage, run.info.run_name)
+            if stage in ("sweep", "crosswire", "export", "closedloop"):
+                assert tags["architecture"], (stage, run.info.run_name)
     versions = client.search_model_versions("name = 'smasense-type1-nn10'")
     assert versions and int(versions[0].version) == 1
 
@@ -156,18 +169,30 @@ def test_mlflow_server_serves_the_runs_metrics_and_artifacts(pipeline):
         server.wait(timeout=30)
 
 
-def test_dvc_metrics_plots_and_targeted_invalidation(pipeline):
+def test_dvc_metrics_and_plots(pipeline):
     root, env, *_ = pipeline
-    metrics = subprocess.run([sys.executable, "-m", "dvc", "metrics", "show", "--json"], cwd=root, env=env,
-                             capture_output=True, text=True)
-    assert metrics.returncode == 0 and "reports/table1.json" in metrics.stdout
-    plots = subprocess.run([sys.executable, "-m", "dvc", "plots", "show", "-o", str(root / "dvc_plots")], cwd=root,
-                           env=env, capture_output=True, text=True)
-    assert plots.returncode == 0 and (root / "dvc_plots" / "index.html").exists(), plots.stderr[-2000:]
-    # a controller gain is read by the closed loop only: only it (and the report after it) would rerun
-    path = root / "conf" / "controller" / "pi_feedforward.yaml"
-    path.write_text(path.read_text().replace("kp: 27.0", "kp: 30.0"))
-    status = subprocess.run([sys.executable, "-m", "dvc", "status", "--json"], cwd=root, env=env,
-                            capture_output=True, text=True)
-    changed = set(json.loads(status.stdout))
-    assert changed == {"closedloop"}, changed
+    metrics = _dvc(root, env, "metrics", "show", "--json")
+    assert "reports/table1.json" in metrics.stdout
+    _dvc(root, env, "plots", "show", "-o", str(root / "dvc_plots"))
+    assert (root / "dvc_plots" / "index.html").exists()
+
+
+def test_an_experiment_on_a_hydra_key_reruns_only_the_stages_that_read_it(pipeline):
+    """Last in this module: it changes the pipeline's outputs (the closed loop's)."""
+    from mlflow import MlflowClient
+
+    root, env, *_ = pipeline
+    # -S overrides compose from conf/, not from the last params.yaml: profile=smoke is repeated
+    result = _dvc(root, env, "exp", "run", "-S", "profile=smoke", "-S", "controllers.pi_feedforward.kp=30")
+    ran = {stage for stage in STAGES if f"Running stage '{stage}'" in result.stdout}
+    assert ran == {"closedloop", "report"}, ran  # a controller gain is read by the closed loop only
+    assert yaml.safe_load((root / "params.yaml").read_text())["controllers"]["pi_feedforward"]["kp"] == 30
+    client = MlflowClient(env["MLFLOW_TRACKING_URI"])
+    runs = client.search_runs([client.get_experiment_by_name("closedloop").experiment_id],
+                              order_by=["attributes.start_time DESC"])
+    assert float(runs[0].data.params["controllers.pi_feedforward.kp"]) == 30  # the value reached the stage
+    assert float(runs[1].data.params["controllers.pi_feedforward.kp"]) == 27
+    shown = json.loads(_dvc(root, env, "exp", "show", "--json").stdout)
+    kps = {run["data"]["params"]["params.yaml"]["data"]["controllers"]["pi_feedforward"]["kp"]
+           for rev in shown for exp in rev.get("experiments") or [] for run in exp["revs"]}
+    assert {27, 30} <= kps, kps  # both experiments, side by side in `dvc exp show`

@@ -8,8 +8,6 @@ import shutil
 import subprocess
 import sys
 
-import numpy as np
-import pyarrow.parquet as pq
 import pytest
 import yaml
 

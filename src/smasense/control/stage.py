@@ -19,6 +19,7 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 from tqdm.auto import tqdm
 
+from smasense.config import stage_params
 from smasense.control.controllers import (NNDirectOnline, PIFeedforward, SlidingModeNNInverse, fit_cubic_feedforward,
                                           train_inverse_model)
 from smasense.control.metrics import static_error_after_holds, step_metrics, tracking_metrics
@@ -101,8 +102,9 @@ def run_stage(cfg: DictConfig) -> dict:
                     jobs.append((wire_name, scen_name, ctl, fb))
     cache: dict = {}
     with tempfile.TemporaryDirectory() as tmp, stage_run(cfg.tracking, run_name="closedloop",
-                                                         params=OmegaConf.to_container(c, resolve=True),
-                                                         tags={"stage": "closedloop"}) as mlf:
+                                                         params=stage_params(cfg),
+                                                         tags={"stage": "closedloop", "wire": ",".join(c.wires),
+                                                               "architecture": str(c.estimator)}) as mlf:
         for wire_name, scen_name, ctl_name, fb in tqdm(jobs, desc="closed loop", unit="run"):
             if wire_name not in cache:
                 wire = wire_from_config(cfg.wires[wire_name], ambient_C=rig0.ambient_C)

@@ -25,6 +25,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from tqdm.auto import tqdm
 
+from smasense.config import stage_params
 from smasense.errors import SmasenseError
 from smasense.export.c_build import HostModel, compile_shared
 from smasense.export.c_codegen import generate_c
@@ -227,8 +228,9 @@ def run_stage(cfg: DictConfig) -> dict:
                         "models": {}}
     if not mcu["available"]:
         mcu["reason"] = "disabled (export.mcu.enabled=false)" if not mcu_on else cortex_m7.missing_toolchain_message()
-    with stage_run(cfg.tracking, run_name="export", params=OmegaConf.to_container(cfg.export, resolve=True),
-                   tags={"stage": "export"}) as mlf:
+    with stage_run(cfg.tracking, run_name="export", params=stage_params(cfg),
+                   tags={"stage": "export", "wire": ",".join(wires),
+                         "architecture": ",".join(sorted({d.name for _, d in jobs}))}) as mlf:
         for wire, model_dir in tqdm(jobs, desc="export", unit="model"):
             out_dir = out_root / wire / model_dir.name
             results.append(export_model(model_dir, out_dir, processed / wire, interim / wire, cfg, mlf))

@@ -20,6 +20,7 @@ import pyarrow.parquet as pq
 from omegaconf import DictConfig, OmegaConf
 from tqdm.auto import tqdm
 
+from smasense.config import stage_params
 from smasense.errors import ConfigError, SmasenseError
 from smasense.features.electrical import LOW_CURRENT_POLICIES, resistance_power
 from smasense.features.filter import half_gaussian_filter
@@ -168,8 +169,8 @@ def run_stage(cfg: DictConfig) -> dict:
         sorted(p.name for p in interim.iterdir() if p.is_dir() and p.name != "quarantine")
     report = {}
     figure_dir = Path(cfg.paths.reports) / "figures" / "preprocess"
-    with stage_run(cfg.tracking, run_name="preprocess", params=OmegaConf.to_container(cfg.features, resolve=True),
-                   tags={"stage": "preprocess"}) as mlf:
+    with stage_run(cfg.tracking, run_name="preprocess", params=stage_params(cfg),
+                   tags={"stage": "preprocess", "wire": ",".join(wires)}) as mlf:
         for wire in tqdm(wires, desc="preprocess", unit="wire"):
             spec = process_wire(interim / wire, processed / wire, settings)
             report[wire] = {"counts": spec["counts"], "normalization": spec["normalization"],

@@ -16,9 +16,10 @@ from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.parquet as pq
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 from tqdm.auto import tqdm
 
+from smasense.config import stage_params
 from smasense.errors import ConfigError
 from smasense.paths import conf_dir
 from smasense.logs.errors import IngestError
@@ -176,8 +177,8 @@ def run_stage(cfg: DictConfig) -> dict:
             reasons[k] = reasons.get(k, 0) + n
     report["totals"]["reasons"] = reasons
     atomic_write_bytes(Path(cfg.paths.reports) / "ingest.json", json.dumps(report, indent=2).encode())
-    with stage_run(cfg.tracking, run_name="ingest", params=OmegaConf.to_container(cfg.ingest, resolve=True),
-                   tags={"stage": "ingest"}) as mlf:
+    with stage_run(cfg.tracking, run_name="ingest", params=stage_params(cfg),
+                   tags={"stage": "ingest", "wire": ",".join(sorted(written))}) as mlf:
         if mlf:
             mlf.log_metrics({f"total.{k}": float(v) for k, v in report["totals"].items() if not isinstance(v, dict)})
             mlf.log_metrics({f"quarantined.{k}": float(v) for k, v in reasons.items()})

@@ -19,7 +19,7 @@ import torch
 from joblib import Parallel, delayed
 from omegaconf import DictConfig, OmegaConf
 
-from smasense.config import compose_config
+from smasense.config import compose_config, stage_params
 from smasense.errors import SmasenseError
 from smasense.features.dataset import WindowDataset
 from smasense.features.normalization import Normalization
@@ -110,6 +110,7 @@ def run_stage(cfg: DictConfig) -> dict:
     wires, model = list(c.wires), str(c.model)
     models, processed = Path(cfg.paths.models), Path(cfg.paths.processed)
     common = [f"model={model}", f"profile={cfg.profile.name}", "train.progress_bar=false",
+              f"paths.params_file={cfg.paths.params_file or 'null'}",
               f"paths.processed={processed}", f"paths.models={models}", "tracking.experiment=crosswire",
               *(["tracking.enabled=false"] if not cfg.tracking.get("enabled", True) else [])]
     to_train = [w for w in wires if not (w in c.reuse_trained and (models / w / model / "model_card.json").exists())]
@@ -140,8 +141,8 @@ def run_stage(cfg: DictConfig) -> dict:
     reports = Path(cfg.paths.reports)
     atomic_write_bytes(reports / "crosswire.json", json.dumps(result, indent=2).encode())
     atomic_write_bytes(reports / "crosswire.md", markdown(result).encode())
-    with stage_run(cfg.tracking, run_name="crosswire", params=OmegaConf.to_container(c, resolve=True),
-                   tags={"stage": "crosswire"}) as mlf:
+    with stage_run(cfg.tracking, run_name="crosswire", params=stage_params(cfg),
+                   tags={"stage": "crosswire", "wire": ",".join(wires), "architecture": model}) as mlf:
         if mlf:
             for i in wires:
                 mlf.log_metrics({f"transfer.{i}_on_{j}.test_rmse_mm": v for j, v in result["transfer_rmse_mm"][i].items()})

@@ -14,6 +14,7 @@ import numpy as np
 import pyarrow.parquet as pq
 from omegaconf import DictConfig
 
+from smasense.config import stage_params
 from smasense.errors import SmasenseError
 from smasense.logs.writer import atomic_write_bytes
 
@@ -130,8 +131,9 @@ def run_stage(cfg: DictConfig) -> dict:
                  for n in ("nn05", "nn10")}
         paths.append(figures.rd_plane(plane, preds, fig_dir / "nn05_vs_nn10_rd_plane.png",
                                       "R-D plane: R only (NN5) vs R and P (NN10), validation data"))
-    with stage_run(cfg.tracking, run_name=f"table1-{wire}", tags={"stage": "sweep", "wire": wire,
-                                                                   "table": "table1"}) as mlf:
+    with stage_run(cfg.tracking, run_name=f"table1-{wire}", params=stage_params(cfg),
+                   tags={"stage": "sweep", "wire": wire, "table": "table1",
+                         "architecture": ",".join(r["name"] for r in rows)}) as mlf:
         if mlf:
             for r in rows:
                 mlf.log_metrics({f"{r['name']}.val_rmse_mm": r["val_rmse_mm"],

@@ -19,6 +19,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from torch.utils.data import BatchSampler, DataLoader, RandomSampler
 
+from smasense.config import stage_params
 from smasense.errors import ConfigError
 from smasense.features.dataset import WindowDataset, window_loader
 from smasense.features.normalization import Normalization
@@ -114,7 +115,7 @@ def train_one(cfg: DictConfig) -> dict:
                                output_bias_mm=float(train_ds.target.mean()))
 
     tags = {"stage": str(cfg.tracking.experiment), "wire": wire, "architecture": arch.name, "git_commit": git_commit(),
-            "config_hash": config_hash(cfg), "profile": str(cfg.profile.name)}
+            "config_hash": config_hash(stage_params(cfg)), "profile": str(cfg.profile.name)}
     parent = parent_run_id()
     if parent:
         tags["mlflow.parentRunId"] = parent
@@ -131,7 +132,7 @@ def train_one(cfg: DictConfig) -> dict:
                                 tags=tags)
         from mlflow.entities import Param
 
-        params = [Param(k, str(v)) for k, v in flatten(cfg).items()]
+        params = [Param(k, str(v)) for k, v in flatten(stage_params(cfg)).items()]
         for k in range(0, len(params), 100):  # MLflow's batch limit
             client.log_batch(run.info.run_id, params=params[k:k + 100])
         logger = MLFlowLogger(tracking_uri=uri, run_id=run.info.run_id, log_model=False)

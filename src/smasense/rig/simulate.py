@@ -17,10 +17,11 @@ from typing import Callable
 
 import numpy as np
 from hydra.utils import instantiate
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 from tqdm.auto import tqdm
 
 from smasense import __version__
+from smasense.config import stage_params
 from smasense.logs.schema import SPLITS
 from smasense.logs.writer import atomic_write_bytes, write_run
 from smasense.rig.model import RigTrace, SimulatedRig
@@ -121,9 +122,9 @@ def run_stage(cfg: DictConfig) -> dict:
     figure_dir = reports_dir / "figures" / "simulate"
     seed = int(cfg.simulate.seed)
     summary: dict = {"profile": cfg.profile.name, "wires": {}}
-    with stage_run(cfg.tracking, run_name=f"simulate-{cfg.profile.name}",
-                   params=OmegaConf.to_container(cfg, resolve=True),
-                   tags={"stage": "simulate", "profile": cfg.profile.name}) as mlf:
+    with stage_run(cfg.tracking, run_name=f"simulate-{cfg.profile.name}", params=stage_params(cfg),
+                   tags={"stage": "simulate", "profile": cfg.profile.name,
+                         "wire": ",".join(cfg.simulate.wires)}) as mlf:
         sim_seconds = 0.0
         total_samples = 0
         for spec in tqdm(specs, desc="simulate", unit="run"):
