@@ -95,3 +95,16 @@ def test_drift_names_what_differs(tmp_path):
 def test_without_a_params_file_the_config_is_unchanged():
     cfg = compose_config("export")
     assert apply_params_file(cfg) is cfg
+
+
+@pytest.mark.parametrize("script", sorted(p.name for p in (ROOT / "pipelines").glob("*.py")))
+def test_every_entry_point_has_help_that_points_at_its_parameters(script):
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, str(ROOT / "pipelines" / script), "--help"], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    config_name = re.search(r'config_name="(\w+)"', (ROOT / "pipelines" / script).read_text()).group(1)
+    assert f"conf/{config_name}.yaml" in out.stdout and "--cfg job --package" in out.stdout
+    assert "profile: full, smoke" in out.stdout  # the config groups

@@ -12,7 +12,9 @@ template: |-
   == Config groups (group=option) ==
   $APP_CONFIG_GROUPS
 
-  == Resolved config (key=value to override) ==
-  $CONFIG
+  == Parameters (key=value to override) ==
+  Every parameter of the pipeline is in conf/pipeline.yaml; `pipeline_sections` in conf/${hydra.job.config_name}.yaml
+  lists the sections this stage reads. Print one, resolved, with
+    python pipelines/${hydra.job.name}.py --cfg job --package <section>     (e.g. --package profile)
 
   ${hydra.help.footer}
