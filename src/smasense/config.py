@@ -98,19 +98,18 @@ def apply_params_file(cfg: DictConfig, overrides: list[str] | None = None) -> Di
         raise ConfigError(f"{path}: lacks {', '.join(missing[:5])} ({len(missing)} key(s)) that conf/ defines: it "
                           "was composed from an older conf/; `dvc exp run` composes it again")
     read = [str(s) for s in cfg.get("pipeline_sections") or params]  # report what this stage reads ...
-    kept = _override_targets(overrides)  # ... and not what its command line sets anyway
+    targets = _override_targets(overrides)  # ... and not what its command line sets anyway
 
     def under(key: str, prefixes: list[str]) -> bool:
         return any(key == p or key.startswith(f"{p}.") for p in prefixes)
 
     changed = {k: (theirs[k], ours[k]) for k in sorted(theirs)
-               if theirs[k] != ours[k] and under(k, read) and not under(k, kept)}
+               if theirs[k] != ours[k] and under(k, read) and not under(k, targets)}
     if changed:
         log.info("%s sets %d parameter(s) this stage reads other than conf/ does (the experiment's -S overrides, "
                  "or conf/ edited since it was composed): %s", path.name, len(changed),
                  "; ".join(f"{k}={_short(v)} (conf/: {_short(c)})" for k, (v, c) in list(changed.items())[:12]))
     merged = OmegaConf.merge(cfg, params)
-    targets = _override_targets(overrides)
     for key in targets:  # the command line's own values win over the file
         value = OmegaConf.select(cfg, key, default=_ABSENT)
         if value is not _ABSENT:
