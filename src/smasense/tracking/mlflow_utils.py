@@ -61,9 +61,23 @@ def config_hash(cfg: Mapping | DictConfig) -> str:
 
 
 def experiment_id(client, name: str) -> str:
-    """The id of experiment ``name``, created if missing."""
+    """The id of experiment ``name``, created if missing.
+
+    Parallel jobs (crosswire's trainings, a sweep's) may both find it missing; the one whose create loses the
+    race reads the winner's.
+    """
+    from mlflow.exceptions import MlflowException
+
     exp = client.get_experiment_by_name(name)
-    return exp.experiment_id if exp else client.create_experiment(name)
+    if exp:
+        return exp.experiment_id
+    try:
+        return client.create_experiment(name)
+    except MlflowException:
+        exp = client.get_experiment_by_name(name)
+        if exp is None:
+            raise
+        return exp.experiment_id
 
 
 @contextlib.contextmanager
@@ -75,8 +89,9 @@ def stage_run(tracking_cfg: Mapping | DictConfig, run_name: str, params: Mapping
         return
     import mlflow
 
-    mlflow.set_tracking_uri(tracking_uri(tracking_cfg.get("tracking_uri")))
-    mlflow.set_experiment(tracking_cfg.get("experiment", "default"))
+    uri = tracking_uri(tracking_cfg.get("tracking_uri"))
+    mlflow.set_tracking_uri(uri)
+    mlflow.set_experiment(experiment_id=experiment_id(mlflow.MlflowClient(uri), tracking_cfg.get("experiment", "default")))
     tags = {"git_commit": git_commit(), **({"config_hash": config_hash(params)} if params else {}), **dict(tags or {})}
     with mlflow.start_run(run_name=run_name, tags=tags):
         if params:

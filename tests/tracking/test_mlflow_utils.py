@@ -1,0 +1,35 @@
+"""The MLflow helpers every stage shares."""
+
+from __future__ import annotations
+
+from mlflow import MlflowClient
+from mlflow.exceptions import MlflowException
+
+from smasense.tracking.mlflow_utils import config_hash, experiment_id, flatten
+
+
+class _LosesTheRace:
+    """A client that, like a parallel job, finds the experiment missing and then fails to create it."""
+
+    def __init__(self, real: MlflowClient):
+        self.real, self.gets = real, 0
+
+    def get_experiment_by_name(self, name):
+        self.gets += 1
+        return None if self.gets == 1 else self.real.get_experiment_by_name(name)
+
+    def create_experiment(self, name):
+        self.real.create_experiment(name)  # the other job wins ...
+        raise MlflowException(f"Experiment(name={name}) already exists")  # ... and this one's insert fails
+
+
+def test_the_job_that_loses_the_create_race_reads_the_winners_experiment(tmp_path):
+    real = MlflowClient(f"sqlite:///{tmp_path / 'mlflow.db'}")
+    got = experiment_id(_LosesTheRace(real), "crosswire")
+    assert got == real.get_experiment_by_name("crosswire").experiment_id
+
+
+def test_config_hash_is_the_configuration_not_its_order():
+    assert config_hash({"a": 1, "b": {"c": 2}}) == config_hash({"b": {"c": 2}, "a": 1})
+    assert config_hash({"a": 1}) != config_hash({"a": 2})
+    assert flatten({"a": {"b": [1, 2]}}) == {"a.b": "[1, 2]"}
