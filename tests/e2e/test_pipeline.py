@@ -95,10 +95,14 @@ def test_metrics_in_reports_equal_metrics_in_mlflow(pipeline):
     client = MlflowClient(env["MLFLOW_TRACKING_URI"])
     card = json.loads((root / "models" / "type1" / "nn10" / "model_card.json").read_text())
     assert client.get_run(card["mlflow_run_id"]).data.metrics["val_rmse_mm"] == card["metrics"]["val_rmse_mm"]
-    closed = json.loads((root / "reports" / "closed_loop.json").read_text())["runs"][0]
+    closed = json.loads((root / "reports" / "closed_loop.json").read_text())
     run = client.search_runs([client.get_experiment_by_name("closedloop").experiment_id])[0]
-    key = f"{closed['wire']}.{closed['scenario']}.{closed['controller']}.{closed['feedback']}.rmse_mm"
-    assert run.data.metrics[key] == pytest.approx(closed["rmse_mm"])
+    assert len(closed["rmse_mm"]) == len(closed["runs"])
+    for key, rmse_mm in closed["rmse_mm"].items():  # the summary DVC shows, the runs and MLflow agree
+        assert run.data.metrics[f"{key}.rmse_mm"] == pytest.approx(rmse_mm)
+    first = closed["runs"][0]
+    assert closed["rmse_mm"][f"{first['wire']}.{first['scenario']}.{first['controller']}.{first['feedback']}"] == \
+        first["rmse_mm"]
     for stage in ("simulate", "ingest", "preprocess", "sweep", "crosswire", "export", "closedloop"):
         experiment = client.get_experiment_by_name(stage)
         assert experiment is not None, stage

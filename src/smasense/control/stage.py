@@ -156,7 +156,9 @@ def run_stage(cfg: DictConfig) -> dict:
             if mlf:
                 key = f"{wire_name}.{scen_name}.{ctl_name}.{fb}"
                 mlf.log_metrics({f"{key}.{k}": v for k, v in row.items() if isinstance(v, float) and np.isfinite(v)})
-        result = {"runs": results, "paper_table2": PAPER_TABLE2}
+        # `dvc metrics show` / `dvc exp show` flatten dicts, not lists: the tracking RMSE per run, keyed as in MLflow
+        rmse_mm = {f"{r['wire']}.{r['scenario']}.{r['controller']}.{r['feedback']}": r["rmse_mm"] for r in results}
+        result = {"runs": results, "rmse_mm": rmse_mm, "paper_table2": PAPER_TABLE2}
         atomic_write_bytes(reports / "closed_loop.json", json.dumps(result, indent=2).encode())
         atomic_write_bytes(reports / "closed_loop.md", figures.markdown(result, c.main_wire).encode())
         if mlf:
