@@ -197,6 +197,8 @@ def test_an_experiment_on_a_hydra_key_reruns_only_the_stages_that_read_it(pipeli
     assert float(runs[0].data.params["controllers.pi_feedforward.kp"]) == 30  # the value reached the stage
     assert float(runs[1].data.params["controllers.pi_feedforward.kp"]) == 27
     shown = json.loads(_dvc(root, env, "exp", "show", "--json").stdout)
-    kps = {run["data"]["params"]["params.yaml"]["data"]["controllers"]["pi_feedforward"]["kp"]
-           for rev in shown for exp in rev.get("experiments") or [] for run in exp["revs"]}
-    assert {27, 30} <= kps, kps  # both experiments, side by side in `dvc exp show`
+    runs = [run["data"] for rev in shown for exp in rev.get("experiments") or [] for run in exp["revs"]]
+    kps = {run["params"]["params.yaml"]["data"]["controllers"]["pi_feedforward"]["kp"] for run in runs}
+    assert {27, 30} <= kps, kps  # both experiments, side by side in `dvc exp show` ...
+    key = "type1.paper_multisine.pi_feedforward.self_sensing"
+    assert all(run["metrics"]["reports/closed_loop.json"]["data"]["rmse_mm"][key] > 0 for run in runs)  # ... with metrics
