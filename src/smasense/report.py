@@ -7,21 +7,16 @@ paper's figures beside ours and the figures as PNG files, and names the exported
 
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 
 from omegaconf import DictConfig
 
 from smasense.errors import SmasenseError
-from smasense.logs.writer import atomic_write_bytes
+from smasense.logs.writer import atomic_write_bytes, file_sha256
 
 SECTIONS = (("table1.md", "Table 1: architectures, accuracy and cost"), ("crosswire.md", "Cross-wire generalization"),
             ("export.md", "Export and embedded profile"), ("closed_loop.md", "Closed-loop control (Table 2)"))
-
-
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def _demote(markdown: str) -> str:
@@ -39,7 +34,7 @@ def run_stage(cfg: DictConfig) -> dict:
     wire, model = str(cfg.report.wire), str(cfg.report.model)
     card = json.loads((models / wire / model / "model_card.json").read_text())
     onnx_path = models / "exports" / wire / model / "model.onnx"
-    named = {"wire": wire, "model": model, "onnx": str(onnx_path), "onnx_sha256": _sha256(onnx_path),
+    named = {"wire": wire, "model": model, "onnx": str(onnx_path), "onnx_sha256": file_sha256(onnx_path),
              "model_card_mlflow_run_id": card.get("mlflow_run_id"), "val_rmse_mm": card["metrics"]["val_rmse_mm"]}
     lines = [f"# smasense report (profile {sim['profile']})", "",
              "Self-sensing of SMA wire actuators on the simulated rig, reproducing Koshiya, Rizzello and Motzki "

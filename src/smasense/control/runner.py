@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from smasense.control.controllers import PIFeedforward
 from smasense.export.c_build import HostModel
 from smasense.rig import physics as ph
 from smasense.rig.model import SimulatedRig
@@ -82,20 +83,18 @@ def run_closed_loop(rig: SimulatedRig, controller, target_mm: np.ndarray, feedba
     dt = rig.dt_s
     n_warm = int(warmup_s / dt)
     n = len(target_mm)
-    out = {k: np.empty(n) for k in ("target_mm", "true_mm", "laser_mm", "estimate_mm", "current_mA", "T_C")}
-    out["fallback"] = np.zeros(n, dtype=bool)
     if estimator is not None:
         estimator.reset()
     controller.reset()
     if monitor:
         monitor.reset()
-    from smasense.control.controllers import PIFeedforward
-
     if compiled and isinstance(controller, PIFeedforward) and isinstance(estimator, HostModel):
         from smasense.control.fast_loop import run_pi_compiled
 
         return run_pi_compiled(rig, controller, target_mm, feedback, estimator, monitor, (gv, ov, gi, oi, gl, ol),
                                n_warm, warmup_current_mA, disturbance)
+    out = {k: np.empty(n) for k in ("target_mm", "true_mm", "laser_mm", "estimate_mm", "current_mA", "T_C")}
+    out["fallback"] = np.zeros(n, dtype=bool)
     i_cmd = warmup_current_mA
     for k in range(n_warm + n):
         row = rig.step(i_cmd)

@@ -37,22 +37,35 @@ PAPER_TABLE2 = {"laser": (0.0205, 0.0108, 0.0497), "self_sensing": (0.0282, 0.01
 
 
 def build_controller(name: str, c: DictConfig, wire, dt: float, characterization: tuple[np.ndarray, np.ndarray],
-                     stroke_mm: float):
+                     stroke_mm: float, fitted: dict | None = None):
     """The controller ``name`` with gains scaled to the wire: currents by its range, displacements by its
-    stroke relative to type 1's (the gains of the papers are for their own rigs)."""
+    stroke relative to type 1's (the gains of the papers are for their own rigs).
+
+    ``fitted`` (one dict per wire) keeps the models fitted to the characterization data (feedforward, NN
+    inverse, Preisach inverse): they depend on the wire only, not on the scenario or the feedback source.
+    """
+    fitted = {} if fitted is None else fitted
+
+    def once(key, fit):
+        if key not in fitted:
+            fitted[key] = fit()
+        return fitted[key]
+
     i_max = wire.current_max_mA
     current_scale = i_max / c.reference.current_max_mA
     stroke_scale = stroke_mm / c.reference.stroke_mm
     g = current_scale / stroke_scale  # mA per mm
     i_char, d_char = characterization
     if name == "pi_feedforward":
-        return PIFeedforward(c.kp * g, c.ki * g, c.ka, fit_cubic_feedforward(i_char, d_char), 0.0, i_max, dt)
+        return PIFeedforward(c.kp * g, c.ki * g, c.ka, once("feedforward", lambda: fit_cubic_feedforward(i_char, d_char)),
+                             0.0, i_max, dt)
     if name == "sliding_mode_nn":
-        inverse = train_inverse_model(i_char, d_char, hidden=tuple(c.hidden))
+        inverse = once(("nn_inverse", tuple(c.hidden)), lambda: train_inverse_model(i_char, d_char, hidden=tuple(c.hidden)))
         return SlidingModeNNInverse(inverse, c.lam_per_s, c.k_d * g, c.rho_mA * current_scale, c.a_per_mm / stroke_scale,
                                     c.k_f * g, c.T_s, 0.0, i_max, dt)
     if name == "preisach_mrac":
-        return PreisachMRAC(identify_inverse(i_char, d_char, int(c.n_intervals)), c.a_per_s, c.b_per_s, c.am_per_s,
+        inverse = once(("preisach", int(c.n_intervals)), lambda: identify_inverse(i_char, d_char, int(c.n_intervals)))
+        return PreisachMRAC(inverse, c.a_per_s, c.b_per_s, c.am_per_s,
                             c.bm_per_s, c.gamma / stroke_scale, 0.0, i_max, dt)
     if name == "nn_direct_online":
         return NNDirectOnline(0.0, i_max, dt, eta=c.eta, eta_final=c.eta_final, eta_decay_s=c.eta_decay_s,
@@ -117,13 +130,14 @@ def run_stage(cfg: DictConfig) -> dict:
                                                 Path(tmp) / f"{wire_name}.so"), f"sma_{c.estimator}", 10, 2)
                 R, P = table.column("R_ohm").to_numpy(), table.column("P_W").to_numpy()
                 cache[wire_name] = (wire, (i_char, d_char), host, (np.nanmin(R), np.nanmax(R)), (np.nanmin(P), np.nanmax(P)),
-                                    float(np.nanpercentile(d_char, 99.9)), fit_cubic_feedforward(i_char, d_char))
-            wire, char, host, R_rng, P_rng, stroke, feedforward = cache[wire_name]
+                                    float(np.nanpercentile(d_char, 99.9)), {"feedforward": fit_cubic_feedforward(i_char, d_char)})
+            wire, char, host, R_rng, P_rng, stroke, fitted = cache[wire_name]
+            feedforward = fitted["feedforward"]
             scenario = cfg.scenarios[scen_name]
             rig, w, r = scenario_rig(wire, rig0, scenario, seed=int(c.seed))
             card = run_card(w, r, RunSpec(wire_name, "test", 1.0), {"_target_": "closedloop"}, int(c.seed))
             target = scenario_target(scenario, stroke, r.sample_rate_Hz, int(c.seed), float(c.duration_scale))
-            controller = build_controller(ctl_name, cfg.controllers[ctl_name], w, r.dt_s, char, stroke)
+            controller = build_controller(ctl_name, cfg.controllers[ctl_name], w, r.dt_s, char, stroke, fitted)
             margin = float(c.monitor.range_margin)
             monitor = PlausibilityMonitor(
                 (R_rng[0] * (1 - margin), R_rng[1] * (1 + margin)), (P_rng[0] - margin * P_rng[1], P_rng[1] * (1 + margin)),

@@ -8,7 +8,6 @@ low-current policy, the normalization fitted on the training split, counts and d
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
 from dataclasses import dataclass
@@ -28,7 +27,7 @@ from smasense.features.normalization import Normalization
 from smasense.features.windows import WindowSpec, valid_window_ends
 from smasense.logs.ingest import read_interim
 from smasense.logs.schema import SPLITS
-from smasense.logs.writer import atomic_write_bytes
+from smasense.logs.writer import atomic_write_bytes, file_sha256
 
 log = logging.getLogger(__name__)
 
@@ -99,10 +98,6 @@ def process_run(table: pa.Table, s: FeatureSettings) -> dict[str, np.ndarray]:
     return cols
 
 
-def _file_hash(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
 def _concat_split(runs: list[tuple[str, dict]]) -> pa.Table:
     """All runs of one split in one table, with segment ids unique across runs."""
     parts, offset = [], 0
@@ -124,7 +119,7 @@ def process_wire(interim_dir: Path, out_dir: Path, s: FeatureSettings) -> dict:
     for path in tqdm(files, desc=f"preprocess {interim_dir.name}", unit="run", leave=False):
         table, card = read_interim(path)
         runs[card["split"]].append((card.get("run_id", path.stem), process_run(table, s)))
-        hashes[path.name] = _file_hash(path)
+        hashes[path.name] = file_sha256(path)
     if not runs["train"]:
         raise SmasenseError(f"{interim_dir}: no training run (run card split: train) to fit the normalization on")
     train = runs["train"]
@@ -138,7 +133,7 @@ def process_wire(interim_dir: Path, out_dir: Path, s: FeatureSettings) -> dict:
         sink = pa.BufferOutputStream()
         pq.write_table(table, sink, compression="zstd")
         atomic_write_bytes(path, sink.getvalue().to_pybytes())
-        hashes[path.name] = _file_hash(path)
+        hashes[path.name] = file_sha256(path)
         low = table.column("low_current").to_numpy(zero_copy_only=False)
         counts[split] = {"runs": [r for r, _ in split_runs], "samples": table.num_rows,
                          "windows": int(np.sum(table.column("window_end").to_numpy(zero_copy_only=False))),

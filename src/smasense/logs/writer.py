@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import os
 import tempfile
 from pathlib import Path
@@ -12,6 +13,11 @@ import pyarrow.csv as pacsv
 import yaml
 
 from smasense.logs.schema import ADC_COLUMNS, FORMAT_VERSION, RUN_CARD_SUFFIX
+
+
+def file_sha256(path: Path) -> str:
+    """The sha256 of a file's bytes: how model cards and the report name the data and models they used."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:

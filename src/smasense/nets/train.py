@@ -94,7 +94,7 @@ def train_one(cfg: DictConfig) -> dict:
     from smasense.nets.figures import prediction_vs_laser
     from smasense.profiling.latency import onnxruntime_latency_us, torch_latency_us
     from smasense.tracking.hydra_callbacks import parent_run_id
-    from smasense.tracking.mlflow_utils import config_hash, flatten, git_commit, tracking_uri
+    from smasense.tracking.mlflow_utils import flatten, run_tags, tracking_uri
 
     t = cfg.train
     wire = str(cfg.wire.name)
@@ -114,8 +114,9 @@ def train_one(cfg: DictConfig) -> dict:
     module = SelfSensingModule(arch, lr=float(t.lr), betas=tuple(t.betas),
                                output_bias_mm=float(train_ds.target.mean()))
 
-    tags = {"stage": str(cfg.tracking.experiment), "wire": wire, "architecture": arch.name, "git_commit": git_commit(),
-            "config_hash": config_hash(stage_params(cfg)), "profile": str(cfg.profile.name)}
+    params = stage_params(cfg)
+    tags = {"stage": str(cfg.tracking.experiment), "wire": wire, "architecture": arch.name,
+            "profile": str(cfg.profile.name), **run_tags(params)}
     parent = parent_run_id()
     if parent:
         tags["mlflow.parentRunId"] = parent
@@ -132,9 +133,7 @@ def train_one(cfg: DictConfig) -> dict:
                                 tags=tags)
         from mlflow.entities import Param
 
-        params = [Param(k, str(v)) for k, v in flatten(stage_params(cfg)).items()]
-        for k in range(0, len(params), 100):  # MLflow's batch limit
-            client.log_batch(run.info.run_id, params=params[k:k + 100])
+        client.log_batch(run.info.run_id, params=[Param(k, v) for k, v in flatten(params).items()])  # chunks itself
         logger = MLFlowLogger(tracking_uri=uri, run_id=run.info.run_id, log_model=False)
 
     best_epoch, train_seconds, epochs = fit(module, train_ds, val_ds, t, out_dir, logger)

@@ -60,6 +60,11 @@ def config_hash(cfg: Mapping | DictConfig) -> str:
     return hashlib.sha256(repr(sorted(flatten(cfg).items())).encode()).hexdigest()[:12]
 
 
+def run_tags(params: Mapping | None) -> dict[str, str]:
+    """The tags every run carries: the checkout's commit and the hash of the run's params."""
+    return {"git_commit": git_commit(), **({"config_hash": config_hash(params)} if params else {})}
+
+
 def experiment_id(client, name: str) -> str:
     """The id of experiment ``name``, created if missing.
 
@@ -92,7 +97,7 @@ def stage_run(tracking_cfg: Mapping | DictConfig, run_name: str, params: Mapping
     uri = tracking_uri(tracking_cfg.get("tracking_uri"))
     mlflow.set_tracking_uri(uri)
     mlflow.set_experiment(experiment_id=experiment_id(mlflow.MlflowClient(uri), tracking_cfg.get("experiment", "default")))
-    tags = {"git_commit": git_commit(), **({"config_hash": config_hash(params)} if params else {}), **dict(tags or {})}
+    tags = {**run_tags(params), **dict(tags or {})}
     with mlflow.start_run(run_name=run_name, tags=tags):
         if params:
             mlflow.log_params(flatten(params))
