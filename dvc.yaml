@@ -218,6 +218,16 @@ stages:
       - src/smasense/nets/table1.py
       - conf/table1.yaml
       - src/smasense/nets/baselines.py
+      - src/smasense/nets/judged.py        # the verdicts re-evaluate the saved networks
+      - src/smasense/nets/train.py
+      - src/smasense/nets/architectures.py
+      - src/smasense/nets/layers.py
+      - src/smasense/nets/module.py
+      - src/smasense/export/__init__.py
+      - src/smasense/export/onnx_export.py
+      - src/smasense/profiling/__init__.py
+      - src/smasense/profiling/embedded_estimate.py
+      - src/smasense/profiling/latency.py
       - src/smasense/features
       - models/type1
       - data/processed/type1
@@ -264,6 +274,8 @@ stages:
       - src/smasense/tracking/mlflow_utils.py
       - src/smasense/util
       - src/smasense/control
+      - src/smasense/nets/__init__.py
+      - src/smasense/nets/baselines.py
       - src/smasense/rig
       - conf/tune.yaml
       - data/processed/type1
@@ -300,6 +312,10 @@ stages:
       - src/smasense/nets
       - src/smasense/export
       - conf/aggregate.yaml
+      - conf/ingest.yaml       # the stages' configs it composes for its retraining round
+      - conf/preprocess.yaml
+      - conf/train.yaml
+      - conf/export.yaml
       - data/raw/type1
       - data/processed/type1
       - models/exports/type1
@@ -393,6 +409,8 @@ stages:
       - src/smasense/export/__init__.py
       - src/smasense/export/c_build.py
       - src/smasense/control
+      - src/smasense/nets/__init__.py
+      - src/smasense/nets/baselines.py
       - src/smasense/rig
       - conf/closedloop.yaml
       - models/exports
@@ -404,6 +422,7 @@ stages:
       - scenarios
       - rig
       - wires
+      - baselines
     outs:
       - reports/figures/closedloop
       - reports/closed_loop.md:

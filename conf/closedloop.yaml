@@ -8,7 +8,7 @@ defaults:
 
 # The sections this stage reads: its MLflow params and config_hash, and its params in dvc.yaml
 # (tests/test_pipeline_config.py keeps the two equal).
-pipeline_sections: [closedloop, controllers, scenarios, rig, wires]
+pipeline_sections: [closedloop, controllers, scenarios, rig, wires, baselines]   # baselines: the inverse models (control/inverse_scores.py)
 # The names this stage chooses and where their valid choices are: an unknown one stops it before any work
 # (smasense.config.check_names).
 name_choices: {closedloop.main_wire: wires, closedloop.wires: wires, closedloop.estimator: models,

@@ -90,3 +90,49 @@ def test_the_report_stage_writes_report_and_readme_block_from_reports(tmp_path):
     assert "figures/simulate/isobaric.png" not in report and "isobaric calibration within" in report
     tolerance = OmegaConf.to_container(cfg.export.tolerance_mm, resolve=True)
     assert _readme_block((tmp_path / "README.md").read_text()) == results_table(tmp_path / "reports", tolerance)
+
+
+def _partial_reports(tmp_path):
+    """The committed reports as a smoke run with fewer models and wires would leave them."""
+    import shutil
+
+    from smasense.paths import repo_root
+
+    reports = tmp_path / "reports"
+    shutil.copytree(repo_root() / "reports", reports, ignore=shutil.ignore_patterns("figures", "plots"))
+    table1 = json.loads((reports / "table1.json").read_text())
+    table1["rows"] = [r for r in table1["rows"] if r["name"] in ("nn01", "nn10")]
+    (reports / "table1.json").write_text(json.dumps(table1))
+    cross = json.loads((reports / "crosswire.json").read_text())
+    cross["per_wire"] = {w: m for w, m in cross["per_wire"].items() if w != table1["wire"]}
+    (reports / "crosswire.json").write_text(json.dumps(cross))
+    return reports, table1["wire"]
+
+
+def test_the_results_table_names_what_the_reports_lack_and_renders_the_rest(tmp_path):
+    from omegaconf import OmegaConf
+
+    from smasense.config import compose_config
+    from smasense.report import results_table
+
+    reports, wire = _partial_reports(tmp_path)
+    tolerance = OmegaConf.to_container(compose_config("report").export.tolerance_mm, resolve=True)
+    block = results_table(reports, tolerance)
+    assert "NN5 (Table 1 has nn01, nn10)" in block and "NN8 (Table 1 has nn01, nn10)" in block
+    assert f"NN10 on {wire} in the crosswire report" in block
+    assert "| recurrent against simple H1 (NN10 vs NN8) | not in these reports (NN8 and NN10 needed) |" in block
+    assert "| simulator throughput (one core) |" in block  # the rest renders
+
+
+def test_the_report_stage_stops_clearly_without_the_reported_model(tmp_path):
+    import pytest
+
+    from smasense.config import compose_config
+    from smasense.errors import SmasenseError
+    from smasense.report import run_stage
+
+    reports, wire = _partial_reports(tmp_path)
+    cfg = compose_config("report", [f"paths.reports={reports}", f"paths.models={tmp_path / 'models'}",
+                                    f"paths.root={tmp_path}"])
+    with pytest.raises(SmasenseError, match=r"nn10/model_card.json: missing: the reported model"):
+        run_stage(cfg)

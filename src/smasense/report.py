@@ -44,43 +44,74 @@ def _embedded_row(mcu: dict, wire: str, model: str) -> tuple[str, str]:
             + f"; {m['smasense']['instructions_per_tick']:,} per streaming tick", target)
 
 
+NOT_HERE = "not in these reports"
+
+
+def _model_rows(table1: dict) -> tuple[dict, list[str]]:
+    """Table 1's rows by model name, and a note for each model the README's table compares that is absent
+    (a smoke or partial sweep trains fewer): those cells say so, the rest render."""
+    rows = {r["name"]: r for r in table1["rows"]}
+    return rows, [f"NN{int(m[2:])} (Table 1 has {', '.join(sorted(rows)) or 'no model'})"
+                  for m in ("nn05", "nn08", "nn10") if m not in rows]
+
+
+def _val_mm(rows: dict, name: str) -> str:
+    return f"{rows[name]['val_rmse_mm']:.4f}" if name in rows else NOT_HERE
+
+
 def results_table(reports: Path, tolerance_mm: dict) -> str:
     """README's results table, every measured figure read from the committed reports and every paper figure or
-    target from :mod:`smasense.targets` (or the config): nothing in it is typed by hand."""
+    target from :mod:`smasense.targets` (or the config): nothing in it is typed by hand. A model or wire the
+    reports do not hold is named in its cell and in a closing note; the rest renders."""
     sim, table1, cross = _load(reports, "simulate.json"), _load(reports, "table1.json"), _load(reports, "crosswire.json")
     export, mcu, loop = _load(reports, "export.json"), _load(reports, "mcu_profile.json"), _load(reports, "closed_loop.json")
     wire = str(table1["wire"])
-    rows = {r["name"]: r for r in table1["rows"]}
+    if wire not in sim["wires"]:
+        raise SmasenseError(f"{reports / 'table1.json'}: wire {wire!r} was not simulated ({reports / 'simulate.json'} "
+                            f"has {', '.join(sim['wires'])}): the reports come from different runs (dvc repro)")
+    rows, missing = _model_rows(table1)
     per_wire = cross["per_wire"]
     stroke = sim["wires"][wire]["train"]["displacement_max_mm"]
-    nn10 = per_wire[wire]
     pairs = [c for c in table1["checks"] if c["check"].startswith("R and P better")]
     better = sum(c["pass"] for c in pairs)
-    gain = 100 * (1 - rows["nn10"]["val_rmse_mm"] / rows["nn08"]["val_rmse_mm"])
+    gain = (f"{100 * (1 - rows['nn10']['val_rmse_mm'] / rows['nn08']['val_rmse_mm']):.0f} % lower RMSE"
+            if {"nn08", "nn10"} <= set(rows) else f"{NOT_HERE} (NN8 and NN10 needed)")
     wires = list(per_wire)
-    c_net = max(m["c_net_vs_onnxruntime_max_abs_mm"] for m in export["models"])
-    c_stream = max(m["c_stream_vs_python_max_abs_mm"] for m in export["models"])
-    key = f"{wire}.paper_multisine.pi_feedforward"
-    laser, selfs = loop["rmse_mm"].get(f"{key}.laser"), loop["rmse_mm"].get(f"{key}.self_sensing")
-    compiled = [r["realtime_factor"] for r in loop["runs"]
-                if r["controller"] == "pi_feedforward" and r["feedback"] == "self_sensing"]
     paper_l, paper_s = targets.PAPER_TABLE2["laser"][0], targets.PAPER_TABLE2["self_sensing"][0]
     paper_val = targets.PAPER_NN10_RMSE_MM
+    if wire in per_wire:
+        nn10 = per_wire[wire]
+        nn10_cell = (f"{nn10['val_rmse_mm']:.4f} mm = {nn10['val_rmse_pct_of_max']:.2f} % of the {stroke:.2f} mm "
+                     "stroke")
+    else:
+        nn10_cell = f"{NOT_HERE} (the crosswire stage ran on {', '.join(wires)})"
+        missing.append(f"NN10 on {wire} in the crosswire report")
+    paper_nn10 = (f"{paper_val[wire][1]} mm = {targets.PAPER_NN10_VAL_PCT_OF_MAX} %" if wire in paper_val
+                  else f"– (no paper figure for {wire})")
     lines = [
         f"Measured at profile {sim['profile']}; `reports/REPORT.md` has every table beside the paper's.", "",
         "| what | measured here | paper / target |", "|---|---|---|",
-        f"| NN10 validation RMSE, {wire} | {nn10['val_rmse_mm']:.4f} mm = {nn10['val_rmse_pct_of_max']:.2f} % of the "
-        f"{stroke:.2f} mm stroke | {paper_val[wire][1]} mm = {targets.PAPER_NN10_VAL_PCT_OF_MAX} % |",
+        f"| NN10 validation RMSE, {wire} | {nn10_cell} | {paper_nn10} |",
         f"| R and P against R alone (NN6–10 vs NN1–5) | better in {better} of {len(pairs)} pairs (NN10 "
-        f"{rows['nn10']['val_rmse_mm']:.4f} vs NN5 {rows['nn05']['val_rmse_mm']:.4f} mm) | better in all five |",
-        f"| recurrent against simple H1 (NN10 vs NN8) | {gain:.0f} % lower RMSE | {targets.PAPER_RECURRENT_GAIN_PCT:.0f} "
+        f"{_val_mm(rows, 'nn10')} vs NN5 {_val_mm(rows, 'nn05')} mm) | better in all five |",
+        f"| recurrent against simple H1 (NN10 vs NN8) | {gain} | {targets.PAPER_RECURRENT_GAIN_PCT:.0f} "
         "% lower |",
         f"| NN10 on {' / '.join(wires)} (val) | {' / '.join(format(per_wire[w]['val_rmse_mm'], '.4f') for w in wires)}"
         f" mm | {' / '.join(str(paper_val[w][1]) if w in paper_val else '–' for w in wires)} mm |",
         "| NN10 on an emulated Cortex-M7 | {} | {} |".format(*_embedded_row(mcu, wire, "nn10")),
-        f"| C vs onnxruntime / C stream vs Python (all exported models) | ≤ {c_net:.1e} mm / ≤ {c_stream:.1e} mm | "
-        f"≤ {tolerance_mm['c_net_vs_onnxruntime']:g} / ≤ {tolerance_mm['c_stream_vs_python']:g} mm |",
     ]
+    if export["models"]:
+        c_net = max(m["c_net_vs_onnxruntime_max_abs_mm"] for m in export["models"])
+        c_stream = max(m["c_stream_vs_python_max_abs_mm"] for m in export["models"])
+        lines.append(f"| C vs onnxruntime / C stream vs Python (all exported models) | ≤ {c_net:.1e} mm / ≤ "
+                     f"{c_stream:.1e} mm | ≤ {tolerance_mm['c_net_vs_onnxruntime']:g} / ≤ "
+                     f"{tolerance_mm['c_stream_vs_python']:g} mm |")
+    else:
+        missing.append("exported models (export.json lists none)")
+    key = f"{wire}.paper_multisine.pi_feedforward"
+    laser, selfs = loop["rmse_mm"].get(f"{key}.laser"), loop["rmse_mm"].get(f"{key}.self_sensing")
+    compiled = [r["realtime_factor"] for r in loop["runs"]
+                if r["controller"] == "pi_feedforward" and r["feedback"] == "self_sensing"]
     if laser is not None and selfs is not None:
         lines.append(f"| PI + feedforward, paper's target, {wire}: laser / self-sensing RMSE | {laser:.4f} / {selfs:.4f} mm "
                      f"(ratio {selfs / laser:.2f}) | {paper_l} / {paper_s} mm ({paper_s / paper_l:.2f}; target ≤ "
@@ -97,6 +128,8 @@ def results_table(reports: Path, tolerance_mm: dict) -> str:
     ]
     if wire in targets.PAPER_STROKE_MM:
         lines.append(f"| {wire} stroke | {stroke:.2f} mm | {targets.PAPER_STROKE_MM[wire]} mm |")
+    if missing:
+        lines += ["", f"Not in these reports (their cells say so): {'; '.join(missing)}."]
     return "\n".join(lines)
 
 
@@ -128,8 +161,14 @@ def run_stage(cfg: DictConfig) -> dict:
     sim = json.loads((reports / "simulate.json").read_text())
     ingest = json.loads((reports / "ingest.json").read_text())
     wire, model = str(cfg.report.wire), str(cfg.report.model)
-    card = json.loads((models / wire / model / "model_card.json").read_text())
+    card_path = models / wire / model / "model_card.json"
+    if not card_path.is_file():  # the model the report names: nothing to report on without it
+        raise SmasenseError(f"{card_path}: missing: the reported model (report.wire={wire}, report.model={model}) "
+                            "was not trained (dvc repro sweep, or set report.model to a trained one)")
+    card = json.loads(card_path.read_text())
     onnx_path = models / "exports" / wire / model / "model.onnx"
+    if not onnx_path.is_file():
+        raise SmasenseError(f"{onnx_path}: missing: the reported model was not exported (dvc repro export)")
     named = {"wire": wire, "model": model, "onnx": str(onnx_path), "onnx_sha256": file_sha256(onnx_path),
              "model_card_mlflow_run_id": card.get("mlflow_run_id"), "val_rmse_mm": card["metrics"]["val_rmse_mm"]}
     lines = [f"# smasense report (profile {sim['profile']})", "",

@@ -11,7 +11,8 @@ from smasense.export.c_build import compile_shared
 from smasense.export.c_codegen import RATIONAL_SIGMOID_CLAMP, SIGMOIDS, _prelude
 from smasense.nets.table1 import embedded_column, markdown
 from smasense.profiling.latency import JitExcludingTimer
-from smasense.profiling.m7_cycles import HIGH, LOW, cycle_bracket, decode, estimate_cycles
+from smasense.profiling.m7_cycles import (HIGH, LOW, TraceError, cycle_bracket, decode, disassembly, estimate_cycles,
+                                         trace_cycle_bracket)
 
 
 def ops(*lines: str):
@@ -46,6 +47,27 @@ def test_taken_branches_cost_in_the_high_model():
     assert estimate_cycles(taken, HIGH) >= 3 * (1 + HIGH.taken_branch_cycles)
     bracket = cycle_bracket(taken)
     assert bracket["low"] <= bracket["high"]
+
+
+PROGRAM = disassembly("""
+08000100 <f>:
+ 8000100:	ee20 0a01 	vmul.f32	s0, s0, s2
+ 8000104:	3101      	adds	r1, #1
+ 8000106:	4770      	bx	lr
+""")
+
+
+def test_a_trace_is_costed_only_where_the_disassembly_holds_every_executed_instruction():
+    trace = [(0x8000100, 4), (0x8000104, 2), (0x8000106, 2)]
+    assert trace_cycle_bracket(trace, PROGRAM, executed=3)["high"] >= 3
+    stray = [(0x8000100, 4), (0x8000200, 2), (0x8000106, 2)]  # an address outside the program
+    with pytest.raises(TraceError, match="instruction 2 of 3 at address 0x08000200 is not in the disassembled"):
+        trace_cycle_bracket(stray, PROGRAM, executed=3)
+
+
+def test_a_bracket_must_cover_as_many_instructions_as_were_executed():
+    with pytest.raises(TraceError, match="covers 2 instructions, the emulator executed 3"):
+        trace_cycle_bracket([(0x8000100, 4), (0x8000106, 2)], PROGRAM, executed=3)
 
 
 def test_the_rational_sigmoid_is_within_3e7_of_the_exact_one_and_safe_everywhere(tmp_path):

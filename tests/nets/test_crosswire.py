@@ -4,12 +4,14 @@ training-mean constant and the linear least-squares baseline."""
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
 from smasense.config import compose_config
+from smasense.errors import SmasenseError
 from smasense.nets.baselines import FailedFitError
 from smasense.nets.crosswire import few_shot_slice, run_stage, slice_start
 
@@ -93,21 +95,86 @@ def test_every_model_is_scored_beside_real_baselines(crosswire_result):
         assert "WARNING: failed fits" in md
 
 
-def test_a_constant_output_model_stops_the_stage(crosswire_result):
-    """NN10 of type 2 no better than a constant (its model card's validation RMSE, which the stage judges, far
-    above the training-mean constant's): a failed fit, and an error (NN10 is exported and used by the closed
-    loop), with the reports written first."""
+def test_a_dead_model_stops_the_stage(crosswire_result):
+    """NN10 of type 2 dead (its saved weights output 0 everywhere; its card honest about it): a failed fit, and
+    an error (NN10 is exported and used by the closed loop), with the reports written first. A dead few-shot
+    model (its saved checkpoint) is a failed fit in the report."""
+    import shutil
+
+    from dead_nets import make_dead
+
     root, common, _ = crosswire_result
-    card_path = root / "models" / "type2" / "nn10" / "model_card.json"
-    original = card_path.read_text()
-    card = json.loads(original)
-    card["metrics"]["val_rmse_mm"] = 1.0e3
-    card_path.write_text(json.dumps(card))
+    model_dir = root / "models" / "type2" / "nn10"
+    backup = root / "backup_type2_nn10"
+    shutil.copytree(model_dir, backup)
     try:
+        make_dead(model_dir, root / "data" / "processed" / "type2")
         with pytest.raises(FailedFitError, match=r"nn10 on type2: val RMSE .* a failed fit"):
             run_stage(compose_config("crosswire", [*common, *STAGE, "crosswire.reuse_trained=[type1,type2]",
                                                    "baselines.required=[nn10]", "baselines.min_improvement=0.0"]))
         md = (root / "reports" / "crosswire.md").read_text()
         assert "WARNING: failed fits" in md and "nn10 on type2" in md
     finally:
+        shutil.rmtree(model_dir)
+        shutil.move(backup, model_dir)
+
+
+def test_few_shot_verdicts_judge_the_saved_checkpoints(crosswire_result, tmp_path):
+    """The few-shot models are judged on their saved checkpoints: a constant checkpoint (5 mm everywhere, beyond
+    the wire's stroke) fails its verdict, the training run's figure honest about it; a figure the checkpoint does
+    not give is an error."""
+    import shutil
+
+    from dead_nets import make_dead_few_shot, window_targets
+    from smasense.nets.crosswire import FEW_SHOT_KINDS, add_few_shot_baselines
+    from smasense.nets.train import load_net
+
+    root, common, result = crosswire_result
+    cfg = compose_config("crosswire", [*common, *STAGE])
+    processed = root / "data" / "processed" / "type2"
+    dirs = {k: tmp_path / k for k in FEW_SHOT_KINDS}
+    for k in FEW_SHOT_KINDS:
+        shutil.copytree(root / "models" / "type2" / f"nn10_few_shot_{k}", dirs[k])
+    source_card = load_net(root / "models" / "type1" / "nn10")[1]
+    saved = result["few_shot"]["targets"]["type2"]
+
+    def runs(**val_rmse_mm):
+        return {k: {"val_rmse_mm": val_rmse_mm.get(k, saved[k]["val_rmse_mm"]), "test_rmse_mm": 1.0}
+                for k in FEW_SHOT_KINDS}
+
+    make_dead_few_shot(dirs["scratch"] / "best.ckpt", output_mm=5.0)
+    dead = runs(scratch=float(np.sqrt(np.mean((window_targets(processed, "val") - 5.0) ** 2))))
+    add_few_shot_baselines(dead, processed, 20.0, "most_motion", source_card, {"test_rmse_mm": 1.0}, cfg.baselines,
+                           dirs)
+    assert not dead["scratch"]["verdict"]["passed"] and dead["scratch"]["verdict"]["vs_constant"] > 1.0
+    with pytest.raises(SmasenseError, match=r"nn10_few_shot_fine_tuned|fine_tuned: its saved weights give"):
+        add_few_shot_baselines(runs(fine_tuned=1.0e-6), processed, 20.0, "most_motion", source_card,
+                               {"test_rmse_mm": 1.0}, cfg.baselines, dirs)
+
+
+def test_the_verdict_judges_the_saved_weights_not_the_card(crosswire_result):
+    """A card claiming a validation RMSE its weights do not give stops the stage (before any few-shot work)."""
+    root, common, _ = crosswire_result
+    card_path = root / "models" / "type2" / "nn10" / "model_card.json"
+    original = card_path.read_text()
+    card = json.loads(original)
+    card["metrics"]["val_rmse_mm"] = 1.0e-6
+    card_path.write_text(json.dumps(card))
+    try:
+        with pytest.raises(SmasenseError, match=r"nn10: its saved weights give a val RMSE of .* its card says "
+                                                r"0.000001 mm"):
+            run_stage(compose_config("crosswire", [*common, *STAGE, "crosswire.reuse_trained=[type1,type2]",
+                                                   "baselines.required=[]"]))
+    finally:
         card_path.write_text(original)
+
+
+@pytest.mark.parametrize("override, message", [
+    ("crosswire.few_shot_source=type3", "crosswire.few_shot_source 'type3' is not one of crosswire.wires (type1, type2)"),
+    ("baselines.judge_split=train", "baselines.judge_split must be one of val, test, got 'train'"),
+])
+def test_bad_names_stop_the_stage_before_any_work(smoke_data, tmp_path, override, message):
+    _, common = smoke_data
+    with pytest.raises(SmasenseError, match=re.escape(message)):
+        run_stage(compose_config("crosswire", [*common, *STAGE, f"paths.models={tmp_path / 'models'}", override]))
+    assert not (tmp_path / "models").exists()  # nothing trained

@@ -116,9 +116,30 @@ def _table1(models, reports, root, uri, cwd, *overrides) -> subprocess.Completed
 
 
 def test_table1_stops_on_a_failed_nn10_and_only_then(smoke_sweep, tmp_path):
-    """NN10 is exported and used downstream: an NN10 worse than the training-mean constant (the model card's
-    validation RMSE, which table1 judges) is an error (exit 2, one clear line); the same sweep with an NN10 that
-    beats its baselines passes, so it is NN10's verdict that stops the stage."""
+    """NN10 is exported and used downstream: a dead NN10 (its saved weights output 0 everywhere, its card
+    honest about it) is an error (exit 2, one clear line), and only because NN10 is required; an NN10 whose
+    card claims better than its weights give is an error too: the verdict judges the weights."""
+    import shutil
+
+    from dead_nets import make_dead
+
+    out, uri, root = smoke_sweep
+    models = tmp_path / "models"
+    shutil.copytree(out / "models" / "type1", models / "type1")
+    make_dead(models / "type1" / "nn10", root / "data" / "processed" / "type1")
+    for required, exit_code in (("[]", 0), ("[nn10]", 2)):
+        reports = tmp_path / f"reports_{exit_code}"
+        result = _table1(models, reports, root, uri, tmp_path, f"baselines.required={required}",
+                         "baselines.min_improvement=0.0")
+        assert result.returncode == exit_code, result.stderr[-2000:]
+    assert "nn10: val RMSE" in result.stderr + result.stdout and "a failed fit" in result.stderr + result.stdout
+    assert "Traceback" not in result.stderr
+    assert "**FAILED FIT**" in (reports / "table1.md").read_text()  # the report says why
+
+
+def test_table1_judges_the_saved_weights_not_the_card(smoke_sweep, tmp_path):
+    """A card claiming a validation RMSE its weights do not give (1e-6 mm: it would pass any verdict) stops
+    the stage with the model named, the weights' figure and the card's."""
     import shutil
 
     out, uri, root = smoke_sweep
@@ -126,13 +147,17 @@ def test_table1_stops_on_a_failed_nn10_and_only_then(smoke_sweep, tmp_path):
     shutil.copytree(out / "models" / "type1", models / "type1")
     card_path = models / "type1" / "nn10" / "model_card.json"
     card = json.loads(card_path.read_text())
-    for val_rmse_mm, exit_code in ((1.0e-6, 0), (1.0e3, 2)):  # far better than any baseline; far worse than the mean
-        card["metrics"]["val_rmse_mm"] = val_rmse_mm
-        card_path.write_text(json.dumps(card))
-        reports = tmp_path / f"reports_{exit_code}"
-        result = _table1(models, reports, root, uri, tmp_path, "baselines.required=[nn10]",
-                         "baselines.min_improvement=0.0")
-        assert result.returncode == exit_code, result.stderr[-2000:]
-    assert "nn10: val RMSE" in result.stderr + result.stdout and "a failed fit" in result.stderr + result.stdout
+    card["metrics"]["val_rmse_mm"] = 1.0e-6
+    card_path.write_text(json.dumps(card))
+    result = _table1(models, tmp_path / "reports", root, uri, tmp_path, "baselines.required=[]")
+    assert result.returncode == 2, result.stderr[-2000:]
+    assert "its card says 0.000001 mm" in result.stderr + result.stdout and "nn10" in result.stderr + result.stdout
     assert "Traceback" not in result.stderr
-    assert "**FAILED FIT**" in (reports / "table1.md").read_text()  # the report says why
+
+
+def test_table1_rejects_an_unknown_judge_split_before_any_work(smoke_sweep, tmp_path):
+    out, uri, root = smoke_sweep
+    result = _table1(out / "models", tmp_path / "reports", root, uri, tmp_path, "baselines.judge_split=vall")
+    said = result.stdout + result.stderr
+    assert result.returncode == 2 and "baselines.judge_split must be one of val, test, got 'vall'" in said
+    assert "Traceback" not in said and not (tmp_path / "reports").exists()

@@ -87,6 +87,11 @@ class TinyMLP:
         return h[:, 0] * self.y_std + self.y_mean
 
 
+def direction_tag(displacement_mm: np.ndarray) -> np.ndarray:
+    """Seed 001's direction input: +1 while the displacement rises (or holds), -1 while it falls."""
+    return np.where(np.gradient(np.asarray(displacement_mm, float)) >= 0, 1.0, -1.0)
+
+
 def train_inverse_model(current_mA: np.ndarray, displacement_mm: np.ndarray, hidden=(4, 5), epochs: int = 300,
                         seed: int = 0, max_samples: int = 200_000) -> TinyMLP:
     """Seed 001's inverse network: two tansig hidden layers of 4 and 5 neurons, inputs displacement and the
@@ -94,8 +99,7 @@ def train_inverse_model(current_mA: np.ndarray, displacement_mm: np.ndarray, hid
     import torch
 
     d = np.asarray(displacement_mm, float)
-    tag = np.where(np.gradient(d) >= 0, 1.0, -1.0)
-    x = np.stack([d, tag], axis=1)
+    x = np.stack([d, direction_tag(d)], axis=1)
     y = np.asarray(current_mA, float)
     step = max(1, len(x) // max_samples)
     x, y = x[::step], y[::step]

@@ -27,10 +27,12 @@ from smasense.control.metrics import static_error_after_holds, step_metrics, tra
 from smasense.control.preisach import PreisachMRAC, identify_inverse
 from smasense.control.monitor import (PlausibilityMonitor, calibrate, detector_counts, detector_rates,
                                       detector_summary)
+from smasense.control import inverse_scores
 from smasense.control.runner import run_closed_loop
 from smasense.errors import ConfigError, SmasenseError
 from smasense.export.c_build import HostModel, compile_shared
 from smasense.features.preprocess import load_spec
+from smasense.nets.baselines import judge_split
 from smasense.profiling.latency import JitExcludingTimer
 from smasense.util.io import atomic_write_bytes
 from smasense.rig import physics as ph
@@ -297,6 +299,7 @@ def run_stage(cfg: DictConfig) -> dict:
     reports = Path(cfg.paths.reports)
     jobs = jobs_of(c)
     check_names(cfg, jobs)
+    judge_split(cfg.baselines)  # before any work
     tuned = load_tuned_gains(cfg)
     rows, plots, contexts = [], [], {}
     with tempfile.TemporaryDirectory() as tmp, stage_run(cfg.tracking, run_name="closedloop",
@@ -319,10 +322,16 @@ def run_stage(cfg: DictConfig) -> dict:
                 mlf.log_metrics({f"{key}.{k}": v for k, v in row.items() if isinstance(v, float) and np.isfinite(v)})
         result = summarize(rows)
         result["monitor_calibration"] = {w: ctx.monitor_calibration for w, ctx in contexts.items()}
+        result["inverse_models"] = {w: inverse_scores.score_fitted(  # beside trivial baselines, held-out data
+            ctx.fitted, split_signals(Path(cfg.paths.processed) / w, "train"),
+            split_signals(Path(cfg.paths.processed) / w, str(cfg.baselines.judge_split)), cfg.baselines)
+            for w, ctx in contexts.items()}
         atomic_write_bytes(reports / "closed_loop.json", json.dumps(result, indent=2).encode())
-        atomic_write_bytes(reports / "closed_loop.md", figures.markdown(result, c.main_wire).encode())
+        atomic_write_bytes(reports / "closed_loop.md", (figures.markdown(result, c.main_wire) + "\n" + inverse_scores.markdown(
+            result["inverse_models"], inverse_scores.failed_fits(result["inverse_models"]))).encode())
         if mlf:
             mlf.log_artifact(str(reports / "closed_loop.md"))
             for p in plots:
                 mlf.log_artifact(str(p), artifact_path="figures")
+    inverse_scores.check(result["inverse_models"], cfg.baselines, reports / "closed_loop.md")
     return result

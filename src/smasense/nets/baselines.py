@@ -153,3 +153,14 @@ def failed_fit_message(what: str, model_rmse_mm: float, baseline_rmse_mm: Mappin
 def warn_mark(passed: bool) -> str:
     """What a Markdown table prints beside a model's verdict."""
     return "yes" if passed else "**FAILED FIT**"
+
+
+JUDGE_SPLITS = ("val", "test")  # held-out splits: a verdict on the training split cannot see a failed fit
+
+
+def judge_split(b) -> str:
+    """``baselines.judge_split``, checked before any work."""
+    split = str(b.judge_split)
+    if split not in JUDGE_SPLITS:
+        raise SmasenseError(f"baselines.judge_split must be one of {', '.join(JUDGE_SPLITS)}, got {split!r}")
+    return split

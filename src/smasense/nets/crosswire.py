@@ -36,9 +36,10 @@ from smasense.features.normalization import Normalization
 from smasense.features.preprocess import FEATURES, load_spec
 from smasense.util.io import atomic_write_bytes
 from smasense.nets import baselines as bl
+from smasense.nets import judged
 from smasense.nets.architectures import ArchSpec
 from smasense.nets.module import SelfSensingModule
-from smasense.nets.train import fit, load_net, predict, rmse, train_one
+from smasense.nets.train import fit, load_net, train_one
 from smasense.targets import PAPER_NN10_RMSE_MM as PAPER_RMSE_MM
 
 log = logging.getLogger(__name__)
@@ -47,11 +48,6 @@ log = logging.getLogger(__name__)
 def _train_wire(overrides: list[str]) -> dict:
     torch.set_num_threads(1)
     return train_one(compose_config("train", overrides))
-
-
-def evaluate(net, processed_wire: Path, split: str, inputs: tuple[str, ...], norm: Normalization) -> float:
-    ds = WindowDataset.from_processed(processed_wire, split, inputs, normalization=norm)
-    return rmse(predict(net, ds), ds.target.numpy()[ds.ends.numpy()])
 
 
 SLICE_PICKS = ("first", "most_motion")
@@ -115,21 +111,25 @@ def _few_shot(cfg_dict: dict, source_dir: str, processed_wire: str, out_dir: str
         module.net.load_state_dict(source.state_dict())
     fitted = fit(module, train_ds, val_ds, t, Path(out_dir))
     net = module.net.eval()
-    val, test = (evaluate(net, Path(processed_wire), split, arch.inputs, norm) for split in ("val", "test"))
+    val, test = (judged.model_rmse_mm(net, Path(processed_wire), split, arch.inputs, norm) for split in ("val", "test"))
     return {"val_rmse_mm": val, "test_rmse_mm": test, "epochs": fitted.epochs, "best_epoch": fitted.best_epoch,
             "fit_seconds": fitted.seconds, "stopped_by": fitted.stopped_by,
             "train_windows": len(train_ds)}
 
 
-def wire_baselines(processed_wire: Path, inputs: tuple[str, ...], metrics: dict, b: DictConfig) -> dict:
+def wire_baselines(processed_wire: Path, model_dir: Path, net, card: dict, b: DictConfig) -> dict:
     """The wire's baselines (fitted on its training split, normalized as its model) on every split, and the
-    verdict on its model (``metrics``: ``<split>_rmse_mm``) on the judged split."""
+    verdict on its saved model (``net`` from ``model_dir``), re-evaluated on the judged split (an error where
+    its card disagrees)."""
+    inputs = tuple(card["architecture"]["inputs"])
     splits = {s: WindowDataset.from_processed(processed_wire, s, inputs) for s in ("train", "val", "test")}
     scores = bl.score(bl.window_baselines(splits["train"]), splits)
-    split = str(b.judge_split)
-    return {"baselines_rmse_mm": scores, "judged_on": split,
-            "verdict": bl.verdict(metrics[f"{split}_rmse_mm"], {k: v[split] for k, v in scores.items()},
-                                  float(b.min_improvement))}
+    split = bl.judge_split(b)
+    model_mm = judged.reevaluated_rmse_mm(str(model_dir), net, processed_wire, split, inputs,
+                                      Normalization.from_dict(card["normalization"]),
+                                      card["metrics"].get(f"{split}_rmse_mm"))
+    return {"baselines_rmse_mm": scores, "judged_on": split, "judged_rmse_mm": model_mm,
+            "verdict": bl.verdict(model_mm, {k: v[split] for k, v in scores.items()}, float(b.min_improvement))}
 
 
 def transfer_findings(result: dict) -> dict:
@@ -155,21 +155,34 @@ def input_offset_sigma(model_norm: Normalization, processed_wire: Path) -> dict[
 FEW_SHOT_KINDS = ("fine_tuned", "scratch")  # the models of a few-shot target; its other keys are its baselines
 
 
+def saved_few_shot_net(model_dir: Path, source_card: dict):
+    """The few-shot model as :func:`~smasense.nets.train.fit` saved it (``best.ckpt``: the module's state)."""
+    arch = ArchSpec(**{**source_card["architecture"], "inputs": tuple(source_card["architecture"]["inputs"])})
+    module = SelfSensingModule(arch)
+    module.load_state_dict(torch.load(Path(model_dir) / "best.ckpt", weights_only=True)["state_dict"])
+    return module.net.eval()
+
+
 def add_few_shot_baselines(runs: dict, processed_wire: Path, seconds: float, pick: str, source_card: dict,
-                           full: dict, b: DictConfig) -> None:
-    """Baselines fitted on the same few seconds (same normalization) as the few-shot models, the verdicts,
-    and how far each model is from the wire's full-data model (test RMSE ratio)."""
+                           full: dict, b: DictConfig, model_dirs: dict[str, Path]) -> None:
+    """Baselines fitted on the same few seconds (same normalization) as the few-shot models, the verdicts
+    on the saved models (``model_dirs``: per kind; re-evaluated on the judged split, an error where the
+    training run's figure disagrees), and how far each model is from the wire's full-data model (test RMSE
+    ratio)."""
     inputs = tuple(source_card["architecture"]["inputs"])
     train_ds, norm, start_s = few_shot_slice(processed_wire, seconds, inputs, pick)
     runs["slice_start_s"] = start_s
     splits = {s: WindowDataset.from_processed(processed_wire, s, inputs, normalization=norm) for s in ("val", "test")}
     scores = bl.score(bl.window_baselines(train_ds), splits)
-    split = str(b.judge_split)
+    split = bl.judge_split(b)
     runs["baselines_rmse_mm"] = scores
     runs["judged_on"] = split
     for kind in FEW_SHOT_KINDS:
         r = runs[kind]
-        r["verdict"] = bl.verdict(r[f"{split}_rmse_mm"], {k: v[split] for k, v in scores.items()},
+        r["judged_rmse_mm"] = judged.reevaluated_rmse_mm(
+            str(model_dirs[kind]), saved_few_shot_net(model_dirs[kind], source_card), processed_wire, split, inputs,
+            norm, r[f"{split}_rmse_mm"])
+        r["verdict"] = bl.verdict(r["judged_rmse_mm"], {k: v[split] for k, v in scores.items()},
                                   float(b.min_improvement))
         r["test_rmse_vs_full_data"] = r["test_rmse_mm"] / full["test_rmse_mm"]
 
@@ -182,7 +195,7 @@ def failed_fits(result: dict, model: str, b: DictConfig) -> list[tuple[str, str]
     for w, m in result["per_wire"].items():
         split = m["judged_on"]
         if not m["verdict"]["passed"]:
-            out.append((model, bl.failed_fit_message(f"{model} on {w}", m[f"{split}_rmse_mm"],
+            out.append((model, bl.failed_fit_message(f"{model} on {w}", m["judged_rmse_mm"],
                                                      {k: v[split] for k, v in m["baselines_rmse_mm"].items()},
                                                      margin, split)))
     fs = result["few_shot"]
@@ -192,7 +205,7 @@ def failed_fits(result: dict, model: str, b: DictConfig) -> list[tuple[str, str]
             if not runs[kind]["verdict"]["passed"]:
                 out.append((f"{model}_few_shot_{kind}", bl.failed_fit_message(
                     f"few-shot {kind.replace('_', '-')} {model} on {w} ({fs['seconds']:g} s)",
-                    runs[kind][f"{split}_rmse_mm"], {k: v[split] for k, v in runs["baselines_rmse_mm"].items()},
+                    runs[kind]["judged_rmse_mm"], {k: v[split] for k, v in runs["baselines_rmse_mm"].items()},
                     margin, split)))
     result["failed_fits"] = [msg for _, msg in out]
     return out
@@ -261,13 +274,23 @@ def markdown(result: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def check_names(c: DictConfig, b: DictConfig) -> None:
+    """The stage's names, before any work: the few-shot slice, the few-shot source among the wires, the
+    judged split."""
+    if str(c.few_shot_slice) not in SLICE_PICKS:
+        raise SmasenseError(f"crosswire.few_shot_slice must be one of {', '.join(SLICE_PICKS)}, got {c.few_shot_slice!r}")
+    if str(c.few_shot_source) not in list(c.wires):
+        raise SmasenseError(f"crosswire.few_shot_source {c.few_shot_source!r} is not one of crosswire.wires "
+                            f"({', '.join(map(str, c.wires))})")
+    bl.judge_split(b)
+
+
 def run_stage(cfg: DictConfig) -> dict:
     from smasense.tracking.mlflow_utils import stage_run
 
     c = cfg.crosswire
     wires, model = list(c.wires), str(c.model)
-    if str(c.few_shot_slice) not in SLICE_PICKS:  # before any work
-        raise SmasenseError(f"crosswire.few_shot_slice must be one of {', '.join(SLICE_PICKS)}, got {c.few_shot_slice!r}")
+    check_names(c, cfg.baselines)
     models, processed = Path(cfg.paths.models), Path(cfg.paths.processed)
     common = [f"model={model}", f"profile={cfg.profile.name}", "train.progress_bar=false",
               f"paths.params_file={cfg.paths.params_file or 'null'}",
@@ -283,12 +306,11 @@ def run_stage(cfg: DictConfig) -> dict:
         result["per_wire"][w] = {k: card["metrics"][k] for k in ("train_rmse_mm", "val_rmse_mm", "test_rmse_mm",
                                                                  "val_rmse_pct_of_max")}
         result["per_wire"][w]["paper_train_val_mm"] = PAPER_RMSE_MM.get(w)
-        result["per_wire"][w].update(wire_baselines(processed / w, tuple(card["architecture"]["inputs"]),
-                                                    card["metrics"], b))
+        result["per_wire"][w].update(wire_baselines(processed / w, models / w / model, net, card, b))
     for i, (net, card) in nets.items():
         norm = Normalization.from_dict(card["normalization"])
         inputs = tuple(card["architecture"]["inputs"])
-        result["transfer_rmse_mm"][i] = {j: evaluate(net, processed / j, "test", inputs, norm) for j in wires}
+        result["transfer_rmse_mm"][i] = {j: judged.model_rmse_mm(net, processed / j, "test", inputs, norm) for j in wires}
     result["transfer_findings"] = transfer_findings(result)
     result["transfer_input_offset_sigma"] = {  # why an unchanged model collapses: its inputs leave its range
         i: {j: input_offset_sigma(Normalization.from_dict(card["normalization"]), processed / j) for j in wires}
@@ -308,7 +330,8 @@ def run_stage(cfg: DictConfig) -> dict:
         result["few_shot"]["targets"].setdefault(w, {})["fine_tuned" if init else "scratch"] = r
     for w, r in result["few_shot"]["targets"].items():
         add_few_shot_baselines(r, processed / w, float(c.few_shot_seconds), str(c.few_shot_slice), nets[source][1],
-                               result["per_wire"][w], b)
+                               result["per_wire"][w], b,
+                               {kind: models / w / f"{model}_few_shot_{kind}" for kind in FEW_SHOT_KINDS})
     failed = failed_fits(result, model, b)
     reports = Path(cfg.paths.reports)
     atomic_write_bytes(reports / "crosswire.json", json.dumps(result, indent=2).encode())

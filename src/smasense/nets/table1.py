@@ -20,6 +20,7 @@ from smasense.config import stage_params
 from smasense.errors import SmasenseError
 from smasense.features.dataset import WindowDataset
 from smasense.nets import baselines as bl
+from smasense.nets import judged
 from smasense.targets import PAPER_NN10_VAL_PCT_OF_MAX as PAPER_NN10_VAL_PCT, PAPER_RECURRENT_GAIN_PCT
 from smasense.util.io import atomic_write_bytes
 
@@ -70,21 +71,29 @@ def collect_rows(models_dir: Path, wire: str, mcu_profile: dict | None = None) -
     return sorted(rows, key=lambda r: (r["paper_row"] is None, r["paper_row"] or 0, r["name"]))
 
 
-def add_baselines(rows: list[dict], processed_wire: Path, b) -> list[tuple[str, str]]:
+def add_baselines(rows: list[dict], processed_wire: Path, b, models_wire: Path) -> list[tuple[str, str]]:
     """Score every row beside its baselines (fitted on the wire's training split, on the row's inputs) on the
-    table's splits; returns ``(model name, message)`` for every failed fit."""
+    table's splits, and judge the saved weights (``models_wire/<name>/``, re-evaluated on the judged split; an
+    error where the card disagrees); returns ``(model name, message)`` for every failed fit."""
+    from smasense.features.normalization import Normalization
+    from smasense.nets.train import load_net
+
     scored: dict[tuple[str, ...], dict] = {}  # the R-only rows share one fit, the R-and-P rows another
-    split, margin, failed = str(b.judge_split), float(b.min_improvement), []
+    split, margin, failed = bl.judge_split(b), float(b.min_improvement), []
     for r in rows:
         inputs = tuple(r["inputs"])
         if inputs not in scored:
-            splits = {s: WindowDataset.from_processed(processed_wire, s, inputs) for s in ("train", "val")}
+            splits = {s: WindowDataset.from_processed(processed_wire, s, inputs) for s in ("train", "val", split)}
             scored[inputs] = bl.score(bl.window_baselines(splits["train"]), splits)
         r["baselines_rmse_mm"] = scored[inputs]
         at_split = {k: v[split] for k, v in scored[inputs].items()}
-        r["verdict"] = {**bl.verdict(r[f"{split}_rmse_mm"], at_split, margin), "judged_on": split}
+        net, card = load_net(models_wire / r["name"])
+        model_mm = judged.reevaluated_rmse_mm(f"{models_wire / r['name']}", net, processed_wire, split, inputs,
+                                          Normalization.from_dict(card["normalization"]), r[f"{split}_rmse_mm"])
+        r["verdict"] = {**bl.verdict(model_mm, at_split, margin), "judged_on": split, "judged_rmse_mm": model_mm,
+                        "judged": "saved weights, re-evaluated"}
         if not r["verdict"]["passed"]:
-            failed.append((r["name"], bl.failed_fit_message(r["name"], r[f"{split}_rmse_mm"], at_split, margin, split)))
+            failed.append((r["name"], bl.failed_fit_message(r["name"], model_mm, at_split, margin, split)))
     return failed
 
 
@@ -161,11 +170,12 @@ def run_stage(cfg: DictConfig) -> dict:
     from smasense.tracking.mlflow_utils import stage_run
 
     wire = str(cfg.table1.wire)
+    bl.judge_split(cfg.baselines)  # before any work
     models_dir, reports = Path(cfg.paths.models), Path(cfg.paths.reports)
     mcu_path = reports / "mcu_profile.json"
     mcu = json.loads(mcu_path.read_text()) if mcu_path.exists() else None
     rows = collect_rows(models_dir, wire, mcu)
-    failed = add_baselines(rows, Path(cfg.paths.processed) / wire, cfg.baselines)
+    failed = add_baselines(rows, Path(cfg.paths.processed) / wire, cfg.baselines, models_dir / wire)
     check_rows = checks(rows)
     result = {"wire": wire, "rows": rows, "checks": check_rows, "failed_fits": [msg for _, msg in failed]}
     atomic_write_bytes(reports / "table1.json", json.dumps(result, indent=2).encode())

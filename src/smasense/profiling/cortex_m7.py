@@ -146,8 +146,8 @@ class Emulator:
             self.trace.append((address, size))
 
     def cycles(self) -> dict[str, int]:
-        """The estimated cycle bracket of the last counted call (``m7_cycles``)."""
-        return m7_cycles.cycle_bracket(m7_cycles.ops_from_trace(self.trace, self.instructions))
+        """The estimated cycle bracket of the last counted call (``m7_cycles``), covering all its instructions."""
+        return m7_cycles.trace_cycle_bracket(self.trace, self.instructions, self.count)
 
     def call(self, name: str, r: tuple[int, ...] = (), s: tuple[float, ...] = (), count: bool = True) -> tuple[float, int, int]:
         """Call ``name`` (AAPCS hard-float: ints in r0.., floats in s0..); returns (s0, r0, instructions)."""

@@ -35,6 +35,8 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
+from smasense.errors import SmasenseError
+
 SOURCES = {
     "LLVM": "LLVM ARMScheduleM7.td (Cortex-M7 scheduling model, by Arm)",
     "CM4": "Arm Cortex-M4 TRM DDI 0439, Table 7-1 (VDIV/VSQRT.F32 14 cycles)",
@@ -232,12 +234,30 @@ def disassembly(objdump_text: str) -> dict[int, tuple[str, str]]:
     return out
 
 
+class TraceError(SmasenseError):
+    """An executed instruction stream the cost model cannot account for in full."""
+
+
 def ops_from_trace(trace: list[tuple[int, int]], instructions: dict[int, tuple[str, str]]) -> list[Op]:
     """The executed ``(address, size)`` stream decoded; a branch is taken when the next address is not the
-    one after it (the last instruction, the return, is taken)."""
+    one after it (the last instruction, the return, is taken). An executed address the disassembly does not
+    hold is an error: costing it as anything (a 1-cycle nop) would make the bracket a guess."""
     ops = []
     for k, (address, size) in enumerate(trace):
-        mnemonic, operands = instructions.get(address, ("nop", ""))
+        if address not in instructions:
+            raise TraceError(f"executed instruction {k + 1} of {len(trace)} at address 0x{address:08x} is not in "
+                             "the disassembled program (objdump -d): the cycle estimate cannot cost it")
+        mnemonic, operands = instructions[address]
         taken = k + 1 == len(trace) or trace[k + 1][0] != address + size
         ops.append(decode(mnemonic, operands, taken))
     return ops
+
+
+def trace_cycle_bracket(trace: list[tuple[int, int]], instructions: dict[int, tuple[str, str]],
+                        executed: int) -> dict[str, int]:
+    """The cycle bracket of an executed stream, checked to cover every one of the ``executed`` instructions
+    the emulator counted (a trace that lost or gained instructions would bracket another program)."""
+    ops = ops_from_trace(trace, instructions)
+    if len(ops) != executed:
+        raise TraceError(f"the cycle bracket covers {len(ops)} instructions, the emulator executed {executed}")
+    return cycle_bracket(ops)

@@ -1,0 +1,127 @@
+"""The controllers' inverse models beside the two trivial predictors, on held-out data.
+
+Three controllers fit an inverse model (displacement -> current) offline to the wire's characterization
+(training) data: PI + feedforward its cubic feedforward (``fit_cubic_feedforward``), the sliding-mode controller
+its tansig network (seed 001), Preisach MRAC its inverse Preisach model (seed 004). Each is scored on the
+held-out split (``baselines.judge_split``) beside the training-mean current and a linear least-squares fit on
+the same inputs (:mod:`smasense.nets.baselines`), and judged like every model of the pipeline: a model that
+does not clearly beat the better baseline is a failed fit, warned in the report, and an error for the
+inverse models named in ``baselines.required`` (``<controller>_inverse``). The NN-direct controller (seed 003)
+fits nothing offline: its network starts from small random weights and learns online, so it has no row.
+
+The Preisach inverse is identified on every ``PREISACH_STEP``-th sample (``identify_inverse``) and is a model
+of that sequence: it is scored on the held-out data at the same step, its hysterons run from reset.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping
+
+import numpy as np
+
+from smasense.control.controllers import direction_tag
+from smasense.nets import baselines as bl
+
+log = logging.getLogger(__name__)
+PREISACH_STEP = 100  # identify_inverse's default step (the model's sample rate)
+
+
+def _rmse_mA(pred: np.ndarray, true: np.ndarray) -> float:
+    return float(np.sqrt(np.mean((np.asarray(pred, float) - np.asarray(true, float)) ** 2)))
+
+
+def _preisach_run(inverse, d_mm: np.ndarray) -> np.ndarray:
+    inverse.reset()
+    out = np.array([inverse(float(u)) for u in d_mm])
+    inverse.reset()
+    return out
+
+
+def _inputs(kind: str, d_mm: np.ndarray) -> np.ndarray:
+    """The model's inputs as a feature matrix (what the linear baseline is fitted on)."""
+    return np.c_[d_mm, direction_tag(d_mm)] if kind == "nn_inverse" else d_mm[:, None]
+
+
+# fitted-model key (control.stage's ``WireContext.fitted``) -> (controller, what the model is, predictor)
+INVERSE_MODELS = {
+    "feedforward": ("pi_feedforward", "cubic feedforward i(D) (input D)",
+                    lambda model, d: np.polyval(model, d)),
+    "nn_inverse": ("sliding_mode_nn", "tansig NN inverse i(D, direction) (inputs D, direction tag)",
+                   lambda model, d: model(_inputs("nn_inverse", d))),
+    "preisach": ("preisach_mrac", f"inverse Preisach i(D history) (input D, every {PREISACH_STEP}th sample)",
+                 _preisach_run),
+}
+
+
+def score_one(kind: str, model, train: Mapping[str, np.ndarray], held_out: Mapping[str, np.ndarray],
+              split: str, min_improvement: float) -> dict:
+    """One inverse model's held-out RMSE [mA] beside its baselines, and its verdict."""
+    controller, what, predict = INVERSE_MODELS[kind]
+    step = PREISACH_STEP if kind == "preisach" else 1
+    d_tr, i_tr = np.asarray(train["d_mm"], float)[::step], np.asarray(train["i_mA"], float)[::step]
+    d, i = np.asarray(held_out["d_mm"], float)[::step], np.asarray(held_out["i_mA"], float)[::step]
+    fitted = {"constant": bl.ConstantBaseline.fit(d_tr, i_tr), "linear": bl.LinearBaseline.fit(_inputs(kind, d_tr), i_tr)}
+    base = {name: _rmse_mA(b.predict(_inputs(kind, d)), i) for name, b in fitted.items()}
+    model_mA = _rmse_mA(predict(model, d), i)
+    return {"controller": controller, "model": what, "judged_on": split, "samples": int(len(d)),
+            f"{split}_rmse_mA": model_mA, "baselines_rmse_mA": base,
+            "verdict": bl.verdict(model_mA, base, min_improvement)}
+
+
+def score_fitted(fitted: Mapping, train: Mapping[str, np.ndarray], held_out: Mapping[str, np.ndarray], b) -> dict:
+    """``{controller: score}`` for every inverse model a wire's controllers fitted (``fitted``: control.stage's
+    per-wire dict, keyed ``"feedforward"``, ``("nn_inverse", hidden)``, ``("preisach", n_intervals)``)."""
+    split, margin = bl.judge_split(b), float(b.min_improvement)
+    out = {}
+    for key, model in fitted.items():
+        kind = key[0] if isinstance(key, tuple) else key
+        if kind in INVERSE_MODELS:
+            score = score_one(kind, model, train, held_out, split, margin)
+            out[score["controller"]] = score
+    return out
+
+
+def failed_fits(scores: Mapping[str, Mapping[str, dict]]) -> list[tuple[str, str]]:
+    """``(<controller>_inverse, message)`` for every inverse model that does not clearly beat its baselines."""
+    out = []
+    for wire, by_controller in scores.items():
+        for controller, s in by_controller.items():
+            if not s["verdict"]["passed"]:
+                split = s["judged_on"]
+                out.append((f"{controller}_inverse", (
+                    f"{controller}'s {s['model']} on {wire}: {split} RMSE {s[f'{split}_rmse_mA']:.2f} mA does not beat "
+                    f"its baselines by {100 * s['verdict']['min_improvement']:g} % (linear least squares "
+                    f"{s['baselines_rmse_mA']['linear']:.2f} mA, training-mean constant "
+                    f"{s['baselines_rmse_mA']['constant']:.2f} mA): a failed fit")))
+    return out
+
+
+def markdown(scores: Mapping[str, Mapping[str, dict]], failed: list[tuple[str, str]]) -> str:
+    """The section of ``closed_loop.md``: each inverse model beside its baselines."""
+    lines = ["## The controllers' inverse models beside trivial baselines", ""]
+    if failed:
+        lines += ["> **WARNING: failed fits** (an inverse model that does not clearly beat a trivial baseline):", ">"]
+        lines += [f"> - {msg}" for _, msg in failed] + [""]
+    lines += ["Fitted offline on the wire's training data, scored on held-out data beside the training-mean current "
+              "and a linear least-squares fit on the same inputs (`smasense.control.inverse_scores`). The NN-direct "
+              "controller (seed 003) fits nothing offline (it learns online from random weights).", "",
+              "| wire | controller | inverse model | split | RMSE [mA] | constant [mA] | linear [mA] | "
+              "model / linear | beats baselines |", "|---|---|---|---|---:|---:|---:|---:|---|"]
+    for wire, by_controller in scores.items():
+        for controller, s in by_controller.items():
+            split = s["judged_on"]
+            lines.append(f"| {wire} | {controller} | {s['model']} | {split} | {s[f'{split}_rmse_mA']:.2f} | "
+                         f"{s['baselines_rmse_mA']['constant']:.2f} | {s['baselines_rmse_mA']['linear']:.2f} | "
+                         f"{s['verdict']['vs_linear']:.2f} | {bl.warn_mark(s['verdict']['passed'])} |")
+    return "\n".join(lines) + "\n"
+
+
+def check(scores: Mapping[str, Mapping[str, dict]], b, report_path) -> None:
+    """Warn every failed fit; raise for those ``baselines.required`` names (after the reports: they show why)."""
+    failed = failed_fits(scores)
+    for _, msg in failed:
+        log.warning("%s", msg)
+    gated = [msg for name, msg in failed if name in set(b.required)]
+    if gated:
+        raise bl.FailedFitError("; ".join(gated) + f" (see {report_path})")

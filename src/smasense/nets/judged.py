@@ -1,0 +1,40 @@
+"""A network's verdict is taken on its saved weights, not on its model card.
+
+A verdict is worth only what it judges: the weights the next stage loads, re-evaluated here, not a figure
+copied from a model card (which a stale or hand-edited card, or other weights, could hold). The stages that
+judge networks (table1, crosswire) measure the judged split's RMSE with :func:`reevaluated_rmse_mm` and stop
+where the card disagrees.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from smasense.errors import SmasenseError
+from smasense.features.dataset import WindowDataset
+from smasense.nets.baselines import ds_targets
+from smasense.nets.train import predict, rmse
+
+CARD_RTOL = 1e-4  # the re-evaluation repeats the card's float32 forward pass: only summation order differs
+
+
+
+class CardMismatchError(SmasenseError):
+    """A model's saved weights do not reproduce the figures its card reports."""
+
+
+def model_rmse_mm(net, processed_wire, split: str, inputs: tuple[str, ...], norm) -> float:
+    """RMSE [mm] of a network on a split of a processed wire, its inputs normalized by ``norm``."""
+    ds = WindowDataset.from_processed(processed_wire, split, inputs, normalization=norm)
+    return rmse(predict(net, ds), ds_targets(ds))
+
+
+def reevaluated_rmse_mm(what: str, net, processed_wire, split: str, inputs: tuple[str, ...], norm,
+                        claimed_mm: float | None) -> float:
+    """The network's RMSE on ``split``, measured now; a :class:`CardMismatchError` where ``claimed_mm`` (what
+    its card or training run reported) disagrees: the saved weights are not the model that was reported."""
+    measured = model_rmse_mm(net, processed_wire, split, inputs, norm)
+    if claimed_mm is not None and not np.isclose(measured, float(claimed_mm), rtol=CARD_RTOL, atol=1e-9):
+        raise CardMismatchError(f"{what}: its saved weights give a {split} RMSE of {measured:.6f} mm, its card says "
+                                f"{float(claimed_mm):.6f} mm (a stale or edited card, or other weights): retrain it")
+    return measured
