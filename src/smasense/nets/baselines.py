@@ -12,9 +12,10 @@ A model is a *failed fit* unless its RMSE is at most ``(1 - min_improvement)`` t
 baselines on the judged split (``baselines`` in ``conf/pipeline.yaml``): out of distribution the constant can
 beat the linear fit, and a model must beat both.
 
-The fits work on any 2-D feature matrix (:meth:`LinearBaseline.fit`), so other stages (e.g. the closed loop's
-inverse models) score their models the same way; :func:`window_baselines` and :func:`score` do it for
-:class:`~smasense.features.dataset.WindowDataset` splits.
+The model's side of a verdict is measured on the saved weights, not read from a card
+(:mod:`smasense.nets.judged`). The fits work on any 2-D feature matrix (:meth:`LinearBaseline.fit`), so other
+stages (the closed loop's inverse models, :mod:`smasense.control.inverse_scores`) score their models the same
+way; :func:`window_baselines` and :func:`score` do it for :class:`~smasense.features.dataset.WindowDataset` splits.
 
 >>> fitted = window_baselines(train_ds)                      # {"constant": ..., "linear": ...}
 >>> score(fitted, {"val": val_ds, "test": test_ds})           # {"constant": {"val": mm, ...}, "linear": ...}
