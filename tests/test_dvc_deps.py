@@ -11,6 +11,7 @@ a module or config it does not depend on would let ``dvc repro`` call stale outp
 from __future__ import annotations
 
 import ast
+import functools
 import re
 from pathlib import Path
 
@@ -132,7 +133,8 @@ def target_module(target: str, src: Path = SRC) -> str | None:
     return None
 
 
-def _config_targets(name: str, conf: Path = ROOT / "conf") -> set[str]:
+@functools.lru_cache(maxsize=None)  # each stage's closure composes the shared configs again
+def _config_targets(name: str, conf: Path = ROOT / "conf") -> frozenset[str]:
     """The modules of the ``_target_`` callables config ``name`` can instantiate: those in the sections it reads
     (``pipeline_sections``, e.g. the closed loop's scenarios) and in Hydra's own section (callbacks), resolved, so
     that a target reached through an interpolation (``${scenarios.x.target}``) counts where it is used."""
@@ -142,7 +144,7 @@ def _config_targets(name: str, conf: Path = ROOT / "conf") -> set[str]:
         node = OmegaConf.select(cfg, section)
         if OmegaConf.is_config(node):
             found |= targets_in(OmegaConf.to_container(node, resolve=section != "hydra"))  # hydra: runtime resolvers
-    return {m for m in map(target_module, found) if m}
+    return frozenset(m for m in map(target_module, found) if m)
 
 
 def stage_closure(script: Path) -> tuple[set[Path], set[str]]:
