@@ -1,10 +1,18 @@
 """Ingest, preprocessing and training-batch throughput on one core, each beside its plain baseline.
 
-    nice -n 10 python benchmarks/bench_ingest_preprocess.py [--minutes 30] [--big-GB 2]
+    python benchmarks/bench_ingest_preprocess.py [--minutes 30] [--big-GB 2] [--repeat 9]
 
-1. ingest (read + validate + convert one raw CSV, every check on) rows/s, against plain
-   ``pandas.read_csv(path)`` with default options on the same file, timed alternately, best of
-   ``--repeat`` each (ratio ingest / pandas; target >= 1.0);
+(without ``nice``, on a machine as quiet as it gets: the ratios are of timings alternated in one run)
+
+1. ingest rows/s against plain ``pandas.read_csv(path)`` on the same file, in memory, timed alternately,
+   median of ``--repeat`` each (ratio pandas time / ingest time; target >= 1.0). Like with like: both read
+   the whole file from the page cache into numeric arrays in memory. pandas: default options (C parser,
+   type inference; no check of any kind). ingest (``ingest_file``): the run card read and checked, every
+   line split and parsed (numbers exactly as Python's ``float``), every row-level check (missing, non-numeric,
+   non-integer, ranges, saturation), the tick order judged (jumps, order, duplicates, gaps into segments),
+   ADC counts converted to V, mA, mm, every rejected row recorded with its line and reason;
+1a. the same two with their output written as the stage writes it: ingest streamed to its interim Parquet
+   (zstd) and quarantine CSV (``ingest_to_files``), pandas ``read_csv`` then ``to_parquet`` (zstd);
 1b. bounded memory: a ``--big-GB`` ADC log (generated in a temporary folder, deleted after) ingested the
    way the stage does it (streamed to its interim Parquet), in a child process: its peak RSS beside the
    child's RSS after imports, and the rows/s;
@@ -35,22 +43,22 @@ torch.set_num_threads(1)
 from smasense.config import compose_config  # noqa: E402
 from smasense.features.dataset import WindowDataset, window_loader  # noqa: E402
 from smasense.features.preprocess import FeatureSettings, process_run  # noqa: E402
-from smasense.logs.ingest import IngestSettings, ingest_file, interim_table  # noqa: E402
+from smasense.logs.ingest import IngestSettings, ingest_file, ingest_to_files, interim_table  # noqa: E402
 from smasense.logs.writer import write_run  # noqa: E402
 from smasense.rig.params import rig_from_config, wire_from_config  # noqa: E402
 from smasense.rig.simulate import RunSpec, run_card, simulate_run  # noqa: E402
 from smasense.rig.excitation import random_amplitude_frequency  # noqa: E402
 
 
-def alternate_best_of(fns, repeat):
-    """Best time of each function, run alternately (the CPU is shared: both see the same load)."""
-    best = [float("inf")] * len(fns)
+def alternate_median_of(fns, repeat):
+    """Median time of each function, run alternately (the CPU is shared: both see the same load)."""
+    times = [[] for _ in fns]
     for _ in range(repeat):
         for k, fn in enumerate(fns):
             t0 = time.perf_counter()
             fn()
-            best[k] = min(best[k], time.perf_counter() - t0)
-    return best
+            times[k].append(time.perf_counter() - t0)
+    return [float(np.median(t)) for t in times]
 
 
 _BIG_CHILD = """
@@ -133,7 +141,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--minutes", type=float, default=30.0, help="length of the benchmark log (1 kHz)")
     ap.add_argument("--batches", type=int, default=200, help="training batches to time (batch size 512)")
-    ap.add_argument("--repeat", type=int, default=5, help="timings of ingest and pandas (best of, alternately)")
+    ap.add_argument("--repeat", type=int, default=9, help="timings of ingest and pandas (median, alternately)")
     ap.add_argument("--big-GB", type=float, default=2.0, help="size of the bounded-memory log (0: skip)")
     args = ap.parse_args()
     cfg = compose_config("simulate")
@@ -149,12 +157,20 @@ def main() -> None:
         settings = IngestSettings(1000.0, {"v_V": (-1, 30), "i_mA": (-1, 300), "laser_mm": (-1, 11)}, "fail", {"type1"})
         validated, _, entry = ingest_file(csv, "type1", settings)  # compiles the scanner (cached on disk)
         assert entry["rows_kept"] == n, entry
-        t_ingest, t_pandas = alternate_best_of([lambda: ingest_file(csv, "type1", settings),
-                                                lambda: pd.read_csv(csv)], args.repeat)
-        print(f"log: {n:,} rows, {mb:.1f} MB CSV, one core, best of {args.repeat} each, timed alternately")
+        t_ingest, t_pandas = alternate_median_of([lambda: ingest_file(csv, "type1", settings),
+                                                  lambda: pd.read_csv(csv)], args.repeat)
+        print(f"log: {n:,} rows, {mb:.1f} MB CSV, one core, median of {args.repeat} each, timed alternately")
         print(f"ingest (read+validate+convert): {n / t_ingest:12,.0f} rows/s ({t_ingest:.3f} s)")
         print(f"pandas.read_csv (defaults)    : {n / t_pandas:12,.0f} rows/s ({t_pandas:.3f} s)")
         print(f"  ratio ingest / pandas.read_csv: {t_pandas / t_ingest:.2f}")
+        out = Path(tmp) / "out"
+        out.mkdir()
+        t_stage, t_pandas_pq = alternate_median_of([
+            lambda: ingest_to_files(csv, "type1", settings, out / "interim"),
+            lambda: pd.read_csv(csv).to_parquet(out / "pandas.parquet", compression="zstd")], args.repeat)
+        print(f"with the output written: ingest to interim Parquet + quarantine {n / t_stage:12,.0f} rows/s "
+              f"({t_stage:.3f} s), pandas read_csv + to_parquet {n / t_pandas_pq:12,.0f} rows/s "
+              f"({t_pandas_pq:.3f} s), ratio {t_pandas_pq / t_stage:.2f}")
         if args.big_GB > 0:
             big_log_rss(Path(tmp), csv.with_name("type1_train.run.yaml"), args.big_GB)
 

@@ -96,16 +96,41 @@ def read_interim(path: Path) -> tuple[pa.Table, dict]:
 
 
 class _MemorySink:
-    """Collects a log's kept rows and quarantine records in memory (tests, benchmarks, small logs)."""
+    """Collects a log's kept rows and quarantine records in memory (tests, benchmarks, small logs).
 
-    def __init__(self):
-        self.parts: list[dict] = []
+    Each chunk's rows are copied into arrays sized once for the whole file (grown by doubling if the guess was
+    short), so the chunk's own arrays are freed at once and their memory serves the next chunk: the only new
+    memory is the result's, and there is no final concatenation."""
+
+    BYTES_PER_ROW_GUESS = 16  # below a typical CSV row (~25 bytes): one allocation; pages never used are never touched
+
+    def __init__(self, file_bytes: int):
+        self.capacity = file_bytes // self.BYTES_PER_ROW_GUESS + 1024
+        self.columns: dict[str, np.ndarray] = {}
+        self.rows = 0
         self.records: list = []
 
     def write(self, kept: dict, records: list) -> None:
-        if len(kept["sample"]):
-            self.parts.append(kept)
+        n = len(kept["sample"])
+        if n:
+            if not self.columns:
+                self.columns = {k: np.empty(max(self.capacity, n), dtype=a.dtype) for k, a in kept.items()}
+            elif self.rows + n > len(self.columns["sample"]):
+                size = max(2 * len(self.columns["sample"]), self.rows + n)
+                self.columns = {k: _grown(a[:self.rows], size) for k, a in self.columns.items()}
+            for k, a in self.columns.items():
+                a[self.rows:self.rows + n] = kept[k]
+            self.rows += n
         self.records.extend(records)
+
+    def kept(self) -> dict:
+        return {k: a[:self.rows] for k, a in self.columns.items()} if self.columns else concat_kept([])
+
+
+def _grown(a: np.ndarray, size: int) -> np.ndarray:
+    out = np.empty(size, dtype=a.dtype)
+    out[:len(a)] = a
+    return out
 
 
 class _FileSink:
@@ -199,9 +224,9 @@ def _stream_log(path: Path, wire: str, settings: IngestSettings, card: dict, sin
 def ingest_file(path: Path, wire: str, settings: IngestSettings) -> tuple[Validated, dict, dict]:
     """Read, check and convert one log in memory; returns the validated rows, its run card and its report entry."""
     card = load_run_card(path, wire, settings.known_wires, settings.sample_rate_Hz)
-    sink = _MemorySink()
+    sink = _MemorySink(Path(path).stat().st_size)
     entry = _stream_log(Path(path), wire, settings, card, sink)
-    kept = concat_kept(sink.parts)
+    kept = sink.kept()
     result = Validated(kept["sample"].astype(np.int64, copy=False), kept["v_V"], kept["i_mA"], kept["d_mm"],
                        kept["segment"].astype(np.int32, copy=False), sink.records, entry["rows_in"], entry["gaps"],
                        entry["warnings"], kept["line"].astype(np.int64, copy=False))

@@ -280,18 +280,60 @@ def _parse_number(buf, p, e, decimal):
     return (-v if neg else v), p, True
 
 
+@njit(cache=True, inline="always")
+def _plain_line(buf, pos, delimiter, slot, values, line):
+    """The commonest line, read without any branch for the rarer forms: unsigned integers of at most 15
+    digits (no leading zero) between delimiters, ended by LF. Returns the position after the LF, or -1
+    (the line is not in this form: the general scanner decides; what was written to ``values`` is then
+    overwritten or never used)."""
+    n = len(buf)
+    ncols = len(slot)
+    p = pos
+    for col in range(ncols):
+        q = p
+        mant = 0
+        while q < n:
+            digit = np.int64(buf[q]) - 48
+            if digit < 0 or digit > 9:
+                break
+            mant = mant * 10 + digit
+            q += 1
+        width = q - p
+        if width == 0 or width > 15 or q >= n or (width > 1 and buf[p] == 48):
+            return -1
+        if buf[q] != (delimiter if col + 1 < ncols else 10):
+            return -1
+        values[line, slot[col]] = float(mant)
+        p = q + 1
+    return p
+
+
 @njit(cache=True)
-def _scan(buf, delimiter, decimal, slot, values, flags, spans):
-    """Split ``buf`` (whole lines) into lines in one pass; parse those in the strict form into ``values``.
+def _scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines):
+    """Split ``buf[pos:]`` (whole lines) into lines in one pass; parse those in the strict form into ``values``.
 
     ``flags[k]``: the repairs seen on line k, or ``_SLOW`` for a line the reference path must read.
     ``spans[k]``: the byte range of line k, written for those lines and the last one only (the others'
-    memory is never touched). Returns the number of lines."""
+    memory is never touched). ``flag_lines[b]`` counts the lines with flag bit ``b`` (index 7: ``_SLOW``).
+    Stops at the end of ``buf`` or after ``len(flags)`` lines; returns (lines, position after them)."""
     n = len(buf)
     ncols = len(slot)
+    all_mapped = True  # every field is a column (no ignored extra column): the plain form may apply
+    for c in range(ncols):
+        all_mapped = all_mapped and slot[c] >= 0
+    capacity = len(flags)
     line = 0
-    pos = 0
-    while pos < n:
+    while pos < n and line < capacity:
+        if all_mapped:
+            p = _plain_line(buf, pos, delimiter, slot, values, line)
+            if p >= 0:
+                flags[line] = 0
+                if p >= n:
+                    spans[line, 0] = pos
+                    spans[line, 1] = n
+                pos = p
+                line += 1
+                continue
         p = pos
         fl = 0
         col = 0
@@ -346,8 +388,12 @@ def _scan(buf, delimiter, decimal, slot, values, flags, spans):
             break
         if ok:
             flags[line] = fl
+            for b in range(4):
+                if fl & (1 << b):
+                    flag_lines[b] += 1
         else:
             flags[line] = 128
+            flag_lines[7] += 1
             while p < n and buf[p] != 10:
                 p += 1
         if not ok or p + 1 >= n:
@@ -355,7 +401,7 @@ def _scan(buf, delimiter, decimal, slot, values, flags, spans):
             spans[line, 1] = min(p + 1, n)
         pos = p + 1
         line += 1
-    return line
+    return line, min(pos, n)
 
 
 # ------------------------------------------------------------------------------ the reference path
@@ -404,31 +450,51 @@ def _parse_line(raw: bytes, fmt: LogFormat) -> tuple[str, object]:
 
 
 class _ChunkBuilder:
-    """Turns one block of lines into a Chunk, the scanner's rows and the reference path's merged in order."""
+    """Turns one block of lines into Chunks, the scanner's rows and the reference path's merged in order."""
 
     def __init__(self, fmt: LogFormat, notes: ReadNotes):
         self.fmt, self.notes = fmt, notes
         self.delimiter = ord(fmt.delimiter)
         self.decimal = ord(fmt.decimal)
+        self.flag_lines = np.zeros(8, dtype=np.int64)  # the scanner's counts, per flag bit, over the whole file
+        self.line = 2  # the file line of the next line read
 
-    def build(self, block: bytes, first_line: int, cut_last: bool, line_ends: int) -> Chunk:
-        buf = np.frombuffer(block, dtype=np.uint8)
-        n_max = line_ends + 2
-        values = np.empty((n_max, 4))  # the scanner fills every field of the lines it accepts, the reference the rest
-        flags = np.zeros(n_max, dtype=np.uint8)
-        spans = np.empty((n_max, 2), dtype=np.int64)
-        n = _scan(buf, self.delimiter, self.decimal, self.fmt.slot, values, flags, spans)
-        values, flags = values[:n], flags[:n]
+    def chunks(self, block: np.ndarray, cut_last: bool) -> Iterator[Chunk]:
+        """The rows of ``block`` (whole lines, or one line without its end if ``cut_last``), in chunks of at
+        most ``len(block) // 16 + 64`` lines (one chunk for a block of typical lines)."""
+        pos = 0
+        while pos < len(block):
+            capacity = (len(block) - pos) // 16 + 64
+            # column-major: each column of ``values`` is contiguous for the column-wise checks and conversions
+            values = np.empty((4, capacity)).T
+            flags = np.empty(capacity, dtype=np.uint8)
+            spans = np.empty((capacity, 2), dtype=np.int64)
+            slow_before = self.flag_lines[7]
+            n, end = _scan(block, pos, self.delimiter, self.decimal, self.fmt.slot, values, flags, spans,
+                           self.flag_lines)
+            any_slow = self.flag_lines[7] > slow_before
+            chunk = self._chunk(block, self.line, cut_last and end == len(block), values[:n], flags[:n], spans,
+                                any_slow)
+            pos, self.line = end, self.line + n
+            yield chunk
+        for bit, count in enumerate(self.flag_lines[:4].tolist()):
+            self.notes.flag_lines[1 << bit] = count
+
+    def _chunk(self, block: np.ndarray, first_line: int, cut_last: bool, values: np.ndarray, flags: np.ndarray,
+               spans: np.ndarray, any_slow: bool) -> Chunk:
+        n = len(flags)
         lines = np.arange(first_line, first_line + n, dtype=np.int64)
         state = np.zeros((n, 4), dtype=np.uint8)
-        keep = np.ones(n, dtype=bool)
         malformed: list[tuple[int, str]] = []
         text: dict[tuple[int, int], str] = {}
-        slow = np.flatnonzero(flags == _SLOW)
+        slow = np.flatnonzero(flags == _SLOW) if any_slow else np.zeros(0, dtype=np.int64)
         if cut_last and n and flags[n - 1] != _SLOW:
             slow = np.append(slow, n - 1)
+        if len(slow) == 0:
+            return Chunk(lines, values, state, text, malformed)
+        keep = np.ones(n, dtype=bool)
         for k in slow.tolist():
-            raw = block[spans[k, 0]:spans[k, 1]].rstrip(b"\n")
+            raw = block[spans[k, 0]:spans[k, 1]].tobytes().rstrip(b"\n")
             kind, content = _parse_line(raw, self.fmt)
             if cut_last and k == n - 1 and kind in ("row", "malformed"):
                 kind, content = "malformed", f"last line has no line end (it may be cut off): {raw[:80]!r}"
@@ -444,10 +510,6 @@ class _ChunkBuilder:
             else:
                 self.notes.skip({"blank": "blank", "comment": "comment", "header": "repeated header"}[kind],
                                 int(lines[k]))
-        for bit in _REPAIR_WORDS:
-            hit = int(np.count_nonzero(((flags & bit) != 0) & (flags != _SLOW)))
-            if hit:
-                self.notes.flag_lines[bit] = self.notes.flag_lines.get(bit, 0) + hit
         if not keep.all():
             index = np.cumsum(keep) - 1  # row positions after dropping the non-rows
             text = {(int(index[r]), c): t for (r, c), t in text.items()}
@@ -455,41 +517,65 @@ class _ChunkBuilder:
         return Chunk(lines, values, state, text, malformed)
 
 
-def _line_blocks(path: Path, f, notes: ReadNotes) -> Iterator[tuple[bytes, int, bool, int, list]]:
-    """Blocks of whole lines: (bytes, first line number, last line lacks its line end, line ends, over-long
-    lines)."""
-    line = 2
-    rest = b""
-    while True:
-        data = f.read(BLOCK_BYTES)
-        if not data:
-            break
-        data = rest + data
-        cut = data.rfind(b"\n") + 1
-        if cut == 0:  # no line end in a whole block: an over-long line, damage; skip to the next line end
-            if len(data) > MAX_LINE_BYTES:
-                skipped = len(data)
-                while True:
-                    data = f.read(BLOCK_BYTES)
-                    if not data:
-                        yield b"", line, False, 0, [(line, f"a line of over {skipped} bytes without a line end")]
+class _LineBlocks:
+    """Blocks of whole lines of an open file, read into one reused buffer (no copy per block beyond the read).
+
+    Iterating gives (block, its last line lacks its line end, None) or, for a line too long to be one (a lost
+    line end), (an empty block, False, what it was); a block is a view of the buffer, valid until the next
+    one is asked for."""
+
+    def __init__(self, f):
+        self.f = f
+        self.buffer = bytearray(BLOCK_BYTES)
+
+    def _room(self, have: int) -> memoryview:
+        """Space for one more read after the ``have`` bytes kept at the front (a partial line)."""
+        if len(self.buffer) < have + BLOCK_BYTES:  # a new buffer: a view of the old one may still be alive
+            bigger = bytearray(have + BLOCK_BYTES)
+            bigger[:have] = self.buffer[:have]
+            self.buffer = bigger
+        return memoryview(self.buffer)[have:have + BLOCK_BYTES]
+
+    def __iter__(self) -> Iterator[tuple[np.ndarray, bool, str | None]]:
+        have = 0
+        while True:
+            got = self.f.readinto(self._room(have))
+            if not got:
+                break
+            end = have + got
+            cut = self.buffer.rfind(b"\n", 0, end) + 1
+            if cut == 0:  # no line end yet: a long line so far; over MAX_LINE_BYTES it is damage
+                if end > MAX_LINE_BYTES:
+                    why, found = self._skip_long_line(end)
+                    yield _EMPTY_BLOCK, False, why
+                    if found is None:
                         return
-                    nl = data.find(b"\n")
-                    if nl >= 0:
-                        break
-                    skipped += len(data)
-                yield b"", line, False, 0, [(line, f"a line of over {skipped} bytes (a lost line end?)")]
-                line += 1
-                rest = data[nl + 1:]
+                    self.buffer[:len(found)] = found
+                    have = len(found)
+                    continue
+                have = end
                 continue
-            rest = data
-            continue
-        block, rest = data[:cut], data[cut:]
-        line_ends = block.count(b"\n")
-        yield block, line, False, line_ends, []
-        line += line_ends
-    if rest:
-        yield rest, line, True, 0, []
+            block = np.frombuffer(self.buffer, dtype=np.uint8, count=cut)
+            yield block, False, None
+            rest = bytes(self.buffer[cut:end])  # the partial last line goes to the front
+            self.buffer[:len(rest)] = rest
+            have = len(rest)
+        if have:
+            yield np.frombuffer(self.buffer, dtype=np.uint8, count=have), True, None
+
+    def _skip_long_line(self, skipped: int) -> tuple[str, bytes | None]:
+        """Read on to the next line end: (what the line was, the bytes after it, or None at the end of file)."""
+        while True:
+            data = self.f.read(BLOCK_BYTES)
+            if not data:
+                return f"a line of over {skipped} bytes without a line end", None
+            nl = data.find(b"\n")
+            if nl >= 0:
+                return f"a line of over {skipped} bytes (a lost line end?)", data[nl + 1:]
+            skipped += len(data)
+
+
+_EMPTY_BLOCK = np.zeros(0, dtype=np.uint8)
 
 
 def iter_csv(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
@@ -509,12 +595,12 @@ def iter_csv(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
 
     def chunks() -> Iterator[Chunk]:
         with f:
-            for block, first_line, cut_last, line_ends, long_lines in _line_blocks(path, f, notes):
-                if long_lines:
+            for block, cut_last, long_line in _LineBlocks(f):
+                if long_line:
                     yield Chunk(np.zeros(0, np.int64), np.zeros((0, 4)), np.zeros((0, 4), np.uint8), {},
-                                long_lines)
-                if block:
-                    yield builder.build(block, first_line, cut_last, line_ends)
+                                [(builder.line, long_line)])
+                    builder.line += 1
+                yield from builder.chunks(block, cut_last)
 
     return fmt, notes, chunks()
 

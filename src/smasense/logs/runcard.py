@@ -10,6 +10,10 @@ import yaml
 from smasense.logs.errors import IngestError
 from smasense.logs.schema import CHANNELS, RUN_CARD_SUFFIX, SPLITS
 
+# libyaml's safe loader where PyYAML has it: the pure-Python one costs ~15 ms a card (a tenth of a
+# 2-million-row ingest); both build plain types only
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 
 def card_path_for(data_path: Path) -> Path:
     """``x/run.csv`` or ``x/run.parquet`` -> ``x/run.run.yaml``."""
@@ -37,7 +41,7 @@ def load_run_card(data_path: Path, folder_wire: str, known_wires: set[str], samp
         raise IngestError(data_path, f"missing run card {path.name} (every log needs one: wire, split, "
                           "sampling rate, ADC and calibration; see README 'Raw-log format')")
     try:
-        card = yaml.safe_load(path.read_text())
+        card = yaml.load(path.read_text(), Loader=_YAML_LOADER)
     except yaml.YAMLError as exc:
         line = getattr(getattr(exc, "problem_mark", None), "line", None)
         raise IngestError(path, f"run card is not valid YAML: {exc}", line=None if line is None else line + 1)
