@@ -101,6 +101,57 @@ def test_daq_clock_offset_keeps_checking_the_grid(tmp_path):
     assert result.quarantine == [(31, "off_sampling_grid", "t_s", "0.0297")]
 
 
+def drifting_lines(ppm, rows=20_000, decimals=7, offset_samples=0.3, start_s=2.0):
+    """A physical-unit log from a DAQ whose sample step is ``ppm`` off 1 ms, stamped with ``decimals``."""
+    return ["t_s,v_V,i_mA,laser_mm"] + [
+        f"{(k * (1 + ppm * 1e-6) + offset_samples) / 1000 + start_s:.{decimals}f},5,50,{0.1 * (k % 50):.3f}"
+        for k in range(rows)]
+
+
+@pytest.mark.parametrize("ppm,decimals", [(100, 7), (-200, 7), (150, 4), (50, 6)])
+def test_a_drifting_daq_clock_is_followed_not_lost(tmp_path, ppm, decimals):
+    # 20 s at 100 ppm drift 2 samples: an offset alone puts half the rows off the grid
+    result, entry = ingest(write(tmp_path, drifting_lines(ppm, decimals=decimals)))
+    assert entry["rows_kept"] == 20_000 and entry["rows_quarantined"] == 0, entry["reasons"]
+    np.testing.assert_array_equal(result.sample, np.arange(2000, 22_000))
+    assert abs(entry["clock"]["rate_error_ppm"] - ppm) < 1 and entry["clock"]["rate_followed"]
+    warned(entry, f"their step is {ppm:+.1f} ppm off the run card's")
+
+
+def test_a_drifting_clock_keeps_checking_the_grid(tmp_path):
+    lines = drifting_lines(120)
+    lines[5000] = lines[5000].replace(lines[5000].split(",")[0],
+                                      f"{(4999 * (1 + 120e-6) + 0.3 + 0.4) / 1000 + 2.0:.7f}")  # 0.4 sample late
+    lines[12000] = "999.0000000,5,50,0.1"  # a corrupt stamp: its row only, and no pull on the fit
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[:2] for r in result.quarantine] == [(5001, "off_sampling_grid"), (12001, "tick_jump")]
+    assert entry["rows_kept"] == 20_000 - 2 and abs(entry["clock"]["rate_error_ppm"] - 120) < 1
+
+
+def test_a_drifting_clock_in_whole_ms_stamps_loses_no_row(tmp_path):
+    # stamps rounded to the grid cannot show the drift: each stamp is its own tick (a skipped ms is a gap)
+    result, entry = ingest(write(tmp_path, drifting_lines(100, decimals=3)))
+    assert entry["rows_kept"] == 20_000 and not entry["clock"]["rate_followed"]
+    assert entry["gaps"]["count"] == 2
+
+
+def test_a_clock_rate_beyond_a_daq_clock_is_rejected(tmp_path):
+    with pytest.raises(IngestError, match=r"clock runs \+3000 ppm off the run card's sample_rate_Hz = 1000") as exc:
+        ingest(write(tmp_path, drifting_lines(3000, rows=2000)))
+    assert exc.value.field == "t_s"
+
+
+@pytest.mark.parametrize("block_bytes", [64, 4096])
+def test_a_drifting_clock_gives_the_same_result_in_any_blocks(tmp_path, monkeypatch, block_bytes):
+    lines = drifting_lines(-150, rows=3000)
+    lines[1500] = "999.0000000,5,50,0.1"
+    whole, whole_entry = ingest(write(tmp_path / "whole", lines))
+    monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes)
+    blocks, entry = ingest(write(tmp_path / "blocks", lines))
+    same_rows(blocks, whole)
+    assert blocks.quarantine == whole.quarantine and entry == {**whole_entry, "file": entry["file"]}
+
+
 # ---------------------------------------------------------------- habits repaired with a warning
 
 def test_crlf_line_ends(tmp_path):

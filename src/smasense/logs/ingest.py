@@ -215,6 +215,8 @@ def _stream_log(path: Path, wire: str, settings: IngestSettings, card: dict, sin
         "variant": fmt.variant, "rows_in": validator.rows_in, "rows_kept": kept, "rows_quarantined": len(reasons),
         "reasons": count_reasons(reasons), "gaps": dict(gaps), "warnings": warnings,
     }
+    if validator.clock_fit() is not None:
+        entry["clock"] = validator.clock_fit()
     if entry["rows_in"] != entry["rows_kept"] + entry["rows_quarantined"]:  # the accounting invariant
         raise IngestError(path, f"internal accounting error: {entry['rows_in']} rows in, {entry['rows_kept']} "
                           f"kept, {entry['rows_quarantined']} quarantined (please report this file)")
@@ -317,6 +319,9 @@ def run_stage(cfg: DictConfig) -> dict:
                 mlf.log_metrics({f"{e['run_id']}.rows_kept": e["rows_kept"],
                                  f"{e['run_id']}.rows_quarantined": e["rows_quarantined"],
                                  f"{e['run_id']}.warnings": len(e["warnings"])})
+                if "clock" in e:
+                    mlf.log_metrics({f"{e['run_id']}.clock_offset_ms": e["clock"]["offset_ms"],
+                                     f"{e['run_id']}.clock_rate_error_ppm": e["clock"]["rate_error_ppm"]})
             warnings = [f"{e['file']}: {w}" for e in report["files"] for w in e["warnings"]]
             mlf.log_metric("total.warnings", len(warnings))
             mlf.log_text("\n".join(warnings) + "\n" if warnings else "(none)\n", "ingest_warnings.txt")

@@ -12,7 +12,8 @@ Reasons, in the order they are checked:
 - ``adc_saturated``: a channel at full scale (any channel) or at zero (laser: beam out of range)
 - ``out_of_physical_range``: a physical-unit value outside ``ingest.physical_range`` (or infinite)
 - ``off_sampling_grid``: a physical-unit time stamp more than ``GRID_TOLERANCE_SAMPLES`` from the grid, after
-  the grid is aligned to the log's own clock offset (a DAQ with its own clock)
+  the grid is aligned to the log's own clock (a DAQ with its own clock: its offset, and its rate where the
+  stamps show one; see ``Validator._fit_clock`` and ``_align_clock``)
 - ``tick_jump``: a tick out of line with the rows around it: above the rows that follow while those continue
   from the rows before it (one corrupt counter value is one bad row, not a jump of the whole log)
 - ``tick_out_of_order``: a tick below the last kept one
@@ -40,6 +41,13 @@ REASONS = ("malformed_row", "missing_value", "non_numeric", "non_integer", "tick
 GRID_TOLERANCE_SAMPLES = 0.25   # a time stamp within a quarter sample of the (aligned) grid is that tick
 TICK_LOOKAHEAD_ROWS = 8         # rows after a tick that judge it (bursts of up to 3 wild ticks are caught)
 CLOCK_FIT_ROWS = 1000          # a physical-unit log's step and grid offset come from its first good rows
+CLOCK_REFIT_ROWS = 1000        # a drifting clock's offset and rate are refitted on all rows so far, this often
+# A DAQ timebase is a quartz oscillator, accurate to tens of ppm (NI USB-6341: 50 ppm of the sample rate,
+# https://knowledge.ni.com/KnowledgeArticleDetails?id=kA00Z0000019NMWSA2). Twenty times that is still a clock
+# that keeps the pipeline's time: across the network's 0.9 s input window a 1000 ppm clock puts a sample
+# 0.9 ms (under one sample) from its nominal time. A larger rate error is a wrong run card or a DAQ not
+# sampling at the pipeline's rate: the file is rejected.
+MAX_CLOCK_RATE_ERROR = 1e-3
 MAX_TICK = float(2 ** 53)       # beyond this a float64 no longer holds every integer
 _KEEP, _JUMP, _OUT_OF_ORDER, _DUPLICATE = 0, 1, 2, 3
 _TICK_REASON = {_JUMP: "tick_jump", _OUT_OF_ORDER: "tick_out_of_order", _DUPLICATE: "duplicate_tick"}
@@ -127,6 +135,46 @@ def _judge_ticks(ticks, state, lookahead, decide, status, segment):
 
 _R = {name: k + 1 for k, name in enumerate(REASONS)}  # reason codes of the row kernel (0: none)
 
+# the clock of a physical-unit log, carried across chunks: model stamp x = t_s * rate = a + b * tick
+_A, _B, _FIT_RATE, _N, _MEAN_K, _MEAN_X, _C_KK, _C_KX, _K_PREV, _HAS_PREV = range(10)
+
+
+@njit(cache=True)
+def _align_clock(x, reason, clock, off_code, tolerance, refit_rows, ticks):
+    """The tick of each good row, ``round((x - a) / b)``; a row more than ``tolerance`` from it is off the grid.
+
+    With ``clock[_FIT_RATE]`` set, the model follows a clock whose rate differs from the nominal one: every
+    on-grid row that follows its predecessor by one or two ticks (not a wild stamp) joins a running least-squares
+    fit of x on the tick (Welford's updates, stable over millions of rows), and (a, b) are refitted from all
+    such rows so far every ``refit_rows`` of them. Rows are taken in file order, so the result does not depend
+    on how the log is cut into chunks."""
+    a, b = clock[_A], clock[_B]
+    for j in range(len(x)):
+        if reason[j] != 0:
+            continue
+        y = (x[j] - a) / b
+        k = np.round(y)
+        if abs(y - k) > tolerance:
+            reason[j] = off_code
+            continue
+        ticks[j] = np.int64(k)
+        if clock[_FIT_RATE] == 0.0:
+            continue
+        if clock[_HAS_PREV] == 1.0 and 0.0 < k - clock[_K_PREV] <= 2.0:
+            n = clock[_N] + 1.0
+            dk = k - clock[_MEAN_K]
+            clock[_MEAN_K] += dk / n
+            clock[_MEAN_X] += (x[j] - clock[_MEAN_X]) / n
+            clock[_C_KK] += dk * (k - clock[_MEAN_K])
+            clock[_C_KX] += dk * (x[j] - clock[_MEAN_X])
+            clock[_N] = n
+            if n % refit_rows == 0 and clock[_C_KK] > 0:
+                b = clock[_C_KX] / clock[_C_KK]
+                a = clock[_MEAN_X] - b * clock[_MEAN_K]
+        clock[_K_PREV] = k
+        clock[_HAS_PREV] = 1.0
+    clock[_A], clock[_B] = a, b
+
 
 @njit(cache=True)
 def _row_reasons(values, state, adc, full_scale, tick_scale, lo, hi, reason, field, ticks):
@@ -187,6 +235,7 @@ class Validator:
         self.rows_in = 0
         self.warnings: list[str] = []
         self.phase: float | None = None if fmt.variant == "physical" else 0.0
+        self.clock = np.zeros(10)  # see _align_clock: set by _fit_clock
         self.queue: list[dict] = []  # good rows of chunks waiting for the look-ahead of their last ticks
         self.tick_state = np.zeros(6, dtype=np.int64)  # see _judge_ticks
         self.pending: list[tuple[int, str, str, str]] = []
@@ -212,12 +261,8 @@ class Validator:
         """Records of the rows that fail a row-level check; the good rows and their ticks."""
         v = chunk.values
         if self.fmt.variant == "physical":
-            aligned = v[:, 0] * self.rate - self.phase
-            rounded = np.round(aligned)
-            with np.errstate(invalid="ignore"):
-                off = (reason == 0) & (np.abs(aligned - rounded) > GRID_TOLERANCE_SAMPLES)
-            reason[off], fld[off] = _R["off_sampling_grid"], 0
-            ticks = np.where(reason == 0, rounded, 0).astype(np.int64)
+            _align_clock(v[:, 0] * self.rate, reason, self.clock, _R["off_sampling_grid"], GRID_TOLERANCE_SAMPLES,
+                         CLOCK_REFIT_ROWS, ticks)  # fld is 0 (t_s) for the rows it puts off the grid
         records = [(line, "malformed_row", "", why) for line, why in chunk.malformed]
         bad = np.flatnonzero(reason)
         for k, r, c in zip(bad.tolist(), reason[bad].tolist(), fld[bad].tolist()):
@@ -227,8 +272,10 @@ class Validator:
         return records, reason == 0, ticks
 
     def _fit_clock(self, grid: np.ndarray, t_s: np.ndarray) -> None:
-        """The first good time stamps: check the step against the run card; find the grid's offset."""
+        """The first good time stamps: check the step against the run card; find the grid's offset, and the
+        clock's rate where the stamps show one."""
         self.phase = 0.0
+        self.clock[_B] = 1.0
         if len(grid) == 0:
             return
         steps = np.diff(np.sort(t_s))  # sorted: swapped or wild rows must not fake the step
@@ -247,12 +294,60 @@ class Validator:
         if close.any():
             phase += float(np.median(resid[close]))
         self.phase = phase if abs(phase) > 1e-6 else 0.0
+        self.clock[_A] = self.phase
+        self._fit_rate(grid)
         if self.phase:
             self.warnings.append(
                 f"time stamps are {self.phase / self.rate * 1e3:+.4g} ms off the {self.rate:g} Hz grid (a DAQ "
                 f"with its own clock): aligned to the grid (tick = round(t_s x {self.rate:g} "
                 f"{'-' if self.phase > 0 else '+'} {abs(self.phase):.4g})); tolerance "
                 f"{GRID_TOLERANCE_SAMPLES:g} sample")
+
+    def _fit_rate(self, grid: np.ndarray) -> None:
+        """A least-squares line of the first stamps on their ticks; the rate it finds is followed (``_align_clock``)
+        if it brings the stamps closer to their ticks than the offset alone. Stamps that resolve no drift (a
+        stamp rounded to the grid, e.g. in whole ms) are best left to the offset: each is its own tick.
+
+        The ticks of these rows are counted from row to row (each step rounded to whole samples: a gap counts
+        its missing ticks), never rounded from the stamps themselves, which would hide any rate."""
+        if len(grid) < 3:
+            return
+        ticks = np.round(grid[0] - self.phase) + np.concatenate([[0.0], np.cumsum(np.round(np.diff(grid)))])
+        use = np.abs(ticks - np.median(ticks)) <= 2 * len(grid)  # no wild ticks (a corrupt stamp)
+        k, x = ticks[use], grid[use]
+        dk = k - k.mean()
+        if not (dk @ dk) > 0:
+            return
+        b = float(dk @ (x - x.mean()) / (dk @ dk))
+        a = float(x.mean() - b * k.mean())
+        # compared by their mean square: a median would prefer the offset whenever most stamps, rounded to the
+        # stamps' resolution, still fall on one value
+        resid_rate = (x - a - b * k) / b
+        resid_offset = x - self.phase - np.round(x - self.phase)
+        if not np.mean(resid_rate ** 2) < np.mean(resid_offset ** 2):
+            return
+        if abs(b - 1.0) > MAX_CLOCK_RATE_ERROR:
+            raise IngestError(self.fmt.path, f"the time stamps' clock runs {(b - 1.0) * 1e6:+.0f} ppm off the run "
+                              f"card's sample_rate_Hz = {self.rate:g} (fitted on the first {len(grid)} rows): beyond "
+                              f"the {MAX_CLOCK_RATE_ERROR * 1e6:.0f} ppm a DAQ clock may be off; correct the run card "
+                              "or resample the log to the pipeline's rate", field="t_s")
+        self.clock[_A], self.clock[_B], self.clock[_FIT_RATE] = a, b, 1.0
+
+    def clock_fit(self) -> dict | None:
+        """A physical-unit log's clock as aligned: offset (ms) and rate error (ppm, 0 unless followed)."""
+        if self.fmt.variant != "physical" or self.phase is None:
+            return None
+        return {"offset_ms": float(self.clock[_A] / self.rate * 1e3),
+                "rate_error_ppm": float((self.clock[_B] - 1.0) * 1e6), "rate_followed": bool(self.clock[_FIT_RATE])}
+
+    def _clock_warning(self) -> None:
+        """The warning of a followed clock rate, with the rate of the last fit (all rows)."""
+        a, b = self.clock[_A], self.clock[_B]
+        self.warnings.append(
+            f"time stamps drift from the {self.rate:g} Hz grid: their step is {(b - 1.0) * 1e6:+.1f} ppm off the "
+            f"run card's (a DAQ with its own clock): aligned with a fitted offset and rate (least squares of t_s on the tick, refitted every {CLOCK_REFIT_ROWS} rows; tick = "
+            f"round((t_s x {self.rate:g} - a) / b), a = {a:.6g}, b = {b:.9f}); tolerance "
+            f"{GRID_TOLERANCE_SAMPLES:g} sample")
 
     def _to_physical(self, v: np.ndarray, rows) -> list[np.ndarray]:
         if self.fmt.variant == "adc":
@@ -308,6 +403,8 @@ class Validator:
     def finish(self) -> tuple[dict, list]:
         head, head_records = self._fit_and_drain() if self.phase is None else (concat_kept([]), [])
         kept, records = self._judge(final=True)
+        if self.clock[_FIT_RATE] and abs(self.clock[_B] - 1.0) >= 0.05e-6:  # a rate shown as +0.0 ppm is none
+            self._clock_warning()
         return concat_kept([head, kept]), head_records + self._flush(records)
 
     def _fit_and_drain(self) -> tuple[dict, list]:
