@@ -11,8 +11,6 @@ from __future__ import annotations
 import io
 import json
 import logging
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,7 +28,7 @@ from smasense.logs.reader import open_log
 from smasense.logs.runcard import load_run_card
 from smasense.logs.schema import PHYSICAL_COLUMNS
 from smasense.logs.validate import Validated, Validator, concat_kept, count_reasons
-from smasense.util.io import atomic_write_bytes
+from smasense.util.io import PendingFile, atomic_write_bytes
 
 log = logging.getLogger(__name__)
 
@@ -138,19 +136,13 @@ class _FileSink:
     through temporary files renamed into place at ``close``: memory stays bounded, no partial file appears."""
 
     def __init__(self, interim_path: Path, quarantine_path: Path, card: dict, sample_rate_Hz: float):
-        self.paths = {"interim": interim_path, "quarantine": quarantine_path}
         self.rate = sample_rate_Hz
-        self.tmp: dict[str, Path] = {}
-        for key, path in self.paths.items():
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-            os.close(fd)
-            self.tmp[key] = Path(tmp)
+        self.interim, self.quarantine_file = PendingFile(interim_path), PendingFile(quarantine_path)
         schema = interim_table(concat_kept([]), sample_rate_Hz).schema.with_metadata(
             {METADATA_CARD: json.dumps(card, sort_keys=True).encode()})
-        self.writer = pq.ParquetWriter(self.tmp["interim"], schema, compression="zstd")
+        self.writer = pq.ParquetWriter(self.interim.tmp, schema, compression="zstd")
         self.schema = schema
-        self.quarantine = open(self.tmp["quarantine"], "w")
+        self.quarantine = open(self.quarantine_file.tmp, "w")
         self.quarantine.write(_QUARANTINE_HEADER)
         self.n_records = 0
 
@@ -165,14 +157,12 @@ class _FileSink:
         self.writer.add_key_value_metadata({METADATA_INGEST: json.dumps(ingest_meta, sort_keys=True).encode()})
         self.writer.close()
         self.quarantine.close()
-        for key in ("interim", "quarantine"):
-            os.chmod(self.tmp[key], 0o644)  # mkstemp creates 0600
-        os.replace(self.tmp["interim"], self.paths["interim"])
+        self.interim.commit()
         if self.n_records:
-            os.replace(self.tmp["quarantine"], self.paths["quarantine"])
-        else:
-            self.tmp["quarantine"].unlink()
-            self.paths["quarantine"].unlink(missing_ok=True)
+            self.quarantine_file.commit()
+        else:  # a clean log has no quarantine file (nor the one of an earlier, damaged version)
+            self.quarantine_file.discard()
+            self.quarantine_file.path.unlink(missing_ok=True)
 
     def abort(self) -> None:
         for closer in (self.writer.close, self.quarantine.close):
@@ -180,8 +170,8 @@ class _FileSink:
                 closer()
             except Exception:  # already broken: the files go anyway
                 pass
-        for tmp in self.tmp.values():
-            tmp.unlink(missing_ok=True)
+        self.interim.discard()
+        self.quarantine_file.discard()
 
 
 def _stream_log(path: Path, wire: str, settings: IngestSettings, card: dict, sink) -> dict:

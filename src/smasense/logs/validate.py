@@ -350,9 +350,12 @@ class Validator:
             f"{GRID_TOLERANCE_SAMPLES:g} sample")
 
     def _to_physical(self, v: np.ndarray, rows) -> list[np.ndarray]:
+        """The good rows' V, mA and mm. ADC counts are converted in place where every row is good (the chunk's
+        counts are then gone: every record of the chunk is made before this)."""
+        columns = [v[rows, c] for c in (1, 2, 3)]  # views of the chunk where rows is slice(None), else copies
         if self.fmt.variant == "adc":
-            return [card_to_physical(self.card, ch, v[rows, c]) for c, ch in ((1, "v"), (2, "i"), (3, "laser"))]
-        return [v[rows, c] for c in (1, 2, 3)]
+            return [card_to_physical(self.card, ch, x, out=x) for x, ch in zip(columns, ("v", "i", "laser"))]
+        return columns
 
     # ------------------------------------------------------------------ tick order, carried across chunks
     def _judge(self, final: bool) -> tuple[dict, list]:
