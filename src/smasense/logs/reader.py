@@ -526,7 +526,7 @@ class _LineBlocks:
 
     def __init__(self, f):
         self.f = f
-        self.buffer = bytearray(BLOCK_BYTES)
+        self.buffer = bytearray(BLOCK_BYTES + MAX_LINE_BYTES)  # room for a read after any partial line kept
 
     def _room(self, have: int) -> memoryview:
         """Space for one more read after the ``have`` bytes kept at the front (a partial line)."""
