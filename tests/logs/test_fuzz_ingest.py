@@ -41,10 +41,17 @@ FIELD_TEXT = st.one_of(
               st.integers(-40, 40)),
     st.builds(lambda m, z: f"{m}.{'0' * z}1", st.integers(0, 10 ** 6), st.integers(0, 25)),
 )
+# rows for the scanner's plain path (unsigned integers, as many as the header's columns) and what ends it early
+PLAIN_TEXT = st.one_of(
+    st.integers(0, 10 ** 16).map(str),
+    st.builds(lambda m, end: f"{m}{end}", st.integers(0, 10 ** 6), st.sampled_from(["x", " ", ".", "\r", '"', "e1"])),
+    st.builds(lambda z, m: "0" * z + str(m), st.integers(1, 3), st.integers(0, 999)),
+)
+ROWS = st.one_of(st.lists(FIELD_TEXT, min_size=3, max_size=5), st.lists(PLAIN_TEXT, min_size=4, max_size=4))
 
 
 @settings(max_examples=300, deadline=None, derandomize=True)
-@given(fields=st.lists(st.lists(FIELD_TEXT, min_size=3, max_size=5), min_size=1, max_size=20),
+@given(fields=st.lists(ROWS, min_size=1, max_size=20),
        delimiter=st.sampled_from([",", ";"]))
 def test_the_scanner_reads_exactly_what_the_reference_path_reads(fields, delimiter):
     decimal = "," if delimiter == ";" else "."
