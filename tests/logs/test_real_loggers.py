@@ -287,6 +287,13 @@ def test_an_unclosed_quote_costs_only_its_line(tmp_path):  # found by scripts/fu
     np.testing.assert_array_equal(result.lines, np.arange(3, N + 2))
 
 
+def test_a_gap_does_not_fake_the_time_step_of_a_short_log(tmp_path):  # found by scripts/fuzz_ingest.py
+    lines = physical_lines(5)
+    lines[3] += "\x00" + lines.pop(4)  # a lost line end: stamps 0, 1 and 4 ms remain (steps of 1 and 3 ms)
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[:2] for r in result.quarantine] == [(4, "malformed_row")] and entry["rows_kept"] == 3
+
+
 def test_swapped_rows_do_not_fake_the_time_step_of_a_short_log(tmp_path):  # found by scripts/fuzz_ingest.py
     lines = physical_lines(3)
     lines[1], lines[2] = lines[2], lines[1]

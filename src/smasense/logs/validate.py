@@ -278,11 +278,17 @@ class Validator:
         self.clock[_B] = 1.0
         if len(grid) == 0:
             return
-        steps = np.diff(np.sort(t_s))  # sorted: swapped or wild rows must not fake the step
-        steps = steps[steps > 0]
+        steps = np.diff(np.sort(t_s)) * self.rate  # sorted: swapped or wild rows must not fake the step
+        steps = steps[(steps > 0.5) & np.isfinite(steps)]
         if len(steps) >= 2:
-            step = float(np.median(steps))
-            if not np.isfinite(step) or abs(step * self.rate - 1.0) > 0.01:
+            # the commonest step in whole samples (the smaller on a tie), so that the gaps of a short log do not
+            # fake it (stamps 0, 1, 4 ms: steps of 1 and 3, a 1 ms clock with a gap); that step must be one
+            # sample, within 1 %
+            whole = np.round(steps)
+            counts = np.bincount(np.minimum(whole, 1e6).astype(np.int64))
+            common = int(np.argmax(counts))
+            step = float(np.median(steps[whole == common])) / self.rate
+            if common != 1 or abs(step * self.rate - 1.0) > 0.01:
                 raise IngestError(self.fmt.path, f"time stamps are {step:.6g} s apart but the run card says "
                                   f"sample_rate_Hz = {self.rate:g} (a {1 / self.rate:.6g} s step)", field="t_s")
         # the offset of each stamp from its nearest tick, averaged on the circle (an offset of 0.5 wraps)
