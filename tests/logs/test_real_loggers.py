@@ -294,6 +294,12 @@ def test_a_gap_does_not_fake_the_time_step_of_a_short_log(tmp_path):  # found by
     assert [r[:2] for r in result.quarantine] == [(4, "malformed_row")] and entry["rows_kept"] == 3
 
 
+def test_one_damaged_stamp_does_not_fake_the_time_step_of_a_short_log(tmp_path):  # found by scripts/fuzz_ingest.py
+    lines = ["t_s,v_V,i_mA,laser_mm", "0.00004000,5,50,0.1", "0.0014000,5,50,0.1", "0.0024000,5,50,0.1"]
+    result, entry = ingest(write(tmp_path, lines))  # 0.0004 with a digit inserted: steps of 1.36 and 1.0 ms
+    assert entry["rows_kept"] + entry["rows_quarantined"] == 3 and entry["rows_kept"] >= 2
+
+
 def test_swapped_rows_do_not_fake_the_time_step_of_a_short_log(tmp_path):  # found by scripts/fuzz_ingest.py
     lines = physical_lines(3)
     lines[1], lines[2] = lines[2], lines[1]

@@ -283,12 +283,13 @@ class Validator:
         if len(steps) >= 2:
             # the commonest step in whole samples (the smaller on a tie), so that the gaps of a short log do not
             # fake it (stamps 0, 1, 4 ms: steps of 1 and 3, a 1 ms clock with a gap); that step must be one
-            # sample, within 1 %
+            # sample, and some step must be one sample within 1 % (one damaged stamp of a short log moves the
+            # two steps around it, not the others; a clock at another rate moves them all)
             whole = np.round(steps)
             counts = np.bincount(np.minimum(whole, 1e6).astype(np.int64))
             common = int(np.argmax(counts))
             step = float(np.median(steps[whole == common])) / self.rate
-            if common != 1 or abs(step * self.rate - 1.0) > 0.01:
+            if common != 1 or not np.any(np.abs(steps[whole == 1] - 1.0) <= 0.01):
                 raise IngestError(self.fmt.path, f"time stamps are {step:.6g} s apart but the run card says "
                                   f"sample_rate_Hz = {self.rate:g} (a {1 / self.rate:.6g} s step)", field="t_s")
         # the offset of each stamp from its nearest tick, averaged on the circle (an offset of 0.5 wraps)
@@ -315,8 +316,11 @@ class Validator:
         stamp rounded to the grid, e.g. in whole ms) are best left to the offset: each is its own tick.
 
         The ticks of these rows are counted from row to row (each step rounded to whole samples: a gap counts
-        its missing ticks), never rounded from the stamps themselves, which would hide any rate."""
-        if len(grid) < 3:
+        its missing ticks), never rounded from the stamps themselves, which would hide any rate. A log with
+        fewer than CLOCK_FIT_ROWS good rows keeps its offset alone: over under a second a DAQ clock drifts a
+        fraction of a sample (0.1 at 100 ppm), and a line through a few stamps is at the mercy of one damaged
+        one (over 1000 rows a stamp 0.4 sample off moves the rate by about 2 ppm)."""
+        if len(grid) < CLOCK_FIT_ROWS:
             return
         ticks = np.round(grid[0] - self.phase) + np.concatenate([[0.0], np.cumsum(np.round(np.diff(grid)))])
         use = np.abs(ticks - np.median(ticks)) <= 2 * len(grid)  # no wild ticks (a corrupt stamp)
