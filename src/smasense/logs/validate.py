@@ -355,9 +355,9 @@ class Validator:
         a, b = self.clock[_A], self.clock[_B]
         self.warnings.append(
             f"time stamps drift from the {self.rate:g} Hz grid: their step is {(b - 1.0) * 1e6:+.1f} ppm off the "
-            f"run card's (a DAQ with its own clock): aligned with a fitted offset and rate (least squares of t_s on the tick, refitted every {CLOCK_REFIT_ROWS} rows; tick = "
-            f"round((t_s x {self.rate:g} - a) / b), a = {a:.6g}, b = {b:.9f}); tolerance "
-            f"{GRID_TOLERANCE_SAMPLES:g} sample")
+            f"run card's (a DAQ with its own clock): aligned with a fitted offset and rate (least squares of t_s "
+            f"on the tick, refitted every {CLOCK_REFIT_ROWS} rows; tick = round((t_s x {self.rate:g} - a) / b), "
+            f"a = {a:.6g}, b = {b:.9f}); tolerance {GRID_TOLERANCE_SAMPLES:g} sample")
 
     def _to_physical(self, v: np.ndarray, rows) -> list[np.ndarray]:
         """The good rows' V, mA and mm. ADC counts are converted in place where every row is good (the chunk's
