@@ -140,7 +140,9 @@ class _FileSink:
         self.interim, self.quarantine_file = PendingFile(interim_path), PendingFile(quarantine_path)
         schema = interim_table(concat_kept([]), sample_rate_Hz).schema.with_metadata(
             {METADATA_CARD: json.dumps(card, sort_keys=True).encode()})
-        self.writer = pq.ParquetWriter(self.interim.tmp, schema, compression="zstd")
+        # no dictionary encoding: on these float columns it costs about a quarter of the write time for files
+        # about 6 % smaller (1.8 M ADC rows: 0.32 s against 0.43 s, 20.5 MB against 19.4 MB)
+        self.writer = pq.ParquetWriter(self.interim.tmp, schema, compression="zstd", use_dictionary=False)
         self.schema = schema
         self.quarantine = open(self.quarantine_file.tmp, "w")
         self.quarantine.write(_QUARANTINE_HEADER)
