@@ -51,14 +51,16 @@ from smasense.rig.excitation import random_amplitude_frequency  # noqa: E402
 
 
 def alternate_median_of(fns, repeat):
-    """Median time of each function, run alternately (the CPU is shared: both see the same load)."""
-    times = [[] for _ in fns]
+    """Median wall and CPU time of each function, run alternately (the CPU is shared: both see the same load;
+    the process's CPU time is the less disturbed by other processes on a crowded machine)."""
+    wall, cpu = [[] for _ in fns], [[] for _ in fns]
     for _ in range(repeat):
         for k, fn in enumerate(fns):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             fn()
-            times[k].append(time.perf_counter() - t0)
-    return [float(np.median(t)) for t in times]
+            wall[k].append(time.perf_counter() - t0)
+            cpu[k].append(time.process_time() - c0)
+    return [float(np.median(t)) for t in wall], [float(np.median(t)) for t in cpu]
 
 
 _BIG_CHILD = """
@@ -157,15 +159,16 @@ def main() -> None:
         settings = IngestSettings(1000.0, {"v_V": (-1, 30), "i_mA": (-1, 300), "laser_mm": (-1, 11)}, "fail", {"type1"})
         validated, _, entry = ingest_file(csv, "type1", settings)  # compiles the scanner (cached on disk)
         assert entry["rows_kept"] == n, entry
-        t_ingest, t_pandas = alternate_median_of([lambda: ingest_file(csv, "type1", settings),
-                                                  lambda: pd.read_csv(csv)], args.repeat)
-        print(f"log: {n:,} rows, {mb:.1f} MB CSV, one core, median of {args.repeat} each, timed alternately")
-        print(f"ingest (read+validate+convert): {n / t_ingest:12,.0f} rows/s ({t_ingest:.3f} s)")
-        print(f"pandas.read_csv (defaults)    : {n / t_pandas:12,.0f} rows/s ({t_pandas:.3f} s)")
-        print(f"  ratio ingest / pandas.read_csv: {t_pandas / t_ingest:.2f}")
+        (t_ingest, t_pandas), (c_ingest, c_pandas) = alternate_median_of(
+            [lambda: ingest_file(csv, "type1", settings), lambda: pd.read_csv(csv)], args.repeat)
+        print(f"log: {n:,} rows, {mb:.1f} MB CSV, one core, median of {args.repeat} each, timed alternately "
+              f"(load average {os.getloadavg()[0]:.1f})")
+        print(f"ingest (read+validate+convert): {n / t_ingest:12,.0f} rows/s ({t_ingest:.3f} s; CPU {c_ingest:.3f} s)")
+        print(f"pandas.read_csv (defaults)    : {n / t_pandas:12,.0f} rows/s ({t_pandas:.3f} s; CPU {c_pandas:.3f} s)")
+        print(f"  ratio ingest / pandas.read_csv: {t_pandas / t_ingest:.2f} (wall), {c_pandas / c_ingest:.2f} (CPU)")
         out = Path(tmp) / "out"
         out.mkdir()
-        t_stage, t_pandas_pq = alternate_median_of([
+        (t_stage, t_pandas_pq), _ = alternate_median_of([
             lambda: ingest_to_files(csv, "type1", settings, out / "interim"),
             lambda: pd.read_csv(csv).to_parquet(out / "pandas.parquet", compression="zstd")], args.repeat)
         print(f"with the output written: ingest to interim Parquet + quarantine {n / t_stage:12,.0f} rows/s "
