@@ -11,8 +11,6 @@ from __future__ import annotations
 import io
 import json
 import logging
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,7 +28,7 @@ from smasense.logs.reader import open_log
 from smasense.logs.runcard import load_run_card
 from smasense.logs.schema import PHYSICAL_COLUMNS
 from smasense.logs.validate import Validated, Validator, concat_kept, count_reasons
-from smasense.util.io import atomic_write_bytes
+from smasense.util.io import PendingFile, atomic_write_bytes
 
 log = logging.getLogger(__name__)
 
@@ -96,16 +94,41 @@ def read_interim(path: Path) -> tuple[pa.Table, dict]:
 
 
 class _MemorySink:
-    """Collects a log's kept rows and quarantine records in memory (tests, benchmarks, small logs)."""
+    """Collects a log's kept rows and quarantine records in memory (tests, benchmarks, small logs).
 
-    def __init__(self):
-        self.parts: list[dict] = []
+    Each chunk's rows are copied into arrays sized once for the whole file (grown by doubling if the guess was
+    short), so the chunk's own arrays are freed at once and their memory serves the next chunk: the only new
+    memory is the result's, and there is no final concatenation."""
+
+    BYTES_PER_ROW_GUESS = 16  # below a typical CSV row (~25 bytes): one allocation; pages never used are never touched
+
+    def __init__(self, file_bytes: int):
+        self.capacity = file_bytes // self.BYTES_PER_ROW_GUESS + 1024
+        self.columns: dict[str, np.ndarray] = {}
+        self.rows = 0
         self.records: list = []
 
     def write(self, kept: dict, records: list) -> None:
-        if len(kept["sample"]):
-            self.parts.append(kept)
+        n = len(kept["sample"])
+        if n:
+            if not self.columns:
+                self.columns = {k: np.empty(max(self.capacity, n), dtype=a.dtype) for k, a in kept.items()}
+            elif self.rows + n > len(self.columns["sample"]):
+                size = max(2 * len(self.columns["sample"]), self.rows + n)
+                self.columns = {k: _grown(a[:self.rows], size) for k, a in self.columns.items()}
+            for k, a in self.columns.items():
+                a[self.rows:self.rows + n] = kept[k]
+            self.rows += n
         self.records.extend(records)
+
+    def kept(self) -> dict:
+        return {k: a[:self.rows] for k, a in self.columns.items()} if self.columns else concat_kept([])
+
+
+def _grown(a: np.ndarray, size: int) -> np.ndarray:
+    out = np.empty(size, dtype=a.dtype)
+    out[:len(a)] = a
+    return out
 
 
 class _FileSink:
@@ -113,19 +136,15 @@ class _FileSink:
     through temporary files renamed into place at ``close``: memory stays bounded, no partial file appears."""
 
     def __init__(self, interim_path: Path, quarantine_path: Path, card: dict, sample_rate_Hz: float):
-        self.paths = {"interim": interim_path, "quarantine": quarantine_path}
         self.rate = sample_rate_Hz
-        self.tmp: dict[str, Path] = {}
-        for key, path in self.paths.items():
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-            os.close(fd)
-            self.tmp[key] = Path(tmp)
+        self.interim, self.quarantine_file = PendingFile(interim_path), PendingFile(quarantine_path)
         schema = interim_table(concat_kept([]), sample_rate_Hz).schema.with_metadata(
             {METADATA_CARD: json.dumps(card, sort_keys=True).encode()})
-        self.writer = pq.ParquetWriter(self.tmp["interim"], schema, compression="zstd")
+        # no dictionary encoding: on these float columns it costs about a quarter of the write time for files
+        # about 6 % smaller (1.8 M ADC rows: 0.32 s against 0.43 s, 20.5 MB against 19.4 MB)
+        self.writer = pq.ParquetWriter(self.interim.tmp, schema, compression="zstd", use_dictionary=False)
         self.schema = schema
-        self.quarantine = open(self.tmp["quarantine"], "w")
+        self.quarantine = open(self.quarantine_file.tmp, "w")
         self.quarantine.write(_QUARANTINE_HEADER)
         self.n_records = 0
 
@@ -140,14 +159,12 @@ class _FileSink:
         self.writer.add_key_value_metadata({METADATA_INGEST: json.dumps(ingest_meta, sort_keys=True).encode()})
         self.writer.close()
         self.quarantine.close()
-        for key in ("interim", "quarantine"):
-            os.chmod(self.tmp[key], 0o644)  # mkstemp creates 0600
-        os.replace(self.tmp["interim"], self.paths["interim"])
+        self.interim.commit()
         if self.n_records:
-            os.replace(self.tmp["quarantine"], self.paths["quarantine"])
-        else:
-            self.tmp["quarantine"].unlink()
-            self.paths["quarantine"].unlink(missing_ok=True)
+            self.quarantine_file.commit()
+        else:  # a clean log has no quarantine file (nor the one of an earlier, damaged version)
+            self.quarantine_file.discard()
+            self.quarantine_file.path.unlink(missing_ok=True)
 
     def abort(self) -> None:
         for closer in (self.writer.close, self.quarantine.close):
@@ -155,8 +172,8 @@ class _FileSink:
                 closer()
             except Exception:  # already broken: the files go anyway
                 pass
-        for tmp in self.tmp.values():
-            tmp.unlink(missing_ok=True)
+        self.interim.discard()
+        self.quarantine_file.discard()
 
 
 def _stream_log(path: Path, wire: str, settings: IngestSettings, card: dict, sink) -> dict:
@@ -190,6 +207,8 @@ def _stream_log(path: Path, wire: str, settings: IngestSettings, card: dict, sin
         "variant": fmt.variant, "rows_in": validator.rows_in, "rows_kept": kept, "rows_quarantined": len(reasons),
         "reasons": count_reasons(reasons), "gaps": dict(gaps), "warnings": warnings,
     }
+    if validator.clock_fit() is not None:
+        entry["clock"] = validator.clock_fit()
     if entry["rows_in"] != entry["rows_kept"] + entry["rows_quarantined"]:  # the accounting invariant
         raise IngestError(path, f"internal accounting error: {entry['rows_in']} rows in, {entry['rows_kept']} "
                           f"kept, {entry['rows_quarantined']} quarantined (please report this file)")
@@ -199,9 +218,9 @@ def _stream_log(path: Path, wire: str, settings: IngestSettings, card: dict, sin
 def ingest_file(path: Path, wire: str, settings: IngestSettings) -> tuple[Validated, dict, dict]:
     """Read, check and convert one log in memory; returns the validated rows, its run card and its report entry."""
     card = load_run_card(path, wire, settings.known_wires, settings.sample_rate_Hz)
-    sink = _MemorySink()
+    sink = _MemorySink(Path(path).stat().st_size)
     entry = _stream_log(Path(path), wire, settings, card, sink)
-    kept = concat_kept(sink.parts)
+    kept = sink.kept()
     result = Validated(kept["sample"].astype(np.int64, copy=False), kept["v_V"], kept["i_mA"], kept["d_mm"],
                        kept["segment"].astype(np.int32, copy=False), sink.records, entry["rows_in"], entry["gaps"],
                        entry["warnings"], kept["line"].astype(np.int64, copy=False))
@@ -292,6 +311,9 @@ def run_stage(cfg: DictConfig) -> dict:
                 mlf.log_metrics({f"{e['run_id']}.rows_kept": e["rows_kept"],
                                  f"{e['run_id']}.rows_quarantined": e["rows_quarantined"],
                                  f"{e['run_id']}.warnings": len(e["warnings"])})
+                if "clock" in e:
+                    mlf.log_metrics({f"{e['run_id']}.clock_offset_ms": e["clock"]["offset_ms"],
+                                     f"{e['run_id']}.clock_rate_error_ppm": e["clock"]["rate_error_ppm"]})
             warnings = [f"{e['file']}: {w}" for e in report["files"] for w in e["warnings"]]
             mlf.log_metric("total.warnings", len(warnings))
             mlf.log_text("\n".join(warnings) + "\n" if warnings else "(none)\n", "ingest_warnings.txt")
