@@ -987,9 +987,12 @@ closedloop:
   monitor:
     calibration_quantile: 0.999
     filter_tau_s: 0.02
+    slow_filter_tau_s: 0.3
     max_stale_s: 0.2
     max_rate_mm_per_s: 50.0
-    holdoff_s: 0.5
+    debounce_s: 0.005
+    holdoff_s: 0.05
+    fallback: second_estimate
 aggregate:
   wire: type1
   model: nn10

@@ -165,9 +165,12 @@ closedloop:
   monitor:                                     # plausibility of the self-sensing estimate (control/monitor.py)
     calibration_quantile: 0.999                # margins/tolerance hold this share of the validation samples
     filter_tau_s: 0.02                         # first-order filter of the monitor's R and P
+    slow_filter_tau_s: 0.3                     # the second estimate's slow R and P (the wire's thermal lag)
     max_stale_s: 0.2                           # an estimate held (current below the sensing threshold) this long
     max_rate_mm_per_s: 50.0                    # faster than the actuator can move
-    holdoff_s: 0.5                             # the fallback (bounded feedforward) lasts this long after a flag
+    debounce_s: 0.005                          # R, P range and disagreement checks must fail this long to flag
+    holdoff_s: 0.05                            # the fallback lasts this long after a flag
+    fallback: second_estimate                  # second_estimate | feedforward | none (none: a diagnostic)
 
 # aggregate: closed-loop data aggregation (control/aggregate.py): laser-feedback runs of every controller over
 # training-only targets, ingested as training logs; NN10 retrained, exported and evaluated each round

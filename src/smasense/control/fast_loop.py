@@ -13,7 +13,8 @@ import ctypes
 import numpy as np
 from numba import njit
 
-from smasense.control.monitor import S_FLAGS, monitor_tick
+from smasense.control.monitor import (FALLBACK_NONE, FALLBACK_SECOND, FALLBACKS, S_FLAGS, linear_estimate,
+                                      monitor_tick)
 from smasense.rig import physics as ph
 
 _compiled: dict = {}
@@ -26,7 +27,7 @@ def _loop_for(step_fn):
         return _compiled[key]
 
     @njit(cache=False)
-    def loop(state, x, z, w, p, noise, target, n_warm, warm_current, cal, ff, gains, use_monitor, mon_params,
+    def loop(state, x, z, w, p, noise, target, n_warm, warm_current, cal, ff, gains, use_monitor, mon_mode, mon_params,
              mon_state, fallback_ff, fallback_bounds, use_laser, est_state, ready_ptr, dist_tick, dist_index, dist_value, out):
         kp, ki, ka, i_min, i_max, dt = gains[0], gains[1], gains[2], gains[3], gains[4], gains[5]
         gv, ov, gi, oi, gl, ol = cal[0], cal[1], cal[2], cal[3], cal[4], cal[5]
@@ -49,6 +50,12 @@ def _loop_for(step_fn):
                 p[dist_index] = dist_value
             fb = laser if use_laser else est
             t_next = target[min(j + 1, n - 1)]
+            trusted, second = True, np.nan
+            if not use_laser and use_monitor:  # as the runner: PlausibilityMonitor.feedback_mm, command_mA
+                trusted = monitor_tick(mon_params, mon_state, est, v, i)[1]
+                second = linear_estimate(mon_params, mon_state)
+                if not trusted and mon_mode == FALLBACK_SECOND and np.isfinite(second):
+                    fb = second
             e = t_next - fb
             i_ff = 0.0
             for c in ff:
@@ -56,10 +63,10 @@ def _loop_for(step_fn):
             u = kp * e + integral + i_ff
             i_cmd = min(max(u, i_min), i_max)
             integral += dt * (ki * e - ka * (u - i_cmd))
-            fell_back = False
-            if not use_laser and use_monitor:
-                fell_back = not monitor_tick(mon_params, mon_state, est, v, i)[1]
-                if fell_back:  # as PlausibilityMonitor.fallback_current_mA
+            if not trusted and mon_mode != FALLBACK_NONE:
+                if mon_mode == FALLBACK_SECOND and np.isfinite(second):
+                    i_cmd = min(i_cmd, fallback_bounds[1])
+                else:  # as PlausibilityMonitor.fallback_current_mA
                     i_fb = 0.0 if fallback_ff.shape[0] else fallback_bounds[0]
                     for c in fallback_ff:
                         i_fb = i_fb * t_next + c
@@ -70,7 +77,7 @@ def _loop_for(step_fn):
             out[j, 3] = est
             out[j, 4] = row[0, ph.O_I_MA]
             out[j, 5] = row[0, ph.O_T_C]
-            out[j, 6] = 1.0 if fell_back else 0.0
+            out[j, 6] = 0.0 if trusted else 1.0
         return integral
 
     _compiled[key] = loop
@@ -93,7 +100,8 @@ def run_pi_compiled(rig, controller, target_mm: np.ndarray, feedback: str, estim
     dist = disturbance if disturbance is not None else (-1, 0, 0.0)
     integral = loop(rig.state, rig.x, rig.z, rig.w, rig.params, noise, np.ascontiguousarray(target_mm, float),
                     n_warm, float(warmup_current_mA), np.asarray(cal, float),
-                    np.asarray(controller._ff, float), gains, monitor is not None, mon_params, mon_state, fallback_ff,
+                    np.asarray(controller._ff, float), gains, monitor is not None,
+                    FALLBACKS.index(monitor.fallback) if monitor is not None else 0, mon_params, mon_state, fallback_ff,
                     bounds,
                     feedback == "laser", estimator.state_address,
                     estimator.ready_address, int(dist[0]), int(dist[1]), float(dist[2]), out)

@@ -27,40 +27,72 @@ from numba import njit
 
 ERROR_THRESHOLD_MM = 0.1  # an estimate wrong by more than this is one the monitor should flag (issue 13)
 
+# what the loop does on an untrusted tick:
+# feedforward: the open-loop feedforward current of the target, bounded;
+# second_estimate: the controller keeps running on the monitor's second estimate, its current capped at
+#   fallback_max_mA (feedforward while that estimate is undefined);
+# none: a diagnostic monitor that flags but never takes the loop over
+FALLBACKS = ("none", "feedforward", "second_estimate")
+FALLBACK_NONE, FALLBACK_FEEDFORWARD, FALLBACK_SECOND = range(3)
+
 # parameter vector layout (monitor_tick reads it by index)
 (M_R_LO, M_R_HI, M_P_LO, M_P_HI, M_D_LO, M_D_HI, M_MAX_STEP, M_I_SENSE, M_MAX_STALE, M_HOLDOFF, M_ALPHA,
- M_LIN0, M_LINR, M_LINP, M_LIN_TOL, N_MONITOR_PARAMS) = range(16)
-# state vector layout
-S_PREV, S_HOLD, S_STALE, S_R, S_P, S_FLAGS, N_MONITOR_STATE = range(7)
+ M_ALPHA_SLOW, M_LIN0, M_LINR, M_LINP, M_LINRS, M_LINPS, M_LIN_TOL, M_DEBOUNCE, N_MONITOR_PARAMS) = range(20)
+# state vector layout; S_N_* count the ticks each check failed on (the evidence of which check fires)
+(S_PREV, S_HOLD, S_STALE, S_R, S_P, S_RS, S_PS, S_BAD_RUN, S_FLAGS, S_N_RANGE_D, S_N_RANGE_RP, S_N_STALE,
+ S_N_LINEAR, S_N_STEP, N_MONITOR_STATE) = range(15)
+CHECK_COUNTS = {"estimate_range": S_N_RANGE_D, "R_P_range": S_N_RANGE_RP, "stale": S_N_STALE,
+                "linear_disagreement": S_N_LINEAR, "step": S_N_STEP}
+
+
+@njit(cache=True)
+def linear_estimate(p, s):
+    """The independent second estimate (mm): least squares on the fast- and slow-filtered R and P; NaN before
+    the first sample above the sensing current."""
+    return (p[M_LIN0] + p[M_LINR] * s[S_R] + p[M_LINP] * s[S_P] + p[M_LINRS] * s[S_RS]
+            + p[M_LINPS] * s[S_PS])
 
 
 @njit(cache=True)
 def monitor_tick(p, s, est, v_V, i_mA):
-    """One tick: updates the state ``s``; returns (flagged now, estimate trusted now)."""
-    bad = not np.isfinite(est)
-    if not bad:
-        bad = est < p[M_D_LO] or est > p[M_D_HI]
+    """One tick: updates the state ``s``; returns (flagged now, estimate trusted now).
+
+    A finite, in-range estimate that does not jump and is not held stale too long is checked further by the
+    R, P ranges and the disagreement with the second estimate; these two must fail ``debounce`` ticks in a
+    row to flag (one noisy sample of R is not a wrong estimate)."""
+    bad_now = not np.isfinite(est) or est < p[M_D_LO] or est > p[M_D_HI]
+    s[S_N_RANGE_D] += bad_now
     if np.isfinite(v_V) and np.isfinite(i_mA) and i_mA >= p[M_I_SENSE]:
         R = v_V / (i_mA * 1e-3)
         P = v_V * i_mA * 1e-3
         if np.isnan(s[S_R]):
-            s[S_R], s[S_P] = R, P
+            s[S_R], s[S_P], s[S_RS], s[S_PS] = R, P, R, P
         else:
             s[S_R] += p[M_ALPHA] * (R - s[S_R])
             s[S_P] += p[M_ALPHA] * (P - s[S_P])
+            s[S_RS] += p[M_ALPHA_SLOW] * (R - s[S_RS])
+            s[S_PS] += p[M_ALPHA_SLOW] * (P - s[S_PS])
         s[S_STALE] = 0.0
     else:
         s[S_STALE] += 1.0
-        bad = bad or s[S_STALE] > p[M_MAX_STALE]
+        if s[S_STALE] > p[M_MAX_STALE]:
+            bad_now = True
+            s[S_N_STALE] += 1.0
+    if not np.isnan(s[S_PREV]) and abs(est - s[S_PREV]) > p[M_MAX_STEP]:
+        bad_now = True
+        s[S_N_STEP] += 1.0
+    s[S_PREV] = est
+    suspect = False
     if not np.isnan(s[S_R]):
         Rf, Pf = s[S_R], s[S_P]
-        bad = bad or Rf < p[M_R_LO] or Rf > p[M_R_HI] or Pf < p[M_P_LO] or Pf > p[M_P_HI]
-        if np.isfinite(est) and s[S_STALE] == 0.0:
-            bad = bad or abs(est - (p[M_LIN0] + p[M_LINR] * Rf + p[M_LINP] * Pf)) > p[M_LIN_TOL]
-    if not np.isnan(s[S_PREV]) and abs(est - s[S_PREV]) > p[M_MAX_STEP]:
-        bad = True
-    s[S_PREV] = est
-    if bad:
+        if Rf < p[M_R_LO] or Rf > p[M_R_HI] or Pf < p[M_P_LO] or Pf > p[M_P_HI]:
+            suspect = True
+            s[S_N_RANGE_RP] += 1.0
+        if np.isfinite(est) and s[S_STALE] == 0.0 and abs(est - linear_estimate(p, s)) > p[M_LIN_TOL]:
+            suspect = True
+            s[S_N_LINEAR] += 1.0
+    s[S_BAD_RUN] = s[S_BAD_RUN] + 1.0 if suspect else 0.0
+    if bad_now or s[S_BAD_RUN] > p[M_DEBOUNCE]:
         s[S_FLAGS] += 1.0
         s[S_HOLD] = p[M_HOLDOFF]
         return True, False
@@ -72,7 +104,7 @@ def monitor_tick(p, s, est, v_V, i_mA):
 
 def fresh_state() -> np.ndarray:
     s = np.zeros(N_MONITOR_STATE)
-    s[S_PREV] = s[S_R] = s[S_P] = np.nan
+    s[[S_PREV, S_R, S_P, S_RS, S_PS]] = np.nan
     return s
 
 
@@ -90,13 +122,19 @@ class PlausibilityMonitor:
     d_range_mm: tuple[float, float] = (-np.inf, np.inf)
     max_stale_s: float = np.inf
     filter_tau_s: float = 0.02
-    linear: tuple[float, float, float] = (0.0, 0.0, 0.0)   # D ~ c0 + cR R + cP P (mm, mm/ohm, mm/W)
+    slow_filter_tau_s: float = 0.3          # the second estimate's slow R, P (the wire's thermal lag)
+    # the second estimate: D ~ c0 + cR R + cP P + cRs Rs + cPs Ps (mm, mm/ohm, mm/W; s: the slow filter)
+    linear: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0)
     linear_tolerance_mm: float = np.inf
+    debounce_s: float = 0.0                 # the R, P range and disagreement checks must fail this long to flag
     fallback_feedforward: tuple[float, ...] = ()         # cubic i(D), highest power first; () = fallback_mA
     fallback_max_mA: float = np.inf
+    fallback: str = "feedforward"           # one of FALLBACKS
     flags: int = 0
 
     def __post_init__(self):
+        if self.fallback not in FALLBACKS:
+            raise ValueError(f"unknown monitor fallback {self.fallback!r}; choices: {', '.join(FALLBACKS)}")
         self.params = self.to_array()
         self.state = fresh_state()
 
@@ -110,8 +148,11 @@ class PlausibilityMonitor:
         p[M_MAX_STALE] = self.max_stale_s / self.dt_s
         p[M_HOLDOFF] = int(self.holdoff_s / self.dt_s)
         p[M_ALPHA] = self.dt_s / (self.filter_tau_s + self.dt_s)
-        p[[M_LIN0, M_LINR, M_LINP]] = self.linear
+        p[M_ALPHA_SLOW] = self.dt_s / (self.slow_filter_tau_s + self.dt_s)
+        lin = tuple(self.linear) + (0.0,) * (5 - len(self.linear))  # (c0, cR, cP) alone: no slow terms
+        p[[M_LIN0, M_LINR, M_LINP, M_LINRS, M_LINPS]] = lin
         p[M_LIN_TOL] = self.linear_tolerance_mm
+        p[M_DEBOUNCE] = int(round(self.debounce_s / self.dt_s))
         return p
 
     def reset(self) -> None:
@@ -124,6 +165,27 @@ class PlausibilityMonitor:
         self.flags = int(self.state[S_FLAGS])
         return bool(trusted)
 
+    def check_counts(self) -> dict[str, int]:
+        """Ticks each check failed on since the last reset (a tick can fail several)."""
+        return {name: int(self.state[k]) for name, k in CHECK_COUNTS.items()}
+
+    def feedback_mm(self, estimate_mm: float, trusted: bool) -> float:
+        """What the controller sees this tick: the estimate, or on an untrusted tick the second estimate
+        (fallback ``second_estimate``, once defined)."""
+        if not trusted and self.fallback == "second_estimate":
+            second = float(linear_estimate(self.params, self.state))
+            if np.isfinite(second):
+                return second
+        return estimate_mm
+
+    def command_mA(self, controller_mA: float, target_mm: float, trusted: bool) -> float:
+        """The current applied this tick: the controller's, or the fallback's on an untrusted tick."""
+        if trusted or self.fallback == "none":
+            return controller_mA
+        if self.fallback == "second_estimate" and np.isfinite(linear_estimate(self.params, self.state)):
+            return float(min(controller_mA, self.fallback_max_mA))
+        return self.fallback_current_mA(target_mm)
+
     def fallback_current_mA(self, target_mm: float) -> float:
         """The open-loop feedforward current of the target, within [fallback_mA, fallback_max_mA]."""
         i = 0.0 if self.fallback_feedforward else self.fallback_mA
@@ -135,12 +197,14 @@ class PlausibilityMonitor:
 # ---- calibration from the training and validation splits -----------------------------------------------------
 
 def filtered_R_P(v_V: np.ndarray, i_mA: np.ndarray, dt_s: float, tau_s: float, i_sense_mA: float,
-                 segment: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The monitor's filtered R and P over a recorded run (the same recursion as ``monitor_tick``); the third
-    array is True where the current was above the sensing threshold (R defined)."""
+                 segment: np.ndarray | None = None, slow_tau_s: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
+    """The monitor's filtered R, P, slow R, slow P over a recorded run (the same recursion as
+    ``monitor_tick``) as an (n, 4) array, and a mask that is True where the current was above the sensing
+    threshold (R defined, not held)."""
     s = fresh_state()
     p = np.zeros(N_MONITOR_PARAMS)
     p[M_ALPHA] = dt_s / (tau_s + dt_s)
+    p[M_ALPHA_SLOW] = dt_s / (slow_tau_s + dt_s)
     p[[M_D_LO, M_R_LO, M_P_LO]] = -np.inf
     p[[M_D_HI, M_R_HI, M_P_HI, M_MAX_STEP, M_MAX_STALE, M_LIN_TOL]] = np.inf
     p[M_I_SENSE] = i_sense_mA
@@ -151,14 +215,14 @@ def filtered_R_P(v_V: np.ndarray, i_mA: np.ndarray, dt_s: float, tau_s: float, i
 @njit(cache=True)
 def _filter_run(p, s, v, i, segment):
     n = v.shape[0]
-    R, P, ok = np.empty(n), np.empty(n), np.zeros(n, np.bool_)
+    features, ok = np.empty((n, 4)), np.zeros(n, np.bool_)
     for k in range(n):
-        if k > 0 and segment[k] != segment[k - 1]:
-            s[S_R] = s[S_P] = np.nan
+        if k > 0 and segment[k] != segment[k - 1]:  # a new recording: its filters start afresh
+            s[S_R] = s[S_P] = s[S_RS] = s[S_PS] = np.nan
         monitor_tick(p, s, 0.0, v[k], i[k])
-        R[k], P[k] = s[S_R], s[S_P]
+        features[k, 0], features[k, 1], features[k, 2], features[k, 3] = s[S_R], s[S_P], s[S_RS], s[S_PS]
         ok[k] = s[S_STALE] == 0.0 and not np.isnan(s[S_R])
-    return R, P, ok
+    return features, ok
 
 
 def _margin(lo: float, hi: float, x: np.ndarray, quantile: float) -> float:
@@ -168,25 +232,29 @@ def _margin(lo: float, hi: float, x: np.ndarray, quantile: float) -> float:
 
 
 def calibrate(train: dict[str, np.ndarray], val: dict[str, np.ndarray], dt_s: float, tau_s: float,
-              i_sense_mA: float, quantile: float) -> dict:
-    """Ranges and the linear model from ``train``, margins and tolerance from ``val``.
+              i_sense_mA: float, quantile: float, slow_tau_s: float = 0.3) -> dict:
+    """Ranges and the second estimate from ``train``, margins and its tolerance from ``val``.
 
     ``train`` and ``val``: arrays ``v_V``, ``i_mA``, ``d_mm`` (the true displacement), ``segment``.
+    The second estimate is smasense.nets.baselines' least-squares fit on (R, P, slow R, slow P); its tolerance
+    is the ``quantile`` of its absolute error on ``val``.
     """
-    def feats(split):
-        R, P, ok = filtered_R_P(split["v_V"], split["i_mA"], dt_s, tau_s, i_sense_mA, split.get("segment"))
-        return R[ok], P[ok], np.asarray(split["d_mm"], float)[ok]
+    from smasense.nets.baselines import LinearBaseline
 
-    Rt, Pt, Dt = feats(train)
-    Rv, Pv, Dv = feats(val)
-    if len(Rt) < 100 or len(Rv) < 100:
+    def feats(split):
+        x, ok = filtered_R_P(split["v_V"], split["i_mA"], dt_s, tau_s, i_sense_mA, split.get("segment"), slow_tau_s)
+        return x[ok], np.asarray(split["d_mm"], float)[ok]
+
+    xt, Dt = feats(train)
+    xv, Dv = feats(val)
+    if len(xt) < 100 or len(xv) < 100:
         raise ValueError("the monitor needs training and validation data above the sensing current")
-    A = np.stack([np.ones_like(Rt), Rt, Pt], axis=1)
-    coef = np.linalg.lstsq(A, Dt, rcond=None)[0]
-    residual_val = np.abs(Dv - (coef[0] + coef[1] * Rv + coef[2] * Pv))
-    out = {"linear": [float(c) for c in coef],
-           "linear_tolerance_mm": float(np.quantile(residual_val, quantile))}
-    for name, (t, v) in {"R_range_ohm": (Rt, Rv), "P_range_W": (Pt, Pv), "d_range_mm": (Dt, Dv)}.items():
+    fit = LinearBaseline.fit(xt, Dt)
+    residual_val = np.abs(Dv - fit.predict(xv))
+    out = {"linear": [fit.intercept, *fit.coef], "linear_tolerance_mm": float(np.quantile(residual_val, quantile)),
+           "linear_val_rmse_mm": float(np.sqrt(np.mean(residual_val ** 2)))}
+    for name, (t, v) in {"R_range_ohm": (xt[:, 0], xv[:, 0]), "P_range_W": (xt[:, 1], xv[:, 1]),
+                         "d_range_mm": (Dt, Dv)}.items():
         lo, hi = float(t.min()), float(t.max())
         m = _margin(lo, hi, v, quantile)
         out[name] = [lo - m, hi + m]

@@ -53,8 +53,10 @@ def run_closed_loop(rig: SimulatedRig, controller, target_mm: np.ndarray, feedba
     if compiled and not record_adc and isinstance(controller, PIFeedforward) and isinstance(estimator, HostModel):
         from smasense.control.fast_loop import run_pi_compiled
 
-        return run_pi_compiled(rig, controller, target_mm, feedback, estimator, monitor, (gv, ov, gi, oi, gl, ol),
-                               n_warm, warmup_current_mA, disturbance)
+        out = run_pi_compiled(rig, controller, target_mm, feedback, estimator, monitor, (gv, ov, gi, oi, gl, ol),
+                              n_warm, warmup_current_mA, disturbance)
+        out["monitor_checks"] = monitor.check_counts() if monitor else {}
+        return out
     out = {k: np.empty(n) for k in ("target_mm", "true_mm", "laser_mm", "estimate_mm", "current_mA", "T_C")}
     out["fallback"] = np.zeros(n, dtype=bool)
     adc = np.empty((n_warm + n, 3), dtype=np.int64) if record_adc else None
@@ -72,12 +74,16 @@ def run_closed_loop(rig: SimulatedRig, controller, target_mm: np.ndarray, feedba
         j = k - n_warm
         if disturbance is not None and j == disturbance[0]:
             rig.params[disturbance[1]] = disturbance[2]
-        fb = laser if feedback == "laser" else est
         target_next = target_mm[min(j + 1, n - 1)]
-        i_cmd = controller.step(target_next, fb)
-        if feedback == "self_sensing" and monitor is not None and not monitor.check(est, v, i):
-            i_cmd = monitor.fallback_current_mA(target_next)
-            out["fallback"][j] = True
+        if feedback == "laser":
+            i_cmd = controller.step(target_next, laser)
+        elif monitor is None:
+            i_cmd = controller.step(target_next, est)
+        else:  # the monitor judges the estimate first: an untrusted one is not what the controller sees
+            trusted = monitor.check(est, v, i)
+            i_cmd = monitor.command_mA(controller.step(target_next, monitor.feedback_mm(est, trusted)),
+                                       target_next, trusted)
+            out["fallback"][j] = not trusted
         out["target_mm"][j] = target_mm[j]
         out["true_mm"][j] = row[ph.O_D_MM]
         out["laser_mm"][j] = laser
@@ -85,6 +91,7 @@ def run_closed_loop(rig: SimulatedRig, controller, target_mm: np.ndarray, feedba
         out["current_mA"][j] = row[ph.O_I_MA]
         out["T_C"][j] = row[ph.O_T_C]
     out["monitor_flags"] = monitor.flags if monitor else 0
+    out["monitor_checks"] = monitor.check_counts() if monitor else {}
     if adc is not None:
         out["v_adc"], out["i_adc"], out["laser_adc"] = adc.T.copy()
     return out

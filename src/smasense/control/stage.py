@@ -150,22 +150,24 @@ def load_wire(cfg: DictConfig, wire_name: str, rig0, build_dir: Path | None) -> 
     spec = load_spec(processed)
     m = c.monitor
     calibration = calibrate(train, split_signals(processed, "val"), rig0.dt_s, float(m.filter_tau_s),
-                            float(spec["low_current"]["threshold_mA"]), float(m.calibration_quantile))
+                            float(spec["low_current"]["threshold_mA"]), float(m.calibration_quantile),
+                            float(m.slow_filter_tau_s))
     calibration["sensing_threshold_mA"] = float(spec["low_current"]["threshold_mA"])
     return WireContext(wire, (i_char, d_char), host, float(np.nanpercentile(d_char, 99.9)),
                        {"feedforward": fit_cubic_feedforward(i_char, d_char)}, calibration)
 
 
 def build_monitor(m: DictConfig, ctx: WireContext, wire, dt_s: float, sensing_mA: float) -> PlausibilityMonitor:
-    """The monitor of a self-sensing run: its calibrated ranges, falling back on the bounded feedforward."""
+    """The monitor of a self-sensing run: its calibrated ranges and second estimate, and its fallback."""
     cal = ctx.monitor_calibration
     return PlausibilityMonitor(tuple(cal["R_range_ohm"]), tuple(cal["P_range_W"]), float(m.max_rate_mm_per_s),
                                sensing_mA, float(m.holdoff_s), dt_s, min_current_mA=cal["sensing_threshold_mA"],
                                d_range_mm=tuple(cal["d_range_mm"]), max_stale_s=float(m.max_stale_s),
-                               filter_tau_s=float(m.filter_tau_s), linear=tuple(cal["linear"]),
-                               linear_tolerance_mm=cal["linear_tolerance_mm"],
+                               filter_tau_s=float(m.filter_tau_s), slow_filter_tau_s=float(m.slow_filter_tau_s),
+                               linear=tuple(cal["linear"]), linear_tolerance_mm=cal["linear_tolerance_mm"],
+                               debounce_s=float(m.debounce_s),
                                fallback_feedforward=tuple(float(x) for x in ctx.fitted["feedforward"]),
-                               fallback_max_mA=wire.current_max_mA)
+                               fallback_max_mA=wire.current_max_mA, fallback=str(m.fallback))
 
 
 def controller_config(cfg: DictConfig, name: str, gain_set: str, tuned: dict | None) -> DictConfig:
@@ -269,7 +271,7 @@ def score_run(job: Job, out: dict, setting: dict, warmup_s: float) -> dict:
            "jit_compile_s": out["jit_compile_s"]}
     if job.feedback == "self_sensing":
         counts = detector_counts(out["estimate_mm"], out["true_mm"], out["fallback"])
-        row.update({"monitor_counts": counts, **detector_rates(counts)})
+        row.update({"monitor_counts": counts, **detector_rates(counts), "monitor_checks": out["monitor_checks"]})
     if setting["scenario"].get("step_metrics"):
         row.update(step_metrics(out["target_mm"], out["true_mm"], r.sample_rate_Hz))
     return row
