@@ -992,7 +992,7 @@ closedloop:
     max_rate_mm_per_s: 50.0
     debounce_s: 0.005
     holdoff_s: 0.05
-    fallback: second_estimate
+    fallback: feedforward
 aggregate:
   wire: type1
   model: nn10

@@ -170,7 +170,8 @@ closedloop:
     max_rate_mm_per_s: 50.0                    # faster than the actuator can move
     debounce_s: 0.005                          # R, P range and disagreement checks must fail this long to flag
     holdoff_s: 0.05                            # the fallback lasts this long after a flag
-    fallback: second_estimate                  # second_estimate | feedforward | none (none: a diagnostic)
+    fallback: feedforward                      # feedforward | second_estimate | none (none: a diagnostic);
+                                               # second_estimate measured worse (the loop on it goes unstable)
 
 # aggregate: closed-loop data aggregation (control/aggregate.py): laser-feedback runs of every controller over
 # training-only targets, ingested as training logs; NN10 retrained, exported and evaluated each round
