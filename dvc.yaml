@@ -396,6 +396,7 @@ stages:
       - src/smasense/rig
       - conf/closedloop.yaml
       - models/exports
+      - models/aggregate
       - models/tuned
       - data/processed
     params:

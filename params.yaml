@@ -967,6 +967,8 @@ closedloop:
   - laser
   - self_sensing
   estimator: nn10
+  estimator_source: aggregate
+  aggregate_models_dir: models/aggregate
   duration_scale: 1.0
   warmup_s: 2.0
   seed: 11

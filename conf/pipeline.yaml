@@ -152,6 +152,10 @@ closedloop:
   all_wire_scenarios: [paper_multisine]        # ... on the paper's scenario
   feedback: [laser, self_sensing]
   estimator: nn10                              # models/exports/<wire>/nn10/c: the exported C streaming API
+  estimator_source: aggregate                  # sweep: the Table 1 sweep's export (models/exports); aggregate: the
+                                               # NN10 retrained on closed-loop data (aggregate_models_dir/exports),
+                                               # measured better (reports/closed_loop.md)
+  aggregate_models_dir: ${aggregate.models_dir}
   duration_scale: ${profile.closedloop.duration_scale}
   warmup_s: 2.0
   seed: 11

@@ -133,6 +133,7 @@ def evaluate(cfg: DictConfig, models_dir: Path, processed_dir: Path, rig0, build
     view = cfg.copy()
     with open_dict(view):
         view.paths.models, view.paths.processed = str(models_dir), str(processed_dir)
+        view.closedloop.estimator_source = "sweep"  # the round's own export, under paths.models
     ctx = load_wire(view, a.wire, rig0, build)
     per_controller = {}
     for name in a.controllers:

@@ -134,6 +134,17 @@ def split_signals(processed_wire: Path, split: str) -> dict[str, np.ndarray]:
     return {name: table.column(name).to_numpy(zero_copy_only=False) for name in table.column_names}
 
 
+def estimator_models_dir(cfg: DictConfig) -> Path:
+    """Where the closed loop's estimator comes from: ``sweep``, the Table 1 sweep's export (``paths.models``);
+    ``aggregate``, the NN10 that the aggregate stage retrained on closed-loop data (``aggregate_models_dir``)."""
+    c = cfg.closedloop
+    if c.estimator_source == "sweep":
+        return Path(cfg.paths.models)
+    if c.estimator_source == "aggregate":
+        return under_root(cfg, c.aggregate_models_dir)
+    raise ConfigError(f"unknown closedloop.estimator_source '{c.estimator_source}'; choices: sweep, aggregate")
+
+
 def load_wire(cfg: DictConfig, wire_name: str, rig0, build_dir: Path | None) -> WireContext:
     """The wire's context; ``build_dir`` None: no estimator (laser-only runs, e.g. data collection and tuning)."""
     c = cfg.closedloop
@@ -143,9 +154,11 @@ def load_wire(cfg: DictConfig, wire_name: str, rig0, build_dir: Path | None) -> 
     i_char, d_char = train["i_mA"], train["d_mm"]
     host = None
     if build_dir is not None:
-        source = Path(cfg.paths.models) / "exports" / wire_name / c.estimator / "c" / f"sma_{c.estimator}.c"
+        source = estimator_models_dir(cfg) / "exports" / wire_name / c.estimator / "c" / f"sma_{c.estimator}.c"
         if not source.exists():
-            raise SmasenseError(f"{source.parent.parent}: no exported C estimator (run the export stage first)")
+            raise SmasenseError(f"{source.parent.parent}: no exported C estimator (run the "
+                                f"{'aggregate' if c.estimator_source == 'aggregate' else 'export'} stage first, "
+                                f"or closedloop.estimator_source=sweep|aggregate)")
         host = HostModel(compile_shared(source, build_dir / f"{wire_name}.so"), f"sma_{c.estimator}", 10, 2)
     spec = load_spec(processed)
     m = c.monitor
