@@ -124,6 +124,54 @@ def test_monitor_flags_implausible_estimates_and_falls_back_to_a_safe_current(se
     del wire
 
 
+def test_range_and_disagreement_checks_are_debounced_and_counted_per_check():
+    # R = v / i: 100 ohm in range, 200 ohm outside; the second estimate (c0 = 1 mm) agrees with 1 mm
+    m = PlausibilityMonitor((90.0, 110.0), (0.0, 1.0), 50.0, 0.0, holdoff_s=0.0, dt_s=1e-3, debounce_s=0.003,
+                            filter_tau_s=0.0, linear=(1.0,), linear_tolerance_mm=0.2)
+    assert m.check(1.0, 5.0, 50.0)
+    assert m.check(1.0, 10.0, 50.0)  # one sample outside the range: noise, not yet a flag
+    assert m.check(1.0, 5.0, 50.0)
+    assert m.check_counts()["R_P_range"] == 1 and m.flags == 0
+    verdicts = [m.check(1.0, 10.0, 50.0) for _ in range(5)]
+    assert verdicts == [True, True, True, False, False]  # flagged once it lasted longer than 3 ticks
+    assert m.check_counts()["R_P_range"] == 6 and m.flags == 2
+    m.reset()
+    verdicts = [m.check(1.5, 5.0, 50.0) for _ in range(5)]  # disagrees with the second estimate by 0.5 mm
+    assert verdicts == [True, True, True, False, False] and m.check_counts()["linear_disagreement"] == 5
+    # a jump or a non-finite estimate flags at once
+    m.reset()
+    assert m.check(1.0, 5.0, 50.0) and not m.check(2.0, 5.0, 50.0) and m.check_counts()["step"] == 1
+    assert not m.check(np.nan, 5.0, 50.0) and m.check_counts()["estimate_range"] == 1
+
+
+def test_the_fallback_modes_decide_the_feedback_and_the_current():
+    kw = dict(holdoff_s=0.0, dt_s=1e-3, filter_tau_s=0.0, linear=(0.7,), linear_tolerance_mm=0.1,
+              fallback_feedforward=(10.0, 20.0), fallback_max_mA=60.0)  # feedforward i = 10 D + 20 mA
+    for mode in ("none", "feedforward", "second_estimate"):
+        m = PlausibilityMonitor((90.0, 110.0), (0.0, 1.0), 1e9, 5.0, fallback=mode, **kw)
+        trusted = m.check(2.0, 5.0, 50.0)  # 2 mm against a second estimate of 0.7 mm
+        assert not trusted
+        fb, i = m.feedback_mm(2.0, trusted), m.command_mA(80.0, 1.0, trusted)
+        assert (fb, i) == {"none": (2.0, 80.0), "feedforward": (2.0, 30.0), "second_estimate": (0.7, 60.0)}[mode]
+        assert m.feedback_mm(2.0, True) == 2.0 and m.command_mA(80.0, 1.0, True) == 80.0
+    with pytest.raises(ValueError, match="second_estimate"):
+        PlausibilityMonitor((90.0, 110.0), (0.0, 1.0), 50.0, 5.0, fallback="laser", **kw)
+
+
+def test_the_closed_loop_reads_the_estimator_of_its_source(tmp_path):
+    from smasense.config import compose_config
+    from smasense.control.stage import estimator_models_dir
+    from smasense.errors import ConfigError
+
+    root = [f"paths.root={tmp_path}", f"paths.models={tmp_path / 'models'}"]
+    sweep = compose_config("closedloop", [*root, "closedloop.estimator_source=sweep"])
+    assert estimator_models_dir(sweep) == tmp_path / "models"
+    agg = compose_config("closedloop", [*root, "closedloop.estimator_source=aggregate"])
+    assert estimator_models_dir(agg) == tmp_path / agg.closedloop.aggregate_models_dir
+    with pytest.raises(ConfigError, match="sweep, aggregate"):
+        estimator_models_dir(compose_config("closedloop", [*root, "closedloop.estimator_source=laser"]))
+
+
 def test_closed_loop_stage_with_the_exported_estimator(smoke_models):
     from smasense.config import compose_config
     from smasense.control.stage import run_stage
@@ -132,6 +180,7 @@ def test_closed_loop_stage_with_the_exported_estimator(smoke_models):
     root, common = smoke_models
     export(compose_config("export", [*common, "export.mcu.enabled=false", "export.models=[nn10]"]))
     cfg = compose_config("closedloop", [*common, "profile=smoke", "closedloop.wires=[type1]",
+                                        "closedloop.estimator_source=sweep",
                                         "closedloop.controllers=[pi_feedforward]", "closedloop.gain_sets=[seed]"])
     result = run_stage(cfg)
     runs = {(r["scenario"], r["feedback"]): r for r in result["runs"]}
@@ -255,8 +304,9 @@ def test_preisach_model_has_return_point_memory_and_fits_a_hysteresis():
     assert first[3] == pytest.approx(first[1])  # back at 0.7 after a minor loop: the same output
 
 
-@pytest.mark.parametrize("feedback", ["laser", "self_sensing"])
-def test_compiled_loop_equals_the_python_runner(setup, rig_params, tmp_path, feedback):
+@pytest.mark.parametrize("feedback, fallback", [("laser", "feedforward"), ("self_sensing", "feedforward"),
+                                                ("self_sensing", "second_estimate")])
+def test_compiled_loop_equals_the_python_runner(setup, rig_params, tmp_path, feedback, fallback):
     from smasense.export.c_build import HostModel, compile_shared
     from smasense.export.c_codegen import generate_c
     from smasense.nets.architectures import ArchSpec, SelfSensingNet
@@ -276,7 +326,9 @@ def test_compiled_loop_equals_the_python_runner(setup, rig_params, tmp_path, fee
     ff = fit_cubic_feedforward(i, d)
     traces = []
     for compiled in (False, True):
-        monitor = PlausibilityMonitor((80.0, 130.0), (0.0, 1.0), 50.0, 0.0, 0.5, 1e-3)
+        monitor = PlausibilityMonitor((80.0, 130.0), (0.0, 1.0), 50.0, 0.0, 0.5, 1e-3, fallback=fallback,
+                                      linear=(1.2,), linear_tolerance_mm=0.3, debounce_s=0.002,
+                                      fallback_feedforward=tuple(ff), fallback_max_mA=70.0)
         rig = SimulatedRig(wire, rig_params, seed=4)
         traces.append(run_closed_loop(rig, PIFeedforward(27.0, 108.0, 10.8, ff, 0.0, wire.current_max_mA, 1e-3),
                                       target[:6000], feedback, estimator=host, monitor=monitor, card=card,
@@ -286,3 +338,6 @@ def test_compiled_loop_equals_the_python_runner(setup, rig_params, tmp_path, fee
     for key in ("true_mm", "laser_mm", "estimate_mm", "current_mA", "T_C", "fallback"):
         np.testing.assert_array_equal(python[key], fast[key], err_msg=key)
     assert python["monitor_flags"] == fast["monitor_flags"]
+    assert python["monitor_checks"] == fast["monitor_checks"]
+    if feedback == "self_sensing":
+        assert 0 < python["fallback"].sum() < len(python["fallback"])  # both branches of the fallback ran
