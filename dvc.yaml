@@ -258,6 +258,8 @@ stages:
       - src/smasense/features/segments.py
       - src/smasense/features/windows.py
       - src/smasense/logs
+      - src/smasense/nets/__init__.py
+      - src/smasense/nets/baselines.py
       - src/smasense/profiling/__init__.py
       - src/smasense/profiling/latency.py
       - src/smasense/tracking/__init__.py
@@ -393,6 +395,8 @@ stages:
       - src/smasense/export/__init__.py
       - src/smasense/export/c_build.py
       - src/smasense/control
+      - src/smasense/nets/__init__.py
+      - src/smasense/nets/baselines.py
       - src/smasense/rig
       - conf/closedloop.yaml
       - models/exports
