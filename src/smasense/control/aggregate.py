@@ -182,6 +182,8 @@ def run_stage(cfg: DictConfig) -> dict:
                            "controllers": evaluate(cfg, round_models, work / f"round_{k}" / "processed", rig0, build)})
             if k == int(a.rounds):
                 shutil.copytree(round_models, models_out)
+                # the model's training data beside it: the closed loop calibrates its monitor on it
+                shutil.copytree(work / f"round_{k}" / "processed" / a.wire, models_out / "processed" / a.wire)
             if mlf:
                 mlf.log_metrics({f"round{k}.{n}.estimate_rmse_mm_max": v["estimate_rmse_mm_max"]
                                  for n, v in rounds[-1]["controllers"].items()})

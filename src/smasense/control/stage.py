@@ -145,6 +145,23 @@ def estimator_models_dir(cfg: DictConfig) -> Path:
     raise ConfigError(f"unknown closedloop.estimator_source '{c.estimator_source}'; choices: sweep, aggregate")
 
 
+def monitor_calibration(cfg: DictConfig, wire_name: str, rig0, spec: dict) -> dict:
+    """The monitor's ranges and second estimate, from the estimator's own training data (the characterization
+    splits for the sweep's NN10; with them the closed-loop logs for the aggregate's), margins from validation."""
+    c, m = cfg.closedloop, cfg.closedloop.monitor
+    data = Path(cfg.paths.processed) / wire_name
+    if c.estimator_source != "sweep":
+        data = estimator_models_dir(cfg) / "processed" / wire_name
+    if not (data / "train.parquet").exists():
+        raise SmasenseError(f"{data}: no training data of the estimator (run the aggregate stage first, "
+                            "or closedloop.estimator_source=sweep)")
+    threshold_mA = float(spec["low_current"]["threshold_mA"])
+    calibration = calibrate(split_signals(data, "train"), split_signals(data, "val"), rig0.dt_s,
+                            float(m.filter_tau_s), threshold_mA, float(m.calibration_quantile),
+                            float(m.slow_filter_tau_s))
+    return {**calibration, "sensing_threshold_mA": threshold_mA, "data": str(data)}
+
+
 def load_wire(cfg: DictConfig, wire_name: str, rig0, build_dir: Path | None) -> WireContext:
     """The wire's context; ``build_dir`` None: no estimator (laser-only runs, e.g. data collection and tuning)."""
     c = cfg.closedloop
@@ -161,11 +178,8 @@ def load_wire(cfg: DictConfig, wire_name: str, rig0, build_dir: Path | None) -> 
                                 f"or closedloop.estimator_source=sweep|aggregate)")
         host = HostModel(compile_shared(source, build_dir / f"{wire_name}.so"), f"sma_{c.estimator}", 10, 2)
     spec = load_spec(processed)
-    m = c.monitor
-    calibration = calibrate(train, split_signals(processed, "val"), rig0.dt_s, float(m.filter_tau_s),
-                            float(spec["low_current"]["threshold_mA"]), float(m.calibration_quantile),
-                            float(m.slow_filter_tau_s))
-    calibration["sensing_threshold_mA"] = float(spec["low_current"]["threshold_mA"])
+    # the monitor watches a self-sensing loop: without an estimator there is none to calibrate
+    calibration = monitor_calibration(cfg, wire_name, rig0, spec) if build_dir is not None else {}
     return WireContext(wire, (i_char, d_char), host, float(np.nanpercentile(d_char, 99.9)),
                        {"feedforward": fit_cubic_feedforward(i_char, d_char)}, calibration)
 
