@@ -170,6 +170,12 @@ def test_the_closed_loop_reads_the_estimator_of_its_source(tmp_path):
     assert estimator_models_dir(agg) == tmp_path / agg.closedloop.aggregate_models_dir
     with pytest.raises(ConfigError, match="sweep, aggregate"):
         estimator_models_dir(compose_config("closedloop", [*root, "closedloop.estimator_source=laser"]))
+    # the monitor is calibrated on that estimator's own training data: none there, a clear error naming it
+    from smasense.control.stage import monitor_calibration
+    from smasense.errors import SmasenseError
+
+    with pytest.raises(SmasenseError, match=r"models/aggregate/processed/type1: no training data of the estimator"):
+        monitor_calibration(agg, "type1", None, {"low_current": {"threshold_mA": 2.0}})
 
 
 def test_closed_loop_stage_with_the_exported_estimator(smoke_models):
