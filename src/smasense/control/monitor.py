@@ -7,13 +7,15 @@ Per tick it checks what the estimator can be trusted with (DESIGN section 10):
 - an estimate held stale (current below the sensing threshold: the C front end holds the last R) for longer
   than ``max_stale_s``: the wire moves while the estimate does not;
 - the estimate does not jump faster than the actuator can move;
-- the estimate agrees, within a tolerance, with an independent linear model ``D ~ 1 + R + P`` fitted on the
-  training data (a wrong estimator with in-range inputs disagrees with it).
+- the estimate agrees, within a tolerance, with a second estimate: a least-squares fit of D on the fast- and
+  slow-filtered R and P (a wrong estimator with in-range inputs disagrees with it).
 
-Ranges and the linear model come from the training split; the margins and the tolerance are calibrated on the
-validation split (``calibrate``): the smallest ones that hold ``1 - false_alarm_quantile`` of its samples.
-A flagged tick, and ``holdoff_s`` after it, runs the loop on the fallback: the open-loop feedforward current of
-the target, bounded (a steady-state current the wire reaches without exceeding its temperature limit).
+The first three and the jump flag at once; the R, P range and the disagreement flag when they last
+``debounce_s`` (one noisy R sample is not a wrong estimate). Ranges and the second estimate come from the
+estimator's training split; the margins and the tolerance are calibrated on the validation split
+(``calibrate``): the smallest ones that hold ``quantile`` of its samples. A flagged tick, and ``holdoff_s``
+after it, runs the loop on the fallback (``FALLBACKS``): by default the open-loop feedforward current of the
+target, bounded (a steady-state current the wire reaches without exceeding its temperature limit).
 
 One tick function (``monitor_tick``, numba) serves the Python runner and the compiled loop alike.
 """
