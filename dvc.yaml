@@ -268,6 +268,8 @@ stages:
       - src/smasense/features/segments.py
       - src/smasense/features/windows.py
       - src/smasense/logs
+      - src/smasense/nets/__init__.py
+      - src/smasense/nets/baselines.py
       - src/smasense/profiling/__init__.py
       - src/smasense/profiling/latency.py
       - src/smasense/tracking/__init__.py
@@ -414,6 +416,7 @@ stages:
       - src/smasense/rig
       - conf/closedloop.yaml
       - models/exports
+      - models/aggregate
       - models/tuned
       - data/processed
     params:

@@ -152,6 +152,10 @@ closedloop:
   all_wire_scenarios: [paper_multisine]        # ... on the paper's scenario
   feedback: [laser, self_sensing]
   estimator: nn10                              # models/exports/<wire>/nn10/c: the exported C streaming API
+  estimator_source: aggregate                  # sweep: the Table 1 sweep's export (models/exports); aggregate: the
+                                               # NN10 retrained on closed-loop data (aggregate_models_dir/exports),
+                                               # measured better (reports/closed_loop.md)
+  aggregate_models_dir: ${aggregate.models_dir}
   duration_scale: ${profile.closedloop.duration_scale}
   warmup_s: 2.0
   seed: 11
@@ -165,9 +169,13 @@ closedloop:
   monitor:                                     # plausibility of the self-sensing estimate (control/monitor.py)
     calibration_quantile: 0.999                # margins/tolerance hold this share of the validation samples
     filter_tau_s: 0.02                         # first-order filter of the monitor's R and P
+    slow_filter_tau_s: 0.3                     # the second estimate's slow R and P (the wire's thermal lag)
     max_stale_s: 0.2                           # an estimate held (current below the sensing threshold) this long
     max_rate_mm_per_s: 50.0                    # faster than the actuator can move
-    holdoff_s: 0.5                             # the fallback (bounded feedforward) lasts this long after a flag
+    debounce_s: 0.005                          # R, P range and disagreement checks must fail this long to flag
+    holdoff_s: 0.05                            # the fallback lasts this long after a flag
+    fallback: feedforward                      # feedforward | second_estimate | none (none: a diagnostic);
+                                               # second_estimate measured worse (the loop on it goes unstable)
 
 # aggregate: closed-loop data aggregation (control/aggregate.py): laser-feedback runs of every controller over
 # training-only targets, ingested as training logs; NN10 retrained, exported and evaluated each round

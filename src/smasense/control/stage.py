@@ -136,6 +136,34 @@ def split_signals(processed_wire: Path, split: str) -> dict[str, np.ndarray]:
     return {name: table.column(name).to_numpy(zero_copy_only=False) for name in table.column_names}
 
 
+def estimator_models_dir(cfg: DictConfig) -> Path:
+    """Where the closed loop's estimator comes from: ``sweep``, the Table 1 sweep's export (``paths.models``);
+    ``aggregate``, the NN10 that the aggregate stage retrained on closed-loop data (``aggregate_models_dir``)."""
+    c = cfg.closedloop
+    if c.estimator_source == "sweep":
+        return Path(cfg.paths.models)
+    if c.estimator_source == "aggregate":
+        return under_root(cfg, c.aggregate_models_dir)
+    raise ConfigError(f"unknown closedloop.estimator_source '{c.estimator_source}'; choices: sweep, aggregate")
+
+
+def monitor_calibration(cfg: DictConfig, wire_name: str, rig0, spec: dict) -> dict:
+    """The monitor's ranges and second estimate, from the estimator's own training data (the characterization
+    splits for the sweep's NN10; with them the closed-loop logs for the aggregate's), margins from validation."""
+    c, m = cfg.closedloop, cfg.closedloop.monitor
+    data = Path(cfg.paths.processed) / wire_name
+    if c.estimator_source != "sweep":
+        data = estimator_models_dir(cfg) / "processed" / wire_name
+    if not (data / "train.parquet").exists():
+        raise SmasenseError(f"{data}: no training data of the estimator (run the aggregate stage first, "
+                            "or closedloop.estimator_source=sweep)")
+    threshold_mA = float(spec["low_current"]["threshold_mA"])
+    calibration = calibrate(split_signals(data, "train"), split_signals(data, "val"), rig0.dt_s,
+                            float(m.filter_tau_s), threshold_mA, float(m.calibration_quantile),
+                            float(m.slow_filter_tau_s))
+    return {**calibration, "sensing_threshold_mA": threshold_mA, "data": str(data)}
+
+
 def load_wire(cfg: DictConfig, wire_name: str, rig0, build_dir: Path | None) -> WireContext:
     """The wire's context; ``build_dir`` None: no estimator (laser-only runs, e.g. data collection and tuning)."""
     c = cfg.closedloop
@@ -145,29 +173,30 @@ def load_wire(cfg: DictConfig, wire_name: str, rig0, build_dir: Path | None) -> 
     i_char, d_char = train["i_mA"], train["d_mm"]
     host = None
     if build_dir is not None:
-        source = Path(cfg.paths.models) / "exports" / wire_name / c.estimator / "c" / f"sma_{c.estimator}.c"
+        source = estimator_models_dir(cfg) / "exports" / wire_name / c.estimator / "c" / f"sma_{c.estimator}.c"
         if not source.exists():
-            raise SmasenseError(f"{source.parent.parent}: no exported C estimator (run the export stage first)")
+            raise SmasenseError(f"{source.parent.parent}: no exported C estimator (run the "
+                                f"{'aggregate' if c.estimator_source == 'aggregate' else 'export'} stage first, "
+                                f"or closedloop.estimator_source=sweep|aggregate)")
         host = HostModel(compile_shared(source, build_dir / f"{wire_name}.so"), f"sma_{c.estimator}", 10, 2)
     spec = load_spec(processed)
-    m = c.monitor
-    calibration = calibrate(train, split_signals(processed, "val"), rig0.dt_s, float(m.filter_tau_s),
-                            float(spec["low_current"]["threshold_mA"]), float(m.calibration_quantile))
-    calibration["sensing_threshold_mA"] = float(spec["low_current"]["threshold_mA"])
+    # the monitor watches a self-sensing loop: without an estimator there is none to calibrate
+    calibration = monitor_calibration(cfg, wire_name, rig0, spec) if build_dir is not None else {}
     return WireContext(wire, (i_char, d_char), host, float(np.nanpercentile(d_char, 99.9)),
                        {"feedforward": fit_cubic_feedforward(i_char, d_char)}, calibration)
 
 
 def build_monitor(m: DictConfig, ctx: WireContext, wire, dt_s: float, sensing_mA: float) -> PlausibilityMonitor:
-    """The monitor of a self-sensing run: its calibrated ranges, falling back on the bounded feedforward."""
+    """The monitor of a self-sensing run: its calibrated ranges and second estimate, and its fallback."""
     cal = ctx.monitor_calibration
     return PlausibilityMonitor(tuple(cal["R_range_ohm"]), tuple(cal["P_range_W"]), float(m.max_rate_mm_per_s),
                                sensing_mA, float(m.holdoff_s), dt_s, min_current_mA=cal["sensing_threshold_mA"],
                                d_range_mm=tuple(cal["d_range_mm"]), max_stale_s=float(m.max_stale_s),
-                               filter_tau_s=float(m.filter_tau_s), linear=tuple(cal["linear"]),
-                               linear_tolerance_mm=cal["linear_tolerance_mm"],
+                               filter_tau_s=float(m.filter_tau_s), slow_filter_tau_s=float(m.slow_filter_tau_s),
+                               linear=tuple(cal["linear"]), linear_tolerance_mm=cal["linear_tolerance_mm"],
+                               debounce_s=float(m.debounce_s),
                                fallback_feedforward=tuple(float(x) for x in ctx.fitted["feedforward"]),
-                               fallback_max_mA=wire.current_max_mA)
+                               fallback_max_mA=wire.current_max_mA, fallback=str(m.fallback))
 
 
 def controller_config(cfg: DictConfig, name: str, gain_set: str, tuned: dict | None) -> DictConfig:
@@ -271,7 +300,7 @@ def score_run(job: Job, out: dict, setting: dict, warmup_s: float) -> dict:
            "jit_compile_s": out["jit_compile_s"]}
     if job.feedback == "self_sensing":
         counts = detector_counts(out["estimate_mm"], out["true_mm"], out["fallback"])
-        row.update({"monitor_counts": counts, **detector_rates(counts)})
+        row.update({"monitor_counts": counts, **detector_rates(counts), "monitor_checks": out["monitor_checks"]})
     if setting["scenario"].get("step_metrics"):
         row.update(step_metrics(out["target_mm"], out["true_mm"], r.sample_rate_Hz))
     return row
