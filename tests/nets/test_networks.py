@@ -204,6 +204,8 @@ def test_bad_batch_settings_are_config_errors(tmp_path):
         fitted(train_config(batch_size=1024), tmp_path)  # more than windows_per_epoch
     with pytest.raises(ConfigError, match="lr_schedule.kind"):
         fitted(train_config(lr_schedule={"kind": "cosine"}), tmp_path)
+    with pytest.raises(ConfigError, match="train.max_epochs must be >= 1"):
+        fitted(train_config(max_epochs=0), tmp_path)  # no epoch: was an IndexError on the empty history
 
 
 def test_the_stages_train_with_the_settings_the_benchmark_chose(smoke_models):

@@ -83,11 +83,17 @@ class FitResult:
     history: list[dict] = field(repr=False)   # per epoch: train_loss, val_loss, lr
 
 
-def check_batching(t: DictConfig, n_train_windows: int) -> None:
+def check_training_config(t: DictConfig, n_train_windows: int) -> None:
+    """The ``train`` settings :func:`fit` cannot work with, as config errors before any work."""
     batch_size, per_epoch = int(t.batch_size), int(t.windows_per_epoch)
     if batch_size < 1 or per_epoch < batch_size or n_train_windows < batch_size:
         raise ConfigError(f"train.batch_size ({batch_size}) must be >= 1 and at most train.windows_per_epoch "
                           f"({per_epoch}) and the number of training windows ({n_train_windows})")
+    if int(t.max_epochs) < 1:  # no epoch: no validation loss, no weights to keep
+        raise ConfigError(f"train.max_epochs must be >= 1, got {t.max_epochs}")
+    if int(t.patience) < 0 or not 0.0 <= float(t.min_improvement) < 1.0:
+        raise ConfigError(f"train.patience must be >= 0 (got {t.patience}) and train.min_improvement in [0, 1) "
+                          f"(got {t.min_improvement})")
 
 
 def lr_scheduler(optimizer: torch.optim.Optimizer, t: DictConfig):
@@ -130,7 +136,7 @@ def fit(module: SelfSensingModule, train_ds: WindowDataset, val_ds: WindowDatase
     """Adam on random draws of training windows, early stopping on the validation loss (``t.patience`` epochs
     without one ``t.min_improvement`` (relative) below the last improvement's); loads the best weights into
     ``module`` and saves them as ``out_dir/best.ckpt``."""
-    check_batching(t, len(train_ds))
+    check_training_config(t, len(train_ds))
     batch_size, per_epoch, patience = int(t.batch_size), int(t.windows_per_epoch), int(t.patience)
     optimizer = module.configure_optimizers()
     scheduler = lr_scheduler(optimizer, t)
@@ -269,7 +275,7 @@ def train_one(cfg: DictConfig) -> dict:
     torch.set_num_threads(int(t.num_threads))
     torch.use_deterministic_algorithms(True)
     spec, arch, norm, data = load_training_data(cfg)
-    check_batching(t, len(data["train"]))
+    check_training_config(t, len(data["train"]))
     out_dir = Path(cfg.paths.models) / wire / arch.name
     params = stage_params(cfg)
     tags = {"stage": str(cfg.tracking.experiment), "wire": wire, "architecture": arch.name,
