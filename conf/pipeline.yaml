@@ -78,6 +78,11 @@ preprocess:
 # train (the sweep stage): Adam and early stopping, for every network of Table 1
 train:
   seed: 0
+  optimizer:                  # adam (minibatches: lr, betas, batch_size, lr_schedule, windows_per_epoch) or lbfgs
+    kind: adam
+    stride: 6                 # lbfgs: every 6th training window (200 k at profile full), full batch
+    iterations_per_epoch: 50  # lbfgs: iterations between two validations (an "epoch" for early stopping)
+    history_size: 50          # lbfgs: curvature pairs kept
   lr: 2.0e-3                  # seed: Adam, alpha 0.001 at batch 256; x sqrt(4) for the 4x batch (bench_training.py)
   betas: [0.9, 0.999]         # seed: beta1 0.9, beta2 0.999
   batch_size: 1024            # 4x the former 256: a step costs little more, the epoch 3-4x less

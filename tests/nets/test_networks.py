@@ -154,12 +154,16 @@ def fitted(t, tmp_path, name="nn10"):
     return module, fit(module, ds, synthetic_windows(seed=1), t, tmp_path)
 
 
-def test_training_is_deterministic(tmp_path):
+LBFGS = {"kind": "lbfgs", "stride": 2, "iterations_per_epoch": 5, "history_size": 10}
+
+
+@pytest.mark.parametrize("optimizer", ["adam", "lbfgs"])
+def test_training_is_deterministic(tmp_path, optimizer):
     """Same seed and config: bit-identical weights; another seed: other weights (so the check can fail)."""
-    t = train_config()
+    t = train_config(optimizer={"kind": "adam"} if optimizer == "adam" else LBFGS)
     first, r1 = fitted(t, tmp_path / "a")
     again, r2 = fitted(t, tmp_path / "b")
-    other, _ = fitted(train_config(seed=int(t.seed) + 1), tmp_path / "c")
+    other, _ = fitted(OmegaConf.merge(t, {"seed": int(t.seed) + 1}), tmp_path / "c")
     for k, v in first.state_dict().items():
         assert torch.equal(v, again.state_dict()[k]), k
     assert r1.history == r2.history
@@ -204,6 +208,10 @@ def test_bad_batch_settings_are_config_errors(tmp_path):
         fitted(train_config(batch_size=1024), tmp_path)  # more than windows_per_epoch
     with pytest.raises(ConfigError, match="lr_schedule.kind"):
         fitted(train_config(lr_schedule={"kind": "cosine"}), tmp_path)
+    with pytest.raises(ConfigError, match="train.optimizer.kind"):
+        fitted(train_config(optimizer={"kind": "sgd"}), tmp_path)
+    with pytest.raises(ConfigError, match="iterations_per_epoch"):
+        fitted(train_config(optimizer={**LBFGS, "iterations_per_epoch": 0}), tmp_path)
     with pytest.raises(ConfigError, match="train.max_epochs must be >= 1"):
         fitted(train_config(max_epochs=0), tmp_path)  # no epoch: was an IndexError on the empty history
 

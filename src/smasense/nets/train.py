@@ -79,7 +79,7 @@ class FitResult:
     seconds: float
     cpu_seconds: float         # this process's CPU time of the fit: the cost on a shared machine
     optimizer_steps: int
-    samples_per_s: float       # training windows per second of the fit (validation included)
+    samples_per_s: float       # training windows (forward and backward) per second of the fit (validation included)
     history: list[dict] = field(repr=False)   # per epoch: train_loss, val_loss, lr
 
 
@@ -124,6 +124,79 @@ def train_epoch(module: SelfSensingModule, optimizer: torch.optim.Optimizer, ds:
     return float(total) / len(batches)
 
 
+class AdamEpochs:
+    """``train.optimizer.kind: adam`` (the seed's): minibatches of a fresh random draw of training windows per
+    epoch, the rate on ``train.lr_schedule``."""
+
+    def __init__(self, module: SelfSensingModule, train_ds: WindowDataset, t: DictConfig):
+        self.module, self.ds, self.t = module, train_ds, t
+        self.optimizer = module.configure_optimizers()
+        self.scheduler = lr_scheduler(self.optimizer, t)
+        self.generator = torch.Generator().manual_seed(int(t.seed))
+        self.batch_size = int(t.batch_size)
+
+    def epoch(self) -> tuple[float, int, int]:
+        """One epoch: ``(mean training loss, optimizer steps, training windows seen)``."""
+        batches = epoch_batches(len(self.ds), self.batch_size, int(self.t.windows_per_epoch), self.generator)
+        return train_epoch(self.module, self.optimizer, self.ds, batches), len(batches), len(batches) * self.batch_size
+
+    def after_validation(self, val_loss: float) -> None:
+        if self.scheduler is not None:
+            self.scheduler.step(val_loss)
+
+    @property
+    def lr(self) -> float:
+        return self.optimizer.param_groups[0]["lr"]
+
+
+class LbfgsEpochs:
+    """``train.optimizer.kind: lbfgs``: full-batch L-BFGS with a strong-Wolfe line search on every
+    ``optimizer.stride``-th training window (neighbours are nearly identical), ``optimizer.iterations_per_epoch``
+    iterations between two validations. Why (scripts/diagnose_fit.py): Adam's minibatch steps crawl on these
+    small sigmoid networks and stop far above what the architecture reaches; no randomness at all."""
+
+    def __init__(self, module: SelfSensingModule, train_ds: WindowDataset, t: DictConfig):
+        o = t.optimizer
+        self.module, self.iterations = module, int(o.iterations_per_epoch)
+        if self.iterations < 1 or int(o.stride) < 1 or int(o.history_size) < 1:
+            raise ConfigError(f"train.optimizer: iterations_per_epoch, stride and history_size must be >= 1, got "
+                              f"{o.iterations_per_epoch}, {o.stride}, {o.history_size}")
+        full = subset(train_ds, int(o.stride))
+        self.x, self.y = full[torch.arange(len(full))]  # gathered once: every iteration reads all of them
+        self.optimizer = torch.optim.LBFGS(module.parameters(), lr=1.0, max_iter=self.iterations,
+                                           history_size=int(o.history_size), line_search_fn="strong_wolfe",
+                                           tolerance_grad=0.0, tolerance_change=0.0)  # the stop: early stopping
+
+    def epoch(self) -> tuple[float, int, int]:
+        self.module.train()
+        evaluations = []
+
+        def closure():
+            self.optimizer.zero_grad(set_to_none=True)
+            loss = self.module.loss(self.x, self.y)
+            loss.backward()
+            evaluations.append(float(loss.detach()))
+            return loss
+
+        self.optimizer.step(closure)
+        return evaluations[-1], self.iterations, len(evaluations) * len(self.y)
+
+    def after_validation(self, val_loss: float) -> None:
+        pass
+
+    lr = 1.0  # the line search sets the step
+
+
+OPTIMIZERS = {"adam": AdamEpochs, "lbfgs": LbfgsEpochs}
+
+
+def epoch_runner(module: SelfSensingModule, train_ds: WindowDataset, t: DictConfig):
+    kind = (t.get("optimizer") or {"kind": "adam"})["kind"]
+    if kind not in OPTIMIZERS:
+        raise ConfigError(f"train.optimizer.kind must be one of {', '.join(OPTIMIZERS)}, got {kind!r}")
+    return OPTIMIZERS[kind](module, train_ds, t)
+
+
 @torch.inference_mode()
 def mean_loss(module: SelfSensingModule, x: torch.Tensor, y: torch.Tensor, batch_size: int) -> float:
     module.eval()
@@ -137,22 +210,19 @@ def fit(module: SelfSensingModule, train_ds: WindowDataset, val_ds: WindowDatase
     without one ``t.min_improvement`` (relative) below the last improvement's); loads the best weights into
     ``module`` and saves them as ``out_dir/best.ckpt``."""
     check_training_config(t, len(train_ds))
-    batch_size, per_epoch, patience = int(t.batch_size), int(t.windows_per_epoch), int(t.patience)
-    optimizer = module.configure_optimizers()
-    scheduler = lr_scheduler(optimizer, t)
-    generator = torch.Generator().manual_seed(int(t.seed))
+    patience = int(t.patience)
+    runner = epoch_runner(module, train_ds, t)
     val = subset(val_ds, int(t.val_stride))
     val_x, val_y = val[torch.arange(len(val))]  # gathered once: validation reads the same windows every epoch
     keep = 1.0 - float(t.min_improvement)  # an epoch improves if its loss is below keep x the last improvement's
-    best_loss, best_epoch, best_state, history, steps = math.inf, 0, None, [], 0
+    best_loss, best_epoch, best_state, history, steps, windows = math.inf, 0, None, [], 0, 0
     improved_loss, improved_epoch, stopped_by = math.inf, 0, EPOCH_CAP
     started, cpu_started = time.perf_counter(), time.process_time()
     for epoch in range(1, int(t.max_epochs) + 1):
-        batches = epoch_batches(len(train_ds), batch_size, per_epoch, generator)
-        train_loss = train_epoch(module, optimizer, train_ds, batches)
-        steps += len(batches)
+        train_loss, epoch_steps, epoch_windows = runner.epoch()
+        steps, windows = steps + epoch_steps, windows + epoch_windows
         val_loss = mean_loss(module, val_x, val_y, int(t.eval_batch_size))
-        history.append({"train_loss": train_loss, "val_loss": val_loss, "lr": optimizer.param_groups[0]["lr"]})
+        history.append({"train_loss": train_loss, "val_loss": val_loss, "lr": runner.lr})
         if val_loss < best_loss:  # the weights kept: the lowest validation loss, however small the gain
             best_loss, best_epoch, best_state = val_loss, epoch, copy.deepcopy(module.state_dict())
         if val_loss < keep * improved_loss:
@@ -160,8 +230,7 @@ def fit(module: SelfSensingModule, train_ds: WindowDataset, val_ds: WindowDatase
         elif epoch - improved_epoch >= patience:
             stopped_by = EARLY_STOPPING
             break
-        if scheduler is not None:
-            scheduler.step(val_loss)
+        runner.after_validation(val_loss)
     seconds, cpu_seconds = time.perf_counter() - started, time.process_time() - cpu_started
     if best_state is None:
         raise SmasenseError(f"training diverged: the validation loss was never finite ({history[0]['val_loss']}); "
@@ -169,8 +238,7 @@ def fit(module: SelfSensingModule, train_ds: WindowDataset, val_ds: WindowDatase
     module.load_state_dict(best_state)
     out_dir.mkdir(parents=True, exist_ok=True)
     torch.save({"epoch": best_epoch, "state_dict": best_state}, out_dir / "best.ckpt")
-    return FitResult(best_epoch, len(history), stopped_by, seconds, cpu_seconds, steps, steps * batch_size / seconds,
-                     history)
+    return FitResult(best_epoch, len(history), stopped_by, seconds, cpu_seconds, steps, windows / seconds, history)
 
 
 def fit_metrics(fitted: FitResult) -> dict[str, float]:
