@@ -1,6 +1,7 @@
 """Training speed of the Table 1 networks, each change against the former configuration, side by side.
 
     nice python benchmarks/bench_training.py [--model nn10] [--threads 1] [--max-epochs 400] [--skip-lightning]
+    nice python benchmarks/bench_training.py --model nn06,nn09,nn10 --only before,chosen   # issue 11/12: fit quality
 
 Needs processed data for wire type1 (`dvc repro preprocess`, or simulate/ingest/preprocess at profile full).
 Every row trains the same network (same seed, same data) to its early-stopping point; the rows:
@@ -10,7 +11,9 @@ Every row trains the same network (same seed, same data) to its early-stopping p
 2. ``plain loop``: :func:`smasense.nets.train.fit` (in-memory batches, no framework), same settings and the
    former Elman forward;
 3. ``+ unbind``: the same with the Elman forward the pipeline uses (``unbind``: one backward stack);
-4. ``chosen``: the pipeline's own ``train`` config (conf/pipeline.yaml): large batch, scaled lr, plateau schedule.
+4. ``before``: the pipeline's train config before the fit-quality fix (acb71c4): Adam, batch 1024, lr 2e-3, plateau
+   schedule, patience 12 epochs of 100 k windows, min_improvement 1e-3;
+5. ``chosen``: the pipeline's own ``train`` config (conf/pipeline.yaml and the profile).
 
 Printed per row: epochs and how training stopped, fit wall and CPU seconds (this process's CPU time: on a
 shared machine the wall time also counts other people's work), training windows per wall and per CPU
@@ -37,8 +40,13 @@ from smasense.nets.module import SelfSensingModule
 from smasense.nets.train import EARLY_STOPPING, EPOCH_CAP, fit, load_training_data, score_splits, subset
 
 # the pipeline's train settings before issue 15 (early stopping: 6 epochs without any lower validation loss)
-FORMER_SETTINGS = {"batch_size": 256, "lr": 1.0e-3, "lr_schedule": {"kind": "constant"}, "patience": 6,
-                   "min_improvement": 0.0}
+FORMER_SETTINGS = {"optimizer": {"kind": "adam"}, "batch_size": 256, "lr": 1.0e-3, "lr_schedule": {"kind": "constant"},
+                   "patience": 6, "min_improvement": 0.0}
+# the settings after issue 15, before the fit-quality fix: Adam minibatches that stopped NN06-NN09 above the linear
+# baseline (scripts/diagnose_fit.py)
+BEFORE_SETTINGS = {"optimizer": {"kind": "adam"}, "batch_size": 1024, "lr": 2.0e-3,
+                   "lr_schedule": {"kind": "plateau", "factor": 0.5, "patience": 5}, "patience": 12,
+                   "min_improvement": 1.0e-3, "windows_per_epoch": 100000}
 
 
 class IndexedElman(Elman):
@@ -111,7 +119,7 @@ def lightning_fit(module: SelfSensingModule, train_ds: WindowDataset, val_ds: Wi
 def plain_fit(module, train_ds, val_ds, t, out_dir) -> dict:
     r = fit(module, train_ds, val_ds, t, out_dir)
     return {"epochs": r.epochs, "best_epoch": r.best_epoch, "seconds": r.seconds, "cpu_seconds": r.cpu_seconds,
-            "windows": r.optimizer_steps * int(t.batch_size), "stopped_by": r.stopped_by}
+            "windows": r.samples_per_s * r.seconds, "stopped_by": r.stopped_by}
 
 
 def run_row(cfg: DictConfig, settings: dict, trainer, indexed: bool) -> dict:
@@ -127,48 +135,65 @@ def run_row(cfg: DictConfig, settings: dict, trainer, indexed: bool) -> dict:
     scores, _ = score_splits(module.net.eval(), {"val": data["val"]}, float(spec["target_max_mm"]),
                              int(t.eval_batch_size))
     return {**row, "val_rmse_mm": scores["val_rmse_mm"], "batch_size": int(t.batch_size), "lr": float(t.lr),
-            "schedule": OmegaConf.to_container(t.lr_schedule) if t.get("lr_schedule") else {"kind": "constant"}}
+            "schedule": OmegaConf.to_container(t.lr_schedule) if t.get("lr_schedule") else {"kind": "constant"},
+            "optimizer": str(t.optimizer.kind), "model": arch.name}
+
+
+def print_rows(rows: list[tuple[str, dict]]) -> None:
+    """One line per row; ratios to the model's first row (CPU speed-up, RMSE ratio)."""
+    first = {}
+    for name, r in rows:
+        f = first.setdefault(r["model"], r)
+        s = r["schedule"]
+        schedule = s["kind"] if s["kind"] == "constant" else f"{s['kind']} x{s['factor']}/{s['patience']}"
+        how = f"{r['batch_size']:>5} {r['lr']:>7.1e} {schedule:<16}" if r["optimizer"] == "adam" else \
+            f"{'full':>5} {'-':>7} {'L-BFGS':<16}"
+        print(f"{r['model']:<6} {name:<11} {how} {r['epochs']:>6} {r['best_epoch']:>4} {r['stopped_by']:<14} "
+              f"{r['seconds']:>7.1f} {r['cpu_seconds']:>7.1f} {r['windows'] / r['seconds']:>11,.0f} "
+              f"{r['windows'] / r['cpu_seconds']:>10,.0f} {r['val_rmse_mm']:>11.5f} "
+              f"{f['cpu_seconds'] / r['cpu_seconds']:>12.1f} {r['val_rmse_mm'] / f['val_rmse_mm']:>10.3f}", flush=True)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--model", default="nn10")
+    ap.add_argument("--model", default="nn10", help="one or more, comma-separated: every row for each")
     ap.add_argument("--threads", type=int, default=1, help="torch threads (the sweep: 1 per job)")
     ap.add_argument("--max-epochs", type=int, default=400, help="high enough that every row stops early")
     ap.add_argument("--skip-lightning", action="store_true", help="leave out row 1 (ratios then to row 2)")
+    ap.add_argument("--only", default=None, help="comma-separated row names, e.g. before,chosen")
     ap.add_argument("--parallel", action="store_true", help="run the rows at once, one process each (CPU seconds "
                     "stay comparable; the wall time is shorter on a machine with cores to spare)")
     ap.add_argument("overrides", nargs="*", help="config overrides for every row, e.g. train.seed=1")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     torch.use_deterministic_algorithms(True)
-    cfg = compose_config("train", [f"model={args.model}", "wire=type1", f"train.max_epochs={args.max_epochs}",
-                                   "tracking.enabled=false", *args.overrides])
-    chosen = {k: OmegaConf.to_container(cfg.train, resolve=True)[k] for k in FORMER_SETTINGS}
-    rows = [("lightning", FORMER_SETTINGS, lightning_fit, True), ("plain loop", FORMER_SETTINGS, plain_fit, True),
-            ("+ unbind", FORMER_SETTINGS, plain_fit, False), ("chosen", chosen, plain_fit, False)]
-    if args.skip_lightning:
-        rows = rows[1:]
-    print(f"{args.model} on type1, {args.threads} thread(s), windows per epoch {cfg.train.windows_per_epoch}, "
-          f"epoch cap {args.max_epochs}; early stopping: rows 1-3 {FORMER_SETTINGS['patience']} epochs without a lower "
-          f"loss, chosen {cfg.train.patience} without one {cfg.train.min_improvement:g} lower", flush=True)
-    print(f"{'row':<11} {'batch':>5} {'lr':>7} {'schedule':<16} {'epochs':>6} {'best':>4} {'stopped by':<14} "
-          f"{'wall s':>7} {'CPU s':>7} {'win/s wall':>11} {'win/s CPU':>10} {'val RMSE mm':>11} "
+    jobs, names = [], []
+    for model in args.model.split(","):
+        cfg = compose_config("train", [f"model={model}", "wire=type1", f"train.max_epochs={args.max_epochs}",
+                                       "tracking.enabled=false", *args.overrides])
+        chosen = OmegaConf.to_container(cfg.train, resolve=True)
+        rows = [("lightning", FORMER_SETTINGS, lightning_fit, True), ("plain loop", FORMER_SETTINGS, plain_fit, True),
+                ("+ unbind", FORMER_SETTINGS, plain_fit, False), ("before", BEFORE_SETTINGS, plain_fit, False),
+                ("chosen", chosen, plain_fit, False)]
+        if args.skip_lightning:
+            rows = rows[1:]
+        if args.only:
+            rows = [r for r in rows if r[0] in args.only.split(",")]
+        jobs += [(cfg, s, tr, ix) for _, s, tr, ix in rows]
+        names += [n for n, *_ in rows]
+    print(f"{args.model} on type1, {args.threads} thread(s), epoch cap {args.max_epochs}; early stopping: the rows' "
+          f"patience in epochs (adam: of windows_per_epoch windows; L-BFGS: of iterations_per_epoch iterations)",
+          flush=True)
+    print(f"{'model':<6} {'row':<11} {'batch':>5} {'lr':>7} {'schedule':<16} {'epochs':>6} {'best':>4} "
+          f"{'stopped by':<14} {'wall s':>7} {'CPU s':>7} {'win/s wall':>11} {'win/s CPU':>10} {'val RMSE mm':>11} "
           f"{'CPU speed-up':>12} {'RMSE ratio':>10}", flush=True)
     if args.parallel:  # every row at once, one process and one thread each: the same load for all rows
-        with ProcessPoolExecutor(len(rows), initializer=torch.set_num_threads, initargs=(args.threads,)) as pool:
-            results = list(pool.map(run_row, *zip(*[(cfg, s, tr, ix) for _, s, tr, ix in rows])))
+        with ProcessPoolExecutor(min(len(jobs), 2), initializer=torch.set_num_threads,
+                                 initargs=(args.threads,)) as pool:
+            results = list(pool.map(run_row, *zip(*jobs)))
     else:
-        results = [run_row(cfg, s, tr, ix) for _, s, tr, ix in rows]
-    first = results[0]
-    for (name, *_), r in zip(rows, results):
-        s = r["schedule"]
-        schedule = s["kind"] if s["kind"] == "constant" else f"{s['kind']} x{s['factor']}/{s['patience']}"
-        print(f"{name:<11} {r['batch_size']:>5} {r['lr']:>7.1e} {schedule:<16} {r['epochs']:>6} {r['best_epoch']:>4} "
-              f"{r['stopped_by']:<14} {r['seconds']:>7.1f} {r['cpu_seconds']:>7.1f} "
-              f"{r['windows'] / r['seconds']:>11,.0f} {r['windows'] / r['cpu_seconds']:>10,.0f} "
-              f"{r['val_rmse_mm']:>11.5f} {first['cpu_seconds'] / r['cpu_seconds']:>12.1f} "
-              f"{r['val_rmse_mm'] / first['val_rmse_mm']:>10.3f}", flush=True)
+        results = [run_row(*job) for job in jobs]
+    print_rows(list(zip(names, results)))
 
 
 if __name__ == "__main__":

@@ -80,8 +80,11 @@ train:
   seed: 0
   optimizer:                  # adam (minibatches: lr, betas, batch_size, lr_schedule, windows_per_epoch) or lbfgs
     kind: adam
-    stride: 6                 # lbfgs: every 6th training window (200 k at profile full), full batch
-    iterations_per_epoch: 50  # lbfgs: iterations between two validations (an "epoch" for early stopping)
+    # simple H1 (NN01-NN09): Adam stopped them at the linear baseline, full-batch L-BFGS reaches ~0.04 mm
+    # (scripts/diagnose_fit.py), and a full batch of single samples is cheap; recurrent and flat: Adam
+    by_h1_kind: {simple: lbfgs}
+    stride: 24                # lbfgs: every 24th training window (50 k at profile full), full batch
+    iterations_per_epoch: 25  # lbfgs: iterations between two validations (an "epoch" for early stopping)
     history_size: 50          # lbfgs: curvature pairs kept
   lr: 2.0e-3                  # seed: Adam, alpha 0.001 at batch 256; x sqrt(4) for the 4x batch (bench_training.py)
   betas: [0.9, 0.999]         # seed: beta1 0.9, beta2 0.999

@@ -9,6 +9,11 @@ cost of a step is per-operation overhead, not arithmetic, so the loop keeps the 
 (one gather per batch, no DataLoader, no framework callbacks, one host read per epoch), and the batch is
 large with the learning rate scaled to it and halved on plateaus (``train.lr_schedule``);
 ``benchmarks/bench_training.py`` measures each of these against the former Lightning loop.
+
+``train.optimizer`` chooses how the weights move between two validations: ``adam`` (the seed's, minibatches) or
+``lbfgs`` (full batch on a strided subset of the training windows). ``scripts/diagnose_fit.py`` shows why the
+choice matters: Adam's minibatch steps stopped the simple R,P networks (NN06-NN09) near the linear baseline while
+the same architectures reach about 0.04 mm with L-BFGS, close to the best any function of the current sample does.
 """
 
 from __future__ import annotations
@@ -80,6 +85,7 @@ class FitResult:
     cpu_seconds: float         # this process's CPU time of the fit: the cost on a shared machine
     optimizer_steps: int
     samples_per_s: float       # training windows (forward and backward) per second of the fit (validation included)
+    optimizer: str             # train.optimizer's kind for this network (adam or lbfgs)
     history: list[dict] = field(repr=False)   # per epoch: train_loss, val_loss, lr
 
 
@@ -190,11 +196,18 @@ class LbfgsEpochs:
 OPTIMIZERS = {"adam": AdamEpochs, "lbfgs": LbfgsEpochs}
 
 
-def epoch_runner(module: SelfSensingModule, train_ds: WindowDataset, t: DictConfig):
-    kind = (t.get("optimizer") or {"kind": "adam"})["kind"]
+def optimizer_kind(t: DictConfig, h1_kind: str) -> str:
+    """``train.optimizer.by_h1_kind[h1_kind]`` where set (e.g. full-batch L-BFGS for the simple-H1 networks, whose
+    full batch of single samples is cheap), else ``train.optimizer.kind``."""
+    o = t.get("optimizer") or {"kind": "adam"}
+    kind = (o.get("by_h1_kind") or {}).get(h1_kind, o["kind"])
     if kind not in OPTIMIZERS:
         raise ConfigError(f"train.optimizer.kind must be one of {', '.join(OPTIMIZERS)}, got {kind!r}")
-    return OPTIMIZERS[kind](module, train_ds, t)
+    return kind
+
+
+def epoch_runner(module: SelfSensingModule, train_ds: WindowDataset, t: DictConfig):
+    return OPTIMIZERS[optimizer_kind(t, module.net.spec.h1_kind)](module, train_ds, t)
 
 
 @torch.inference_mode()
@@ -238,7 +251,8 @@ def fit(module: SelfSensingModule, train_ds: WindowDataset, val_ds: WindowDatase
     module.load_state_dict(best_state)
     out_dir.mkdir(parents=True, exist_ok=True)
     torch.save({"epoch": best_epoch, "state_dict": best_state}, out_dir / "best.ckpt")
-    return FitResult(best_epoch, len(history), stopped_by, seconds, cpu_seconds, steps, windows / seconds, history)
+    return FitResult(best_epoch, len(history), stopped_by, seconds, cpu_seconds, steps, windows / seconds,
+                     optimizer_kind(t, module.net.spec.h1_kind), history)
 
 
 def fit_metrics(fitted: FitResult) -> dict[str, float]:
@@ -368,7 +382,8 @@ def train_one(cfg: DictConfig) -> dict:
     torch.save(net.state_dict(), out_dir / "model.pt")
     for split, (ends, true, pred) in predictions.items():
         np.savez_compressed(out_dir / f"predictions_{split}.npz", window_end=ends, d_true_mm=true, d_pred_mm=pred)
-    card = {**model_card(cfg, spec, arch, norm, metrics, tags), "stopped_by": fitted.stopped_by}
+    card = {**model_card(cfg, spec, arch, norm, metrics, tags), "stopped_by": fitted.stopped_by,
+            "optimizer": fitted.optimizer}
     atomic_write_bytes(out_dir / "model_card.json", json.dumps(card, indent=2).encode())
     figure = prediction_vs_laser(predictions, spec, out_dir / "prediction_vs_laser.png", f"{wire} {arch.name}")
     if mlflow_run:
