@@ -226,10 +226,14 @@ def test_the_stages_train_with_the_settings_the_benchmark_chose(smoke_models):
 
     root, _ = smoke_models
     chosen = OmegaConf.to_container(compose_config("train").train, resolve=True)
-    for name in ("nn01", "nn10"):
+    for name, h1_kind in (("nn01", "simple"), ("nn10", "recurrent")):
         card = json.loads((root / "models" / "type1" / name / "model_card.json").read_text())
-        for key in ("batch_size", "lr", "lr_schedule", "seed"):
+        for key in ("optimizer", "batch_size", "lr", "lr_schedule", "seed"):
             assert card["training"][key] == chosen[key], key
+        kind = chosen["optimizer"]["by_h1_kind"].get(h1_kind, chosen["optimizer"]["kind"])
+        assert card["optimizer"] == kind
         m = card["metrics"]
-        assert m["optimizer_steps"] == m["epochs"] * (card["training"]["windows_per_epoch"] // chosen["batch_size"])
+        per_epoch = chosen["optimizer"]["iterations_per_epoch"] if kind == "lbfgs" else \
+            card["training"]["windows_per_epoch"] // chosen["batch_size"]
+        assert m["optimizer_steps"] == m["epochs"] * per_epoch
         assert card["stopped_by"] in ("early stopping", "epoch cap")
