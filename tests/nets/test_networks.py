@@ -140,7 +140,8 @@ def smoke_train_config():
 
 
 def train_config(**over):
-    small = {"windows_per_epoch": 512, "batch_size": 64, "max_epochs": 4, "patience": 2, "val_stride": 3}
+    small = {"windows_per_epoch": 512, "batch_size": 64, "max_epochs": 4, "patience": 2, "val_stride": 3,
+             "optimizer": {"kind": "adam", "by_h1_kind": None}}  # Adam for every network unless a test says
     return OmegaConf.merge(smoke_train_config(), {**small, **over})
 
 
@@ -155,6 +156,13 @@ def fitted(t, tmp_path, name="nn10"):
 
 
 LBFGS = {"kind": "lbfgs", "stride": 2, "iterations_per_epoch": 5, "history_size": 10}
+
+
+def test_the_optimizer_follows_the_h1_kind():
+    from smasense.nets.train import optimizer_kind
+
+    t = OmegaConf.create({"optimizer": {"kind": "adam", "by_h1_kind": {"simple": "lbfgs"}}})
+    assert [optimizer_kind(t, k) for k in ("simple", "recurrent", "flat")] == ["lbfgs", "adam", "adam"]
 
 
 @pytest.mark.parametrize("optimizer", ["adam", "lbfgs"])
