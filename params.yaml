@@ -876,6 +876,13 @@ preprocess:
   wires: null
 train:
   seed: 0
+  optimizer:
+    kind: adam
+    by_h1_kind:
+      simple: lbfgs
+    stride: 24
+    iterations_per_epoch: 25
+    history_size: 50
   lr: 0.002
   betas:
   - 0.9
