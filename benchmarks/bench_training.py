@@ -37,14 +37,15 @@ from smasense.config import compose_config
 from smasense.features.dataset import WindowDataset, window_loader
 from smasense.nets.layers import Elman
 from smasense.nets.module import SelfSensingModule
-from smasense.nets.train import EARLY_STOPPING, EPOCH_CAP, fit, load_training_data, score_splits, subset
+from smasense.nets.train import (EARLY_STOPPING, EPOCH_CAP, fit, load_training_data, optimizer_kind, score_splits,
+                                 subset)
 
 # the pipeline's train settings before issue 15 (early stopping: 6 epochs without any lower validation loss)
-FORMER_SETTINGS = {"optimizer": {"kind": "adam"}, "batch_size": 256, "lr": 1.0e-3, "lr_schedule": {"kind": "constant"},
+FORMER_SETTINGS = {"optimizer": {"kind": "adam", "by_h1_kind": None}, "batch_size": 256, "lr": 1.0e-3, "lr_schedule": {"kind": "constant"},
                    "patience": 6, "min_improvement": 0.0}
 # the settings after issue 15, before the fit-quality fix: Adam minibatches that stopped NN06-NN09 above the linear
 # baseline (scripts/diagnose_fit.py)
-BEFORE_SETTINGS = {"optimizer": {"kind": "adam"}, "batch_size": 1024, "lr": 2.0e-3,
+BEFORE_SETTINGS = {"optimizer": {"kind": "adam", "by_h1_kind": None}, "batch_size": 1024, "lr": 2.0e-3,
                    "lr_schedule": {"kind": "plateau", "factor": 0.5, "patience": 5}, "patience": 12,
                    "min_improvement": 1.0e-3, "windows_per_epoch": 100000}
 
@@ -136,7 +137,7 @@ def run_row(cfg: DictConfig, settings: dict, trainer, indexed: bool) -> dict:
                              int(t.eval_batch_size))
     return {**row, "val_rmse_mm": scores["val_rmse_mm"], "batch_size": int(t.batch_size), "lr": float(t.lr),
             "schedule": OmegaConf.to_container(t.lr_schedule) if t.get("lr_schedule") else {"kind": "constant"},
-            "optimizer": str(t.optimizer.kind), "model": arch.name}
+            "optimizer": optimizer_kind(t, arch.h1_kind), "model": arch.name}
 
 
 def print_rows(rows: list[tuple[str, dict]]) -> None:
