@@ -41,8 +41,8 @@ from smasense.nets.train import (EARLY_STOPPING, EPOCH_CAP, fit, load_training_d
                                  subset)
 
 # the pipeline's train settings before issue 15 (early stopping: 6 epochs without any lower validation loss)
-FORMER_SETTINGS = {"optimizer": {"kind": "adam", "by_h1_kind": None}, "batch_size": 256, "lr": 1.0e-3, "lr_schedule": {"kind": "constant"},
-                   "patience": 6, "min_improvement": 0.0}
+FORMER_SETTINGS = {"optimizer": {"kind": "adam", "by_h1_kind": None}, "batch_size": 256, "lr": 1.0e-3,
+                   "lr_schedule": {"kind": "constant"}, "patience": 6, "min_improvement": 0.0}
 # the settings after issue 15, before the fit-quality fix: Adam minibatches that stopped NN06-NN09 above the linear
 # baseline (scripts/diagnose_fit.py)
 BEFORE_SETTINGS = {"optimizer": {"kind": "adam", "by_h1_kind": None}, "batch_size": 1024, "lr": 2.0e-3,
