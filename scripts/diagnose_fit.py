@@ -10,8 +10,18 @@ Needs processed data (data/processed/<wire>/). Parts:
   sample can do better on average, up to the bins' own error, which two resolutions bracket);
 - ``lbfgs``: each static architecture trained to convergence by full-batch L-BFGS on a subsample of the
   training windows: what "well trained" is for it, against the bins' floor;
-- ``train``: the pipeline's trainer (``train`` config) on one network, with its per-epoch history, the
-  state of its units at the end (dead ReLU units, saturated sigmoids) and how it stopped.
+- ``train``: the pipeline's trainer (``train`` config, with any overrides) on one network, with its per-epoch
+  history, its dead ReLU units at the end and how it stopped; ``--whiten`` trains on decorrelated (ZCA) inputs
+  (R and P correlate at -0.83: is Adam slow because the inputs are ill-conditioned?).
+
+Hypotheses tested this way (type1, profile full; NN06 unless said; val RMSE in mm, linear baseline 0.0692):
+    --parts train --models nn06,nn09 train.optimizer.by_h1_kind=null          Adam as before: 0.0706, 0.0746
+    ... train.optimizer.by_h1_kind=null train.lr=1e-2                          0.0691; NN09 0.0676, 9/16 H2 dead
+    ... train.optimizer.by_h1_kind=null train.batch_size=256 train.lr=1e-3     0.0702
+    ... train.optimizer.by_h1_kind=null --whiten                               0.0723
+    --parts lbfgs                                                              NN06 0.0412, NN07 0.0384
+    --parts train --models nn06 (the chosen config: L-BFGS)                    0.0426 in 5 CPU s
+    --parts train --models nn10 train.optimizer.kind=lbfgs train.patience=4    0.0361 (Adam: 0.0274)
 """
 
 from __future__ import annotations
@@ -127,7 +137,17 @@ def dead_relu_share(net: SelfSensingNet, x: torch.Tensor) -> str:
     return f"{int((h2.amax(0) <= 0).sum())}/{h2.shape[1]}"
 
 
-def pipeline_training(cfg_overrides: list[str], models: list[str]) -> None:
+def zca_whitened(data: dict) -> dict:
+    """Every split with its inputs decorrelated by the training split's ZCA matrix."""
+    from smasense.features.dataset import WindowDataset
+
+    ev, u = np.linalg.eigh(np.cov(data["train"].features.numpy().astype(np.float64).T))
+    m = (u / np.sqrt(ev)) @ u.T
+    return {k: WindowDataset((ds.features.numpy() @ m.T).astype(np.float32), ds.target.numpy(), ds.ends.numpy(),
+                             ds.spec) for k, ds in data.items()}
+
+
+def pipeline_training(cfg_overrides: list[str], models: list[str], whiten: bool = False) -> None:
     from pathlib import Path
     import tempfile
 
@@ -139,6 +159,8 @@ def pipeline_training(cfg_overrides: list[str], models: list[str]) -> None:
         t = cfg.train
         torch.manual_seed(int(t.seed))
         spec, arch, _, data = load_training_data(cfg)
+        if whiten:
+            data = zca_whitened(data)
         module = SelfSensingModule(arch, lr=float(t.lr), betas=tuple(t.betas),
                                    output_bias_mm=float(data["train"].target.mean()))
         with tempfile.TemporaryDirectory() as tmp:
@@ -162,6 +184,7 @@ def main() -> None:
     ap.add_argument("--models", default=",".join(STATIC))
     ap.add_argument("--stride", type=int, default=6, help="L-BFGS: every n-th training window")
     ap.add_argument("--iterations", type=int, default=1500)
+    ap.add_argument("--whiten", action="store_true", help="train: on ZCA-decorrelated inputs")
     ap.add_argument("overrides", nargs="*", help="config overrides, e.g. train.lr=1e-3")
     args = ap.parse_args()
     torch.set_num_threads(1)
@@ -172,7 +195,7 @@ def main() -> None:
     if "lbfgs" in parts:
         lbfgs_floor(args.overrides, [m for m in models if m in STATIC], args.stride, args.iterations)
     if "train" in parts:
-        pipeline_training(args.overrides, models)
+        pipeline_training(args.overrides, models, args.whiten)
 
 
 if __name__ == "__main__":
