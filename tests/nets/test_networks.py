@@ -140,7 +140,8 @@ def smoke_train_config():
 
 
 def train_config(**over):
-    small = {"windows_per_epoch": 512, "batch_size": 64, "max_epochs": 4, "patience": 2, "val_stride": 3}
+    small = {"windows_per_epoch": 512, "batch_size": 64, "max_epochs": 4, "patience": 2, "val_stride": 3,
+             "optimizer": {"kind": "adam", "by_h1_kind": None}}  # Adam for every network unless a test says
     return OmegaConf.merge(smoke_train_config(), {**small, **over})
 
 
@@ -154,12 +155,23 @@ def fitted(t, tmp_path, name="nn10"):
     return module, fit(module, ds, synthetic_windows(seed=1), t, tmp_path)
 
 
-def test_training_is_deterministic(tmp_path):
+LBFGS = {"kind": "lbfgs", "stride": 2, "iterations_per_epoch": 5, "history_size": 10}
+
+
+def test_the_optimizer_follows_the_h1_kind():
+    from smasense.nets.train import optimizer_kind
+
+    t = OmegaConf.create({"optimizer": {"kind": "adam", "by_h1_kind": {"simple": "lbfgs"}}})
+    assert [optimizer_kind(t, k) for k in ("simple", "recurrent", "flat")] == ["lbfgs", "adam", "adam"]
+
+
+@pytest.mark.parametrize("optimizer", ["adam", "lbfgs"])
+def test_training_is_deterministic(tmp_path, optimizer):
     """Same seed and config: bit-identical weights; another seed: other weights (so the check can fail)."""
-    t = train_config()
+    t = train_config(optimizer={"kind": "adam"} if optimizer == "adam" else LBFGS)
     first, r1 = fitted(t, tmp_path / "a")
     again, r2 = fitted(t, tmp_path / "b")
-    other, _ = fitted(train_config(seed=int(t.seed) + 1), tmp_path / "c")
+    other, _ = fitted(OmegaConf.merge(t, {"seed": int(t.seed) + 1}), tmp_path / "c")
     for k, v in first.state_dict().items():
         assert torch.equal(v, again.state_dict()[k]), k
     assert r1.history == r2.history
@@ -204,6 +216,12 @@ def test_bad_batch_settings_are_config_errors(tmp_path):
         fitted(train_config(batch_size=1024), tmp_path)  # more than windows_per_epoch
     with pytest.raises(ConfigError, match="lr_schedule.kind"):
         fitted(train_config(lr_schedule={"kind": "cosine"}), tmp_path)
+    with pytest.raises(ConfigError, match="train.optimizer.kind"):
+        fitted(train_config(optimizer={"kind": "sgd"}), tmp_path)
+    with pytest.raises(ConfigError, match="iterations_per_epoch"):
+        fitted(train_config(optimizer={**LBFGS, "iterations_per_epoch": 0}), tmp_path)
+    with pytest.raises(ConfigError, match="train.max_epochs must be >= 1"):
+        fitted(train_config(max_epochs=0), tmp_path)  # no epoch: was an IndexError on the empty history
 
 
 def test_the_stages_train_with_the_settings_the_benchmark_chose(smoke_models):
@@ -216,10 +234,14 @@ def test_the_stages_train_with_the_settings_the_benchmark_chose(smoke_models):
 
     root, _ = smoke_models
     chosen = OmegaConf.to_container(compose_config("train").train, resolve=True)
-    for name in ("nn01", "nn10"):
+    for name, h1_kind in (("nn01", "simple"), ("nn10", "recurrent")):
         card = json.loads((root / "models" / "type1" / name / "model_card.json").read_text())
-        for key in ("batch_size", "lr", "lr_schedule", "seed"):
+        for key in ("optimizer", "batch_size", "lr", "lr_schedule", "seed"):
             assert card["training"][key] == chosen[key], key
+        kind = chosen["optimizer"]["by_h1_kind"].get(h1_kind, chosen["optimizer"]["kind"])
+        assert card["optimizer"] == kind
         m = card["metrics"]
-        assert m["optimizer_steps"] == m["epochs"] * (card["training"]["windows_per_epoch"] // chosen["batch_size"])
+        per_epoch = chosen["optimizer"]["iterations_per_epoch"] if kind == "lbfgs" else \
+            card["training"]["windows_per_epoch"] // chosen["batch_size"]
+        assert m["optimizer_steps"] == m["epochs"] * per_epoch
         assert card["stopped_by"] in ("early stopping", "epoch cap")

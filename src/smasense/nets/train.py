@@ -9,6 +9,11 @@ cost of a step is per-operation overhead, not arithmetic, so the loop keeps the 
 (one gather per batch, no DataLoader, no framework callbacks, one host read per epoch), and the batch is
 large with the learning rate scaled to it and halved on plateaus (``train.lr_schedule``);
 ``benchmarks/bench_training.py`` measures each of these against the former Lightning loop.
+
+``train.optimizer`` chooses how the weights move between two validations: ``adam`` (the seed's, minibatches) or
+``lbfgs`` (full batch on a strided subset of the training windows). ``scripts/diagnose_fit.py`` shows why the
+choice matters: Adam's minibatch steps stopped the simple R,P networks (NN06-NN09) near the linear baseline while
+the same architectures reach about 0.04 mm with L-BFGS, close to the best any function of the current sample does.
 """
 
 from __future__ import annotations
@@ -79,15 +84,22 @@ class FitResult:
     seconds: float
     cpu_seconds: float         # this process's CPU time of the fit: the cost on a shared machine
     optimizer_steps: int
-    samples_per_s: float       # training windows per second of the fit (validation included)
+    samples_per_s: float       # training windows (forward and backward) per second of the fit (validation included)
+    optimizer: str             # train.optimizer's kind for this network (adam or lbfgs)
     history: list[dict] = field(repr=False)   # per epoch: train_loss, val_loss, lr
 
 
-def check_batching(t: DictConfig, n_train_windows: int) -> None:
+def check_training_config(t: DictConfig, n_train_windows: int) -> None:
+    """The ``train`` settings :func:`fit` cannot work with, as config errors before any work."""
     batch_size, per_epoch = int(t.batch_size), int(t.windows_per_epoch)
     if batch_size < 1 or per_epoch < batch_size or n_train_windows < batch_size:
         raise ConfigError(f"train.batch_size ({batch_size}) must be >= 1 and at most train.windows_per_epoch "
                           f"({per_epoch}) and the number of training windows ({n_train_windows})")
+    if int(t.max_epochs) < 1:  # no epoch: no validation loss, no weights to keep
+        raise ConfigError(f"train.max_epochs must be >= 1, got {t.max_epochs}")
+    if int(t.patience) < 0 or not 0.0 <= float(t.min_improvement) < 1.0:
+        raise ConfigError(f"train.patience must be >= 0 (got {t.patience}) and train.min_improvement in [0, 1) "
+                          f"(got {t.min_improvement})")
 
 
 def lr_scheduler(optimizer: torch.optim.Optimizer, t: DictConfig):
@@ -118,6 +130,86 @@ def train_epoch(module: SelfSensingModule, optimizer: torch.optim.Optimizer, ds:
     return float(total) / len(batches)
 
 
+class AdamEpochs:
+    """``train.optimizer.kind: adam`` (the seed's): minibatches of a fresh random draw of training windows per
+    epoch, the rate on ``train.lr_schedule``."""
+
+    def __init__(self, module: SelfSensingModule, train_ds: WindowDataset, t: DictConfig):
+        self.module, self.ds, self.t = module, train_ds, t
+        self.optimizer = module.configure_optimizers()
+        self.scheduler = lr_scheduler(self.optimizer, t)
+        self.generator = torch.Generator().manual_seed(int(t.seed))
+        self.batch_size = int(t.batch_size)
+
+    def epoch(self) -> tuple[float, int, int]:
+        """One epoch: ``(mean training loss, optimizer steps, training windows seen)``."""
+        batches = epoch_batches(len(self.ds), self.batch_size, int(self.t.windows_per_epoch), self.generator)
+        return train_epoch(self.module, self.optimizer, self.ds, batches), len(batches), len(batches) * self.batch_size
+
+    def after_validation(self, val_loss: float) -> None:
+        if self.scheduler is not None:
+            self.scheduler.step(val_loss)
+
+    @property
+    def lr(self) -> float:
+        return self.optimizer.param_groups[0]["lr"]
+
+
+class LbfgsEpochs:
+    """``train.optimizer.kind: lbfgs``: full-batch L-BFGS with a strong-Wolfe line search on every
+    ``optimizer.stride``-th training window (neighbours are nearly identical), ``optimizer.iterations_per_epoch``
+    iterations between two validations. Why (scripts/diagnose_fit.py): Adam's minibatch steps crawl on these
+    small sigmoid networks and stop far above what the architecture reaches; no randomness at all."""
+
+    def __init__(self, module: SelfSensingModule, train_ds: WindowDataset, t: DictConfig):
+        o = t.optimizer
+        self.module, self.iterations = module, int(o.iterations_per_epoch)
+        if self.iterations < 1 or int(o.stride) < 1 or int(o.history_size) < 1:
+            raise ConfigError(f"train.optimizer: iterations_per_epoch, stride and history_size must be >= 1, got "
+                              f"{o.iterations_per_epoch}, {o.stride}, {o.history_size}")
+        full = subset(train_ds, int(o.stride))
+        self.x, self.y = full[torch.arange(len(full))]  # gathered once: every iteration reads all of them
+        self.optimizer = torch.optim.LBFGS(module.parameters(), lr=1.0, max_iter=self.iterations,
+                                           history_size=int(o.history_size), line_search_fn="strong_wolfe",
+                                           tolerance_grad=0.0, tolerance_change=0.0)  # the stop: early stopping
+
+    def epoch(self) -> tuple[float, int, int]:
+        self.module.train()
+        evaluations = []
+
+        def closure():
+            self.optimizer.zero_grad(set_to_none=True)
+            loss = self.module.loss(self.x, self.y)
+            loss.backward()
+            evaluations.append(float(loss.detach()))
+            return loss
+
+        self.optimizer.step(closure)
+        return evaluations[-1], self.iterations, len(evaluations) * len(self.y)
+
+    def after_validation(self, val_loss: float) -> None:
+        pass
+
+    lr = 1.0  # the line search sets the step
+
+
+OPTIMIZERS = {"adam": AdamEpochs, "lbfgs": LbfgsEpochs}
+
+
+def optimizer_kind(t: DictConfig, h1_kind: str) -> str:
+    """``train.optimizer.by_h1_kind[h1_kind]`` where set (e.g. full-batch L-BFGS for the simple-H1 networks, whose
+    full batch of single samples is cheap), else ``train.optimizer.kind``."""
+    o = t.get("optimizer") or {"kind": "adam"}
+    kind = (o.get("by_h1_kind") or {}).get(h1_kind, o["kind"])
+    if kind not in OPTIMIZERS:
+        raise ConfigError(f"train.optimizer.kind must be one of {', '.join(OPTIMIZERS)}, got {kind!r}")
+    return kind
+
+
+def epoch_runner(module: SelfSensingModule, train_ds: WindowDataset, t: DictConfig):
+    return OPTIMIZERS[optimizer_kind(t, module.net.spec.h1_kind)](module, train_ds, t)
+
+
 @torch.inference_mode()
 def mean_loss(module: SelfSensingModule, x: torch.Tensor, y: torch.Tensor, batch_size: int) -> float:
     module.eval()
@@ -130,23 +222,20 @@ def fit(module: SelfSensingModule, train_ds: WindowDataset, val_ds: WindowDatase
     """Adam on random draws of training windows, early stopping on the validation loss (``t.patience`` epochs
     without one ``t.min_improvement`` (relative) below the last improvement's); loads the best weights into
     ``module`` and saves them as ``out_dir/best.ckpt``."""
-    check_batching(t, len(train_ds))
-    batch_size, per_epoch, patience = int(t.batch_size), int(t.windows_per_epoch), int(t.patience)
-    optimizer = module.configure_optimizers()
-    scheduler = lr_scheduler(optimizer, t)
-    generator = torch.Generator().manual_seed(int(t.seed))
+    check_training_config(t, len(train_ds))
+    patience = int(t.patience)
+    runner = epoch_runner(module, train_ds, t)
     val = subset(val_ds, int(t.val_stride))
     val_x, val_y = val[torch.arange(len(val))]  # gathered once: validation reads the same windows every epoch
     keep = 1.0 - float(t.min_improvement)  # an epoch improves if its loss is below keep x the last improvement's
-    best_loss, best_epoch, best_state, history, steps = math.inf, 0, None, [], 0
+    best_loss, best_epoch, best_state, history, steps, windows = math.inf, 0, None, [], 0, 0
     improved_loss, improved_epoch, stopped_by = math.inf, 0, EPOCH_CAP
     started, cpu_started = time.perf_counter(), time.process_time()
     for epoch in range(1, int(t.max_epochs) + 1):
-        batches = epoch_batches(len(train_ds), batch_size, per_epoch, generator)
-        train_loss = train_epoch(module, optimizer, train_ds, batches)
-        steps += len(batches)
+        train_loss, epoch_steps, epoch_windows = runner.epoch()
+        steps, windows = steps + epoch_steps, windows + epoch_windows
         val_loss = mean_loss(module, val_x, val_y, int(t.eval_batch_size))
-        history.append({"train_loss": train_loss, "val_loss": val_loss, "lr": optimizer.param_groups[0]["lr"]})
+        history.append({"train_loss": train_loss, "val_loss": val_loss, "lr": runner.lr})
         if val_loss < best_loss:  # the weights kept: the lowest validation loss, however small the gain
             best_loss, best_epoch, best_state = val_loss, epoch, copy.deepcopy(module.state_dict())
         if val_loss < keep * improved_loss:
@@ -154,8 +243,7 @@ def fit(module: SelfSensingModule, train_ds: WindowDataset, val_ds: WindowDatase
         elif epoch - improved_epoch >= patience:
             stopped_by = EARLY_STOPPING
             break
-        if scheduler is not None:
-            scheduler.step(val_loss)
+        runner.after_validation(val_loss)
     seconds, cpu_seconds = time.perf_counter() - started, time.process_time() - cpu_started
     if best_state is None:
         raise SmasenseError(f"training diverged: the validation loss was never finite ({history[0]['val_loss']}); "
@@ -163,8 +251,8 @@ def fit(module: SelfSensingModule, train_ds: WindowDataset, val_ds: WindowDatase
     module.load_state_dict(best_state)
     out_dir.mkdir(parents=True, exist_ok=True)
     torch.save({"epoch": best_epoch, "state_dict": best_state}, out_dir / "best.ckpt")
-    return FitResult(best_epoch, len(history), stopped_by, seconds, cpu_seconds, steps, steps * batch_size / seconds,
-                     history)
+    return FitResult(best_epoch, len(history), stopped_by, seconds, cpu_seconds, steps, windows / seconds,
+                     optimizer_kind(t, module.net.spec.h1_kind), history)
 
 
 def fit_metrics(fitted: FitResult) -> dict[str, float]:
@@ -269,7 +357,7 @@ def train_one(cfg: DictConfig) -> dict:
     torch.set_num_threads(int(t.num_threads))
     torch.use_deterministic_algorithms(True)
     spec, arch, norm, data = load_training_data(cfg)
-    check_batching(t, len(data["train"]))
+    check_training_config(t, len(data["train"]))
     out_dir = Path(cfg.paths.models) / wire / arch.name
     params = stage_params(cfg)
     tags = {"stage": str(cfg.tracking.experiment), "wire": wire, "architecture": arch.name,
@@ -294,7 +382,8 @@ def train_one(cfg: DictConfig) -> dict:
     torch.save(net.state_dict(), out_dir / "model.pt")
     for split, (ends, true, pred) in predictions.items():
         np.savez_compressed(out_dir / f"predictions_{split}.npz", window_end=ends, d_true_mm=true, d_pred_mm=pred)
-    card = {**model_card(cfg, spec, arch, norm, metrics, tags), "stopped_by": fitted.stopped_by}
+    card = {**model_card(cfg, spec, arch, norm, metrics, tags), "stopped_by": fitted.stopped_by,
+            "optimizer": fitted.optimizer}
     atomic_write_bytes(out_dir / "model_card.json", json.dumps(card, indent=2).encode())
     figure = prediction_vs_laser(predictions, spec, out_dir / "prediction_vs_laser.png", f"{wire} {arch.name}")
     if mlflow_run:
