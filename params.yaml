@@ -20,6 +20,7 @@ profile:
     patience: 6
     few_shot_steps: 300
     few_shot_max_windows: 4000
+    scratch_max_epochs: 40
   closedloop:
     scenarios:
     - paper_multisine
@@ -1116,6 +1117,16 @@ calibrate:
   - 30
   - 60
   - 120
+  scratch_seconds:
+  - 60
+  scratch_train:
+    windows_per_epoch: 20000
+    batch_size: 256
+    lr: 0.001
+    lr_schedule:
+      kind: constant
+    min_improvement: 0.0
+    max_epochs: 40
   export_seconds: 60
   min_seconds: 10
   min_strain_range_pct: 1.0
@@ -1123,8 +1134,8 @@ calibrate:
     excitation:
       _target_: smasense.nets.calibrate.calibration_current
       _partial_: true
-    frequency_min_Hz: 0.1
-    frequency_max_Hz: 0.2
+    frequency_min_Hz: null
+    frequency_max_Hz: null
     seed: 20240917
   few_shot:
     steps: 300

@@ -235,6 +235,14 @@ calibrate:
     max_epochs: ${profile.calibrate.max_epochs}
     patience: ${profile.calibrate.patience}
   curve_seconds: [15, 30, 60, 120]      # the learning curve's calibration lengths
+  scratch_seconds: [60]                 # ... where the per-wire model from scratch on the same seconds is the reference
+  scratch_train:                        # that model's training (as crosswire.few_shot_train: 60 s of data)
+    windows_per_epoch: 20000
+    batch_size: 256
+    lr: 1.0e-3
+    lr_schedule: {kind: constant}
+    min_improvement: 0.0
+    max_epochs: ${profile.calibrate.scratch_max_epochs}
   export_seconds: 60                    # the calibrated export of every wire
   min_seconds: 10                       # less laser data is refused: one heating and one cooling take ~5 s
   min_strain_range_pct: 1.0             # a recording that moves the wire less never left the cold state
@@ -242,8 +250,8 @@ calibrate:
     excitation:
       _target_: smasense.nets.calibrate.calibration_current
       _partial_: true
-    frequency_min_Hz: 0.1               # half-periods 2.5-5 s: a transition through the transformation
-    frequency_max_Hz: 0.2               # every few seconds, within the seed's 20-200 mHz band
+    frequency_min_Hz: null              # null: the wire's characterization band (the rates of its use);
+    frequency_max_Hz: null              # faster-only transitions never reach the hot end (0.1-0.2 Hz: 1.7 of 3 % strain)
     seed: 20240917
   few_shot:                             # the per-wire constants fitted with the shared weights frozen
     steps: ${profile.calibrate.few_shot_steps}   # full-batch Adam

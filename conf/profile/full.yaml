@@ -19,6 +19,7 @@ calibrate:
   patience: 6
   few_shot_steps: 300
   few_shot_max_windows: 4000
+  scratch_max_epochs: 40
 closedloop:
   scenarios: [paper_multisine, sine_15s, sine_30s, sine_60s, sine_120s, staircase_load, step, ambient_18C, ambient_28C, noise_x2, preload_120]
   duration_scale: 1.0

@@ -20,6 +20,7 @@ calibrate:
   patience: 1
   few_shot_steps: 20
   few_shot_max_windows: 500
+  scratch_max_epochs: 2
 closedloop:
   scenarios: [paper_multisine, step]
   duration_scale: 0.15

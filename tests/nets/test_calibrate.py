@@ -80,7 +80,8 @@ def _cfg(common, *extra):
     return compose_config("calibrate", [*common, "profile=smoke", "calibrate.shared_wires=[type1]",
                                         "calibrate.held_out=[type2]", "calibrate.curve_seconds=[10,20]",
                                         "calibrate.export_seconds=20", "calibrate.few_shot.steps=20",
-                                        "calibrate.few_shot.max_windows=500", "train.progress_bar=false", *extra])
+                                        "calibrate.few_shot.max_windows=500", "calibrate.scratch_seconds=[20]",
+                                        "calibrate.targets.few_shot_seconds=20", "train.progress_bar=false", *extra])
 
 
 def test_held_out_wire_never_enters_shared_training(smoke_data, tmp_path):
@@ -119,6 +120,8 @@ def test_calibrate_stage_and_calibrated_export(smoke_models):
         assert [row["seconds"] for row in r["curve"]] == [10.0, 20.0]
         assert np.isfinite(r["zero_shot_rmse_mm"]) and r["reference_rmse_mm"] > 0
         assert set(r["curve"][0]["calibration_excitation_baselines_rmse_mm"]) == {"training_mean", "linear"}
+        # the per-wire model from scratch on the same seconds, where configured, beside the few-shot
+        assert "scratch_rmse_mm" not in r["curve"][0] and r["curve"][1]["scratch_rmse_mm"] > 0
     assert set(result["normalization_ablation_pct_of_stroke"]) == {"none", "R", "R+P", "R+D", "R+P+D"}
     # every calibrated export passed its parity checks (export_calibrated raises otherwise)
     for w in ("type1", "type2"):
@@ -130,7 +133,9 @@ def test_calibrate_stage_and_calibrated_export(smoke_models):
     a, b = ((root / "models" / "calibrate" / "exports" / w / "c" / "sma_shared.c").read_text() for w in ("type1", "type2"))
     assert a == b
     md = (root / "reports" / "calibrate.md").read_text()
-    assert "| type2 | yes |" in md and "## Targets" in md
+    assert "| type2 | yes |" in md and "## Targets" in md and "from scratch on the same 20 s" in md
+    assert set(result["stage_seconds"]) == {"shared and reference trainings", "learning curves and exports",
+                                            "ablation, embedded cost, figures"}
     assert (root / "reports" / "figures" / "calibrate" / "learning_curves.png").exists()
 
 
@@ -188,8 +193,9 @@ def test_calibrate_errors(smoke_models):
 
 
 def test_calibration_excitation_crosses_the_transformation_every_few_seconds():
-    """Each transition goes from one half of the current range to the other: at 0.1-0.2 Hz a crossing of the
-    middle at least every 10 s, starting from the sensing floor (the cold-resistance reading)."""
+    """It starts with a major loop (the whole stroke: floor -> top of the range -> floor at the band's middle
+    rate), then each transition goes from one half of the current range to the other: at 0.1-0.2 Hz a crossing
+    of the middle at least every 10 s, starting from the sensing floor (the cold-resistance reading)."""
     from smasense.nets.calibrate import calibration_current
 
     i = calibration_current(120.0, 1000.0, np.random.default_rng(3), low=5.0, high=90.0,
@@ -197,6 +203,9 @@ def test_calibration_excitation_crosses_the_transformation_every_few_seconds():
     assert len(i) == 120_000 and i[0] == pytest.approx(5.0, abs=0.1) and i.min() >= 5.0 and i.max() <= 90.0
     crossings = np.flatnonzero(np.diff(np.sign(i - 47.5)) != 0)
     assert crossings[0] < 5_000 and np.max(np.diff(crossings)) <= 10_000 and len(crossings) >= 12
+    half_s = 1.0 / (2.0 * np.sqrt(0.1 * 0.2))   # the major loop's transitions: 3.5 s each
+    top, back = int(round(half_s * 1000)), 2 * int(round(half_s * 1000))
+    assert i[top - 1] == pytest.approx(90.0) and i[back - 1] == pytest.approx(5.0)
 
 
 @pytest.mark.parametrize("name", ["nn06", "nn08", "nn10", "nn11", "nn_ff"])

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import json
 import logging
+import time
 from pathlib import Path
 
 import numpy as np
@@ -39,8 +40,9 @@ from smasense.logs.calibration import card_to_physical
 from smasense.logs.ingest import read_interim
 from smasense.logs.writer import atomic_write_bytes
 from smasense.nets.architectures import ArchSpec
-from smasense.nets.shared import (Calibration, WireSplit, check_held_out, fit_calibration, load_shared,
-                                  load_wire_split, normalized_split, pooled_dataset, predict_mm, train_shared)
+from smasense.nets.shared import (Calibration, WireSplit, check_held_out, fit_calibration, fit_shared_normalization,
+                                  load_shared, load_wire_split, normalized_split, pooled_dataset, predict_mm,
+                                  train_shared)
 from smasense.nets.train import load_net, rmse
 
 log = logging.getLogger(__name__)
@@ -48,20 +50,28 @@ log = logging.getLogger(__name__)
 
 def calibration_current(duration_s: float, sample_rate_Hz: float, rng: np.random.Generator, low: float, high: float,
                         frequency_min_Hz: float, frequency_max_Hz: float) -> np.ndarray:
-    """The excitation to record for a calibration: half-cosine transitions that alternate between the upper
-    and the lower half of the current range, at random levels and rates.
+    """The excitation to record for a calibration: one major loop, then half-cosine transitions that
+    alternate between the upper and the lower half of the current range, at random levels and rates.
 
-    Why: every transition crosses the middle of the range, so each few seconds hold a heating or a
-    cooling through the transformation (the first 60 s of the random characterization signal may never
-    leave the cold state), the random levels inside each half give partial loops, the rates span the
-    given band. It starts at ``low``: the cold-resistance reading comes first."""
+    Why: the major loop (``low`` -> ``high`` -> ``low`` at the band's middle rate, geometric mean) covers the
+    whole stroke within the first minute (the first 60 s of the random characterization signal may never leave
+    the cold state, and fast transitions never reach the hot end: scripts/few_shot_diagnosis.py); afterwards
+    every transition crosses the middle of the range, so each few seconds hold a heating or a cooling through
+    the transformation, the random levels inside each half give partial loops and the rates span the band
+    (give the wire's characterization band: the rates the model is used at). It starts at ``low``: the
+    cold-resistance reading comes first."""
     n = int(round(duration_s * sample_rate_Hz))
     out, level, k, upper = np.empty(n), low, 0, True
     log_f = np.log([frequency_min_Hz, frequency_max_Hz])
     mid = 0.5 * (low + high)
+    major_loop = [(high, np.mean(log_f)), (low, np.mean(log_f))]
     while k < n:
-        target = rng.uniform(mid, high) if upper else rng.uniform(low, mid)
-        m = max(1, int(round(sample_rate_Hz / (2.0 * np.exp(rng.uniform(*log_f))))))
+        if major_loop:
+            target, log_rate = major_loop.pop(0)
+        else:
+            target = rng.uniform(mid, high) if upper else rng.uniform(low, mid)
+            log_rate = rng.uniform(*log_f)
+        m = max(1, int(round(sample_rate_Hz / (2.0 * np.exp(log_rate)))))
         segment = level + (target - level) * 0.5 * (1.0 - np.cos(np.pi * np.arange(1, m + 1) / m))
         take = min(m, n - k)
         out[k:k + take] = segment[:take]
@@ -110,10 +120,11 @@ def record_calibration(cfg: DictConfig, wire: str, seconds: float, spec: dict, c
     wire_p = wire_from_config(cfg.wires[wire], ambient_C=rig.ambient_C)
     seq = np.random.SeedSequence(int(c.recording.seed), spawn_key=(sum(map(ord, wire)),))
     excitation_seq, noise_seq = seq.spawn(2)
+    band_Hz = [wire_p.char_frequency_min_Hz if c.recording.frequency_min_Hz is None else c.recording.frequency_min_Hz,
+               wire_p.char_frequency_max_Hz if c.recording.frequency_max_Hz is None else c.recording.frequency_max_Hz]
     current = instantiate(c.recording.excitation)(seconds, rig.sample_rate_Hz, np.random.default_rng(excitation_seq),
                                                   low=wire_p.char_current_min_mA, high=wire_p.char_current_max_mA,
-                                                  frequency_min_Hz=float(c.recording.frequency_min_Hz),
-                                                  frequency_max_Hz=float(c.recording.frequency_max_Hz))
+                                                  frequency_min_Hz=float(band_Hz[0]), frequency_max_Hz=float(band_Hz[1]))
     trace = SimulatedRig(wire_p, rig, seed=noise_seq).run(current)
     run_card = {"adc": {"bits": rig.adc_bits, "reference_V": rig.adc_reference_V}, "calibration": rig.calibration()}
     n = len(trace)
@@ -223,10 +234,10 @@ def _train_reference(overrides: list[str]) -> dict:
     return train_one(compose_config("train", overrides))
 
 
-def references(cfg: DictConfig, wires: list[str]) -> dict[str, Path]:
-    """Each wire's full-data NN10: the pipeline's (models/<wire>/nn10) if present, else trained here."""
-    from joblib import Parallel, delayed
-
+def references(cfg: DictConfig, wires: list[str]) -> tuple[dict[str, Path], list[list[str]]]:
+    """Each wire's full-data NN10: the pipeline's (models/<wire>/nn10: crosswire's, the same model on the same
+    data) if present, else trained here; returns the model directories and the trainings still to run
+    (``_train_reference`` overrides)."""
     model = str(cfg.calibrate.model)
     models = Path(cfg.paths.models)
     found = {w: models / w / model for w in wires if (models / w / model / "model_card.json").exists()}
@@ -236,9 +247,12 @@ def references(cfg: DictConfig, wires: list[str]) -> dict[str, Path]:
               f"paths.params_file={cfg.paths.params_file or 'null'}", f"paths.processed={cfg.paths.processed}",
               f"paths.models={here}", "tracking.experiment=calibrate",
               *(["tracking.enabled=false"] if not cfg.tracking.get("enabled", True) else [])]
-    if todo:
-        Parallel(n_jobs=int(cfg.calibrate.n_jobs))(delayed(_train_reference)([f"wire={w}", *common]) for w in todo)
-    return {w: found.get(w, here / w / model) for w in wires}
+    return {w: found.get(w, here / w / model) for w in wires}, [[f"wire={w}", *common] for w in todo]
+
+
+def _shared_job(cfg: DictConfig, shared: list[str], held: list[str], cards: dict[str, WireCard]) -> None:
+    """The shared model's training as a joblib job (one core, beside the reference trainings)."""
+    ensure_shared(cfg, shared, held, cards)
 
 
 def reference_test_rmse_mm(model_dir: Path, processed: Path) -> float:
@@ -269,6 +283,27 @@ def calibrate_on(net, norm: Normalization, rec: WireSplit, c: DictConfig) -> Cal
     return fit_calibration(net, pooled_dataset([sub], norm), int(f.steps), float(f.lr), float(f.prior))
 
 
+def scratch_rmse_mm(cfg: DictConfig, part: WireSplit, val: WireSplit, test: WireSplit) -> float:
+    """Test RMSE [mm] of the reference a lab without the shared model has: the per-wire network
+    (``calibrate.model``) trained from scratch on the same seconds of the calibration excitation, in the same
+    normalized units with its own standardization, early-stopped on the wire's validation log
+    (``calibrate.scratch_train``, as crosswire's few-shot scratch model)."""
+    import tempfile
+
+    from smasense.nets.module import SelfSensingModule
+    from smasense.nets.train import fit
+
+    arch = ArchSpec.from_config(cfg.models[str(cfg.calibrate.model)])
+    t = OmegaConf.merge(cfg.train, cfg.calibrate.scratch_train, {"progress_bar": False})
+    norm = fit_shared_normalization([part])
+    train_ds = pooled_dataset([part], norm)
+    torch.manual_seed(int(t.seed))
+    module = SelfSensingModule(arch, lr=float(t.lr), betas=tuple(t.betas), output_bias_mm=float(train_ds.target.mean()))
+    with tempfile.TemporaryDirectory() as tmp:
+        fit(module, train_ds, pooled_dataset([val], norm), t, Path(tmp))
+    return score(module.net.eval(), None, test, norm)
+
+
 def learning_curve(cfg: DictConfig, wire: str, net, norm: Normalization, card: WireCard, reference_mm: float) -> dict:
     c = cfg.calibrate
     d = processed_dir(cfg, wire)
@@ -278,9 +313,13 @@ def learning_curve(cfg: DictConfig, wire: str, net, norm: Normalization, card: W
     longest = max(float(s) for s in c.curve_seconds)
     recording = record_calibration(cfg, wire, longest, spec, card)
     stroke = float(np.max(test.d_mm[test.ends]))
+    val = scoring_subset(load_wire_split(d, card, "val", str(c.normalization)), int(c.score_stride))
     rows = []
     for seconds in [float(s) for s in c.curve_seconds]:
         row = {"seconds": seconds}
+        if seconds in [float(s) for s in c.scratch_seconds]:
+            row["scratch_rmse_mm"] = scratch_rmse_mm(cfg, recording.first_seconds(seconds, spec["sample_rate_Hz"]),
+                                                     val, test)
         for name, source in (("calibration_excitation", recording), ("random_log", random_log)):
             part = source.first_seconds(seconds, spec["sample_rate_Hz"])
             strain = part.strain[part.ends]
@@ -377,20 +416,30 @@ def run_stage(cfg: DictConfig) -> dict:
     shared, held = check_config(cfg)
     wires = shared + held
     cards = {w: wire_card(cfg, w, run_card_ambient_C(Path(cfg.paths.interim) / w)) for w in wires}
-    net, shared_card = ensure_shared(cfg, shared, held, cards)
-    refs = references(cfg, wires)
+    # Every training is independent of the others: the shared model beside the references, one core each.
+    timer = time.perf_counter()
+    refs, to_train = references(cfg, wires)
+    Parallel(n_jobs=int(c.n_jobs))([delayed(_shared_job)(cfg, shared, held, cards)]
+                                   + [delayed(_train_reference)(o) for o in to_train])
+    net, shared_card = load_shared(shared_dir(cfg))
+    stage_s = {"shared and reference trainings": time.perf_counter() - timer}
     result: dict = {"shared_wires": shared, "held_out": held, "model": str(c.model),
                     "normalization": str(c.normalization), "shared_training": shared_card["training"],
                     "curve_seconds": [float(s) for s in c.curve_seconds], "export_seconds": float(c.export_seconds),
                     "wires": {}}
+    timer = time.perf_counter()
     jobs = Parallel(n_jobs=int(c.n_jobs))(delayed(_wire_job)(cfg, w, cards[w], str(refs[w])) for w in wires)
+    stage_s["learning curves and exports"] = time.perf_counter() - timer
     for w, (curve, export) in zip(wires, jobs):
         result["wires"][w] = curve
+    timer = time.perf_counter()
     result["normalization_ablation_pct_of_stroke"] = normalization_ablation(cfg, wires, cards)
     result["exports"] = {w: export for w, (_, export) in zip(wires, jobs)}
     result["embedded_cost"] = calibrate_report.embedded_cost(cfg, net, shared_card, wires[0])
     reports = Path(cfg.paths.reports)
     result["figures"] = calibrate_report.figures(cfg, result, cards, reports / "figures" / "calibrate")
+    stage_s["ablation, embedded cost, figures"] = time.perf_counter() - timer
+    result["stage_seconds"] = stage_s
     result["targets"] = calibrate_report.targets(result, c.targets)
     atomic_write_bytes(reports / "calibrate.json", json.dumps(result, indent=2).encode())
     atomic_write_bytes(reports / "calibrate.md", calibrate_report.markdown(result).encode())

@@ -55,6 +55,9 @@ def learning_curve_figure(result: dict, path: Path) -> Path:
                 label="linear least squares")
         ax.plot(s, [row["calibration_excitation_baselines_rmse_mm"]["training_mean"] for row in r["curve"]], "v:",
                 label="training mean")
+        scratch = [(row["seconds"], row["scratch_rmse_mm"]) for row in r["curve"] if "scratch_rmse_mm" in row]
+        if scratch:
+            ax.plot(*zip(*scratch), "D", color="C5", label="per-wire NN10 from scratch, same seconds")
         ax.axhline(r["zero_shot_rmse_mm"], color="k", ls="--", lw=0.8, label="zero-shot")
         ax.axhline(r["reference_rmse_mm"], color="g", lw=1.0, label="per-wire NN10, full data")
         ax.axhline(1.5 * r["reference_rmse_mm"], color="g", ls=":", lw=0.8, label="target 1.5x")
@@ -137,12 +140,20 @@ def targets(result: dict, t: DictConfig) -> dict:
         row = next((x for x in r["curve"] if x["seconds"] == seconds), None)
         linear[w] = None if row is None else \
             row["calibration_excitation_rmse_mm"] / row["calibration_excitation_baselines_rmse_mm"]["linear"]
+    scratch = {}  # the per-wire model from scratch on the same seconds: what the shared model must beat
+    for w, r in result["wires"].items():
+        row = next((x for x in r["curve"] if x["seconds"] == seconds), None)
+        if row is not None and "scratch_rmse_mm" in row:
+            scratch[w] = {"scratch_rmse_mm": row["scratch_rmse_mm"],
+                          "scratch_ratio_to_reference": row["scratch_rmse_mm"] / r["reference_rmse_mm"],
+                          "few_shot_ratio_to_scratch": row["calibration_excitation_rmse_mm"] / row["scratch_rmse_mm"]}
     zero = {w: r["zero_shot_pct_of_stroke"] for w, r in result["wires"].items() if r["held_out"]}
     cost = result.get("embedded_cost") or {}
     return {
+        "few_shot_seconds": seconds,
         "few_shot_ratio_to_reference": few, "few_shot_max_ratio": float(t.few_shot_max_ratio),
         "few_shot_met": all(v is not None and v <= float(t.few_shot_max_ratio) for v in few.values()),
-        "few_shot_ratio_to_linear": linear,
+        "few_shot_ratio_to_linear": linear, "scratch_same_seconds": scratch,
         "few_shot_beats_linear": all(v is not None and v < 1.0 for v in linear.values()),
         "zero_shot_held_out_pct_of_stroke": zero, "zero_shot_max_pct": float(t.zero_shot_max_pct_of_stroke),
         "zero_shot_met": all(v <= float(t.zero_shot_max_pct_of_stroke) for v in zero.values()),
@@ -159,7 +170,8 @@ def markdown(result: dict) -> str:
              f"{', '.join(result['held_out'])}.", "",
              "## Learning curves: test RMSE [mm] against seconds of laser data", "",
              "Few-shot fits the per-wire constants (input affine, H1 bias shift, output affine) with the shared weights "
-             "frozen; *calib.*: the calibration excitation (alternating upper/lower half of the current range), "
+             "frozen; *calib.*: the calibration excitation (a major loop, then alternating upper/lower half of the "
+             "current range at the wire's characterization rates), "
              "*random*: the first seconds of the random characterization log; baselines fitted on the same seconds "
              "of the calibration excitation.", ""]
     secs = result["curve_seconds"]
@@ -172,6 +184,18 @@ def markdown(result: dict) -> str:
                  f"{row['calibration_excitation_baselines_rmse_mm']['training_mean']:.3f}" for row in r["curve"]]
         lines.append(f"| {w} | {'yes' if r['held_out'] else 'no'} | {r['stroke_mm']:.2f} | {r['reference_rmse_mm']:.4f} | "
                      f"{r['zero_shot_rmse_mm']:.4f} | {r['zero_shot_pct_of_stroke']:.2f} | " + " | ".join(cells) + " |")
+    scratch = t.get("scratch_same_seconds") or {}
+    if scratch:
+        lines += ["", f"### The per-wire model from scratch on the same {t['few_shot_seconds']:g} s", "",
+                  f"{result['model'].upper()} trained from scratch on the same seconds of the calibration excitation "
+                  "(early stopping on the wire's validation log): what a lab without the shared model gets.", "",
+                  "| wire | few-shot [mm] | from scratch [mm] | per-wire NN10, full data [mm] | few-shot / scratch | "
+                  "scratch / full data |", "|---|---:|---:|---:|---:|---:|"]
+        for w, v in scratch.items():
+            r = result["wires"][w]
+            lines.append(f"| {w} | {v['scratch_rmse_mm'] * v['few_shot_ratio_to_scratch']:.4f} | "
+                         f"{v['scratch_rmse_mm']:.4f} | {r['reference_rmse_mm']:.4f} | "
+                         f"{v['few_shot_ratio_to_scratch']:.2f} | {v['scratch_ratio_to_reference']:.2f} |")
     lines += ["", "## What each normalization buys", "",
               "Leave-one-wire-out RMSE [% of stroke] of a 5-nearest-neighbour regression on the current sample's "
               "inputs, fitted on the other wires (no network): the smaller, the better the wires' maps coincide.", "",
@@ -206,7 +230,11 @@ def markdown(result: dict) -> str:
     else:
         lines.append(f"- embedded cost: not measured ({cost.get('reason')})")
     lines += ["", f"Shared training: {result['shared_training']['train_windows']} windows, "
-              f"{result['shared_training']['epochs']} epochs (best {result['shared_training']['best_epoch']}).", "",
+              f"{result['shared_training']['epochs']} epochs (best {result['shared_training']['best_epoch']}).", ""]
+    if result.get("stage_seconds"):
+        lines += ["Stage time [s] (wall, this run): " + ", ".join(f"{k} {v:.0f}" for k, v in result["stage_seconds"].items()),
+                  ""]
+    lines += [
               "![normalized loops](figures/calibrate/normalized_loops.png)", "",
               "![learning curves](figures/calibrate/learning_curves.png)"]
     return "\n".join(lines) + "\n"

@@ -88,8 +88,9 @@ def load_wire_split(processed_wire: Path, card: WireCard, split: str, variant: s
     if not path.exists():
         raise SmasenseError(f"{path}: no {split} split for wire {card.name}")
     t = pq.read_table(path, columns=["run_id", "v_V", "i_mA", *FEATURES, "d_mm", "window_end"])
-    cols = {c: t.column(c).to_numpy(zero_copy_only=False) for c in t.column_names}
-    cols["run_id"] = np.asarray(t.column("run_id").to_pylist())
+    cols = {c: t.column(c).to_numpy() for c in t.column_names if c != "run_id"}
+    runs = t.column("run_id").combine_chunks().dictionary_encode()   # to_pylist of 1.2 M strings takes seconds
+    cols["run_id"] = np.asarray(runs.dictionary.to_pylist(), dtype=object)[runs.indices.to_numpy()]
     return normalized_split(cols, card, spec, variant, str(path))
 
 
