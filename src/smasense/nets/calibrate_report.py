@@ -146,7 +146,10 @@ def targets(result: dict, t: DictConfig) -> dict:
         if row is not None and "scratch_rmse_mm" in row:
             scratch[w] = {"scratch_rmse_mm": row["scratch_rmse_mm"],
                           "scratch_ratio_to_reference": row["scratch_rmse_mm"] / r["reference_rmse_mm"],
-                          "few_shot_ratio_to_scratch": row["calibration_excitation_rmse_mm"] / row["scratch_rmse_mm"]}
+                          "few_shot_ratio_to_scratch": row["calibration_excitation_rmse_mm"] / row["scratch_rmse_mm"],
+                          # a scratch model that does not beat the linear fit on the same seconds is a failed fit
+                          "scratch_ratio_to_linear": row["scratch_rmse_mm"]
+                          / row["calibration_excitation_baselines_rmse_mm"]["linear"]}
     zero = {w: r["zero_shot_pct_of_stroke"] for w, r in result["wires"].items() if r["held_out"]}
     cost = result.get("embedded_cost") or {}
     return {
@@ -190,12 +193,13 @@ def markdown(result: dict) -> str:
                   f"{result['model'].upper()} trained from scratch on the same seconds of the calibration excitation "
                   "(early stopping on the wire's validation log): what a lab without the shared model gets.", "",
                   "| wire | few-shot [mm] | from scratch [mm] | per-wire NN10, full data [mm] | few-shot / scratch | "
-                  "scratch / full data |", "|---|---:|---:|---:|---:|---:|"]
+                  "scratch / full data | scratch / linear (same seconds) |", "|---|---:|---:|---:|---:|---:|---:|"]
         for w, v in scratch.items():
             r = result["wires"][w]
             lines.append(f"| {w} | {v['scratch_rmse_mm'] * v['few_shot_ratio_to_scratch']:.4f} | "
                          f"{v['scratch_rmse_mm']:.4f} | {r['reference_rmse_mm']:.4f} | "
-                         f"{v['few_shot_ratio_to_scratch']:.2f} | {v['scratch_ratio_to_reference']:.2f} |")
+                         f"{v['few_shot_ratio_to_scratch']:.2f} | {v['scratch_ratio_to_reference']:.2f} | "
+                         f"{v['scratch_ratio_to_linear']:.2f}{' **failed fit**' if v['scratch_ratio_to_linear'] >= 1 else ''} |")
     lines += ["", "## What each normalization buys", "",
               "Leave-one-wire-out RMSE [% of stroke] of a 5-nearest-neighbour regression on the current sample's "
               "inputs, fitted on the other wires (no network): the smaller, the better the wires' maps coincide.", "",
