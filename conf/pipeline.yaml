@@ -104,6 +104,9 @@ baselines:
   min_improvement: 0.2
   judge_split: val            # the split models are selected on; test stays untouched by every decision
   required: ${profile.baselines.required}   # models exported and used downstream: a failed fit stops the stage
+  # The controllers' inverse models are scored where the controllers use them: held-out samples whose displacement
+  # lies in the targets' band, these fractions of the stroke (covers every conf/scenario/ level; a test checks it)
+  inverse_band_fraction_of_stroke: [0.1, 0.85]
 
 # crosswire: NN10 on the three wire types, transfer matrix, few-shot calibration
 crosswire:

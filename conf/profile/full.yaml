@@ -10,7 +10,11 @@ train:
   patience: 12             # epochs of 98 steps at batch 1024 (the former 6 epochs at batch 256 were 2340 steps)
   latency_calls: 2000
 baselines:
-  required: [nn10]   # the models the pipeline exports and uses downstream (baselines in conf/pipeline.yaml)
+  # the models the pipeline exports and uses downstream (baselines in conf/pipeline.yaml; the controllers' inverse
+  # models: control/inverse_scores.py). Not pi_feedforward_inverse nor sliding_mode_nn_inverse: in the tracked band
+  # no function of D (the cubic's class) nor of D and the direction tag (seed 001's network) beats the linear fit on
+  # the same inputs by the margin (scripts/diagnose_inverse_models.py: the conditional-mean floor), so they warn.
+  required: [nn10, preisach_mrac_inverse]
 crosswire:
   few_shot_max_epochs: 40
 calibrate:

@@ -9,7 +9,8 @@ from omegaconf import OmegaConf
 from smasense.control.inverse_scores import check, failed_fits, markdown, score_fitted, score_one
 from smasense.nets.baselines import FailedFitError
 
-B = OmegaConf.create({"judge_split": "val", "min_improvement": 0.2, "required": []})
+B = OmegaConf.create({"judge_split": "val", "min_improvement": 0.2, "required": [],
+                      "inverse_band_fraction_of_stroke": [0.1, 0.85]})
 CUBIC = np.array([60.0, 0.0, 0.0, 50.0])  # i(D) [mA], highest power first
 
 
@@ -46,10 +47,63 @@ def test_every_offline_fitted_inverse_model_is_scored():
 
     train, val = _signals(20_000, 0), _signals(5_000, 1)
     fitted = {"feedforward": fit_cubic_feedforward(train["i_mA"], train["d_mm"]),
-              ("nn_inverse", (4, 5)): train_inverse_model(train["i_mA"], train["d_mm"], epochs=50),
+              ("nn_inverse", (4, 5)): train_inverse_model(train["i_mA"], train["d_mm"], max_steps=50),
               ("preisach", 20): identify_inverse(train["i_mA"], train["d_mm"], 20)}
     scores = score_fitted(fitted, train, val, B)
     assert set(scores) == {"pi_feedforward", "sliding_mode_nn", "preisach_mrac"}
     for s in scores.values():
         assert np.isfinite(s["val_rmse_mA"]) and set(s["baselines_rmse_mA"]) == {"constant", "linear"}
-    assert scores["preisach_mrac"]["samples"] == 50  # scored at its identification step
+    lo, hi = scores["preisach_mrac"]["band_mm"]
+    d_step = val["d_mm"][::100]  # scored at its identification step, inside the tracked band
+    assert scores["preisach_mrac"]["samples"] == int(((d_step >= lo) & (d_step <= hi)).sum()) < 50
+
+
+def _resting_wire(n: int, seed: int) -> dict[str, np.ndarray]:
+    """A wire that rests at 0 mm up to 40 mA (any current below gives D = 0) and follows a hysteretic curve above."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / 1000.0
+    i = 45.0 + 40.0 * np.sin(2 * np.pi * 0.5 * t + rng.uniform(0, 6))
+    shift = 4.0 * np.sign(np.gradient(i))  # the cooling branch lies at lower current
+    d = 3.0 * np.clip((i - 40.0 - shift) / 45.0, 0.0, None) ** 0.5
+    return {"d_mm": d + rng.normal(0, 1e-4, n), "i_mA": i}
+
+
+def _resting_wire_law(x: np.ndarray) -> np.ndarray:
+    """``_resting_wire``'s current as a function of (D, direction tag): exact wherever the wire moves."""
+    return 40.0 + 45.0 * (np.clip(x[:, 0], 0.0, None) / 3.0) ** 2 + 4.0 * x[:, 1]
+
+
+def test_scored_in_the_tracked_band_only_where_the_controller_uses_the_model():
+    """At rest (D ~ 0) the current is anything from 5 to 40 mA: no model of D can know it. A model exact in the
+    tracked band passes; scored over all samples (the old scoring) the rest region hid that."""
+    train, val = _resting_wire(20_000, 0), _resting_wire(5_000, 1)
+    s = score_fitted({("nn_inverse", (4, 5)): _resting_wire_law}, train, val, B)["sliding_mode_nn"]
+    assert s["verdict"]["passed"], s
+    assert s["band_mm"][0] == pytest.approx(0.1 * np.percentile(train["d_mm"], 99.9))
+    everywhere = score_one("nn_inverse", _resting_wire_law, train, val, "val", 0.2)
+    assert not everywhere["verdict"]["passed"] and everywhere["val_rmse_mA"] > 3 * s["val_rmse_mA"]
+
+
+def test_every_scenario_targets_inside_the_scored_band():
+    """The band the inverse models are judged in covers every closed-loop scenario's target levels."""
+    from pathlib import Path
+    import yaml
+    root = Path(__file__).resolve().parents[2]
+    lo, hi = yaml.safe_load((root / "conf/pipeline.yaml").read_text())["baselines"]["inverse_band_fraction_of_stroke"]
+    for f in sorted((root / "conf/scenario").glob("*.yaml")):
+        levels = yaml.safe_load(f.read_text()).get("levels_fraction_of_stroke") or {}
+        if {"mean", "amplitude"} <= set(levels):
+            values = [levels["mean"] - levels["amplitude"], levels["mean"] + levels["amplitude"]]
+        else:
+            values = [x for v in levels.values() for x in (v if isinstance(v, list) else [v])]
+        assert all(lo <= v + 1e-9 and v <= hi + 1e-9 for v in values), f"{f.name}: levels {values} outside [{lo}, {hi}]"
+
+
+def test_the_nn_inverse_trained_to_convergence_beats_its_linear_baseline():
+    """The old fit (300 fixed Adam steps, trained on the rest region too) lost to a linear fit on the rig data;
+    early stopping on held-out training data and the fitted region D >= 0.1 mm make the network win."""
+    from smasense.control.controllers import train_inverse_model
+    train, val = _resting_wire(40_000, 0), _resting_wire(10_000, 1)
+    net = train_inverse_model(train["i_mA"], train["d_mm"], max_samples=10_000)
+    s = score_fitted({("nn_inverse", (4, 5)): net}, train, val, B)["sliding_mode_nn"]
+    assert s["verdict"]["passed"], s

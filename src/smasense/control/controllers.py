@@ -20,7 +20,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
-def fit_cubic_feedforward(current_mA: np.ndarray, displacement_mm: np.ndarray, d_min_mm: float = 0.1,
+# Below ~0.1 mm the wire has not started to transform: any current from the sensing level to the start of the
+# transformation leaves D at its rest value, so i(D) is not a function there and no inverse model is fitted to it
+# (the controllers never target it: the scenarios' targets start at 0.1 x the stroke, conf/scenario/).
+INVERSE_D_MIN_MM = 0.1
+
+
+def fit_cubic_feedforward(current_mA: np.ndarray, displacement_mm: np.ndarray, d_min_mm: float = INVERSE_D_MIN_MM,
                           bins: int = 40) -> np.ndarray:
     """Cubic ``i(D)`` through the average of the heating and cooling branches of characterization data
     (the seed's eq. 8 is such a fit). Returns polynomial coefficients, highest power first."""
@@ -92,18 +98,32 @@ def direction_tag(displacement_mm: np.ndarray) -> np.ndarray:
     return np.where(np.gradient(np.asarray(displacement_mm, float)) >= 0, 1.0, -1.0)
 
 
-def train_inverse_model(current_mA: np.ndarray, displacement_mm: np.ndarray, hidden=(4, 5), epochs: int = 300,
-                        seed: int = 0, max_samples: int = 200_000) -> TinyMLP:
+def train_inverse_model(current_mA: np.ndarray, displacement_mm: np.ndarray, hidden=(4, 5), max_steps: int = 3000,
+                        seed: int = 0, max_samples: int = 200_000, d_min_mm: float = INVERSE_D_MIN_MM,
+                        val_fraction: float = 0.2, eval_every: int = 100, patience: int = 8,
+                        min_improvement: float = 1e-3) -> TinyMLP:
     """Seed 001's inverse network: two tansig hidden layers of 4 and 5 neurons, inputs displacement and the
-    direction tag (+1 rising, -1 falling), output current; trained on characterization data."""
+    direction tag (+1 rising, -1 falling), output current; trained on characterization data where the wire moves
+    (D >= ``d_min_mm``: below it i(D) is not a function).
+
+    Adam on mini-batches with early stopping: the last ``val_fraction`` of the (time-ordered) data is held out,
+    its loss checked every ``eval_every`` steps, and the best weights kept once it has not improved by
+    ``min_improvement`` (relative) for ``patience`` checks or after ``max_steps``. (A fixed 300 steps stopped
+    far short of convergence: the network lost to a linear fit.)"""
     import torch
 
     d = np.asarray(displacement_mm, float)
-    x = np.stack([d, direction_tag(d)], axis=1)
+    x = np.stack([d, direction_tag(d)], axis=1)  # the tag from the whole sequence, before any selection
     y = np.asarray(current_mA, float)
+    moving = d >= d_min_mm
+    if moving.sum() < 100:
+        raise ValueError(f"only {moving.sum()} samples at D >= {d_min_mm} mm: not enough to fit the NN inverse")
+    x, y = x[moving], y[moving]
     step = max(1, len(x) // max_samples)
     x, y = x[::step], y[::step]
-    xm, xs, ym, ys = x.mean(0), x.std(0) + 1e-9, y.mean(), y.std() + 1e-9
+    n_fit = int(round(len(x) * (1.0 - val_fraction)))
+    xm, xs = x[:n_fit].mean(0), x[:n_fit].std(0) + 1e-9
+    ym, ys = y[:n_fit].mean(), y[:n_fit].std() + 1e-9
     torch.manual_seed(seed)
     layers, n_in = [], 2
     for h in hidden:
@@ -113,14 +133,27 @@ def train_inverse_model(current_mA: np.ndarray, displacement_mm: np.ndarray, hid
     net = torch.nn.Sequential(*layers)
     X = torch.tensor((x - xm) / xs, dtype=torch.float32)
     Y = torch.tensor((y - ym) / ys, dtype=torch.float32)[:, None]
+    X_fit, Y_fit, X_val, Y_val = X[:n_fit], Y[:n_fit], X[n_fit:], Y[n_fit:]
     opt = torch.optim.Adam(net.parameters(), lr=1e-2)
     gen = torch.Generator().manual_seed(seed)
-    for _ in range(epochs):
-        idx = torch.randint(0, len(X), (4096,), generator=gen)
+    best, best_state, stale = float("inf"), None, 0
+    for k in range(1, max_steps + 1):
+        idx = torch.randint(0, len(X_fit), (4096,), generator=gen)
         opt.zero_grad()
-        loss = torch.mean((net(X[idx]) - Y[idx]) ** 2)
+        loss = torch.mean((net(X_fit[idx]) - Y_fit[idx]) ** 2)
         loss.backward()
         opt.step()
+        if k % eval_every == 0 or k == max_steps:
+            with torch.no_grad():
+                val = float(torch.mean((net(X_val) - Y_val) ** 2)) if len(X_val) else float(loss)
+            if val < best * (1.0 - min_improvement):
+                best, stale = val, 0
+                best_state = {n: t.detach().clone() for n, t in net.state_dict().items()}
+            else:
+                stale += 1
+                if stale >= patience:
+                    break
+    net.load_state_dict(best_state)
     weights = [(m.weight.detach().double().numpy(), m.bias.detach().double().numpy())
                for m in net if isinstance(m, torch.nn.Linear)]
     return TinyMLP(weights, xm, xs, ym, ys)

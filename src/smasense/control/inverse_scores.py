@@ -11,6 +11,14 @@ fits nothing offline: its network starts from small random weights and learns on
 
 The Preisach inverse is identified on every ``PREISACH_STEP``-th sample (``identify_inverse``) and is a model
 of that sequence: it is scored on the held-out data at the same step, its hysterons run from reset.
+
+Scored where the controllers use the models: a controller evaluates its inverse model at the target, and the
+closed-loop targets lie in ``baselines.inverse_band_fraction_of_stroke`` x the wire's stroke. Below that the
+wire rests near 0 mm at any current up to the start of the transformation (on type 1, 5-60 mA at D < 0.1 mm:
+half of the held-out samples), where no function of D, model or baseline, can predict the current. Every model
+runs over the whole held-out sequence (its direction tag and hysterons see the full history) and only the
+in-band samples are scored; the baselines are fitted to the in-band training samples and scored on the same
+held-out samples.
 """
 
 from __future__ import annotations
@@ -21,6 +29,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from smasense.control.controllers import direction_tag
+from smasense.errors import ConfigError
 from smasense.nets import baselines as bl
 
 log = logging.getLogger(__name__)
@@ -54,17 +63,35 @@ INVERSE_MODELS = {
 }
 
 
+def tracked_band_mm(train: Mapping[str, np.ndarray], band_fraction_of_stroke) -> tuple[float, float]:
+    """The displacements the controllers are asked to track [mm]: the band's fractions of the wire's stroke
+    (the 99.9th percentile of the training displacement, as ``control.stage.load_wire`` defines it)."""
+    lo, hi = (float(f) for f in band_fraction_of_stroke)
+    if not 0.0 <= lo < hi:
+        raise ConfigError(f"baselines.inverse_band_fraction_of_stroke {list(band_fraction_of_stroke)}: need 0 <= low < high")
+    stroke_mm = float(np.nanpercentile(np.asarray(train["d_mm"], float), 99.9))
+    return lo * stroke_mm, hi * stroke_mm
+
+
 def score_one(kind: str, model, train: Mapping[str, np.ndarray], held_out: Mapping[str, np.ndarray],
-              split: str, min_improvement: float) -> dict:
-    """One inverse model's held-out RMSE [mA] beside its baselines, and its verdict."""
+              split: str, min_improvement: float, band_mm: tuple[float, float] = (-np.inf, np.inf)) -> dict:
+    """One inverse model's held-out RMSE [mA] beside its baselines, and its verdict, over the held-out samples
+    whose displacement lies in ``band_mm`` (the model runs over the whole sequence)."""
     controller, what, predict = INVERSE_MODELS[kind]
     step = PREISACH_STEP if kind == "preisach" else 1
     d_tr, i_tr = np.asarray(train["d_mm"], float)[::step], np.asarray(train["i_mA"], float)[::step]
     d, i = np.asarray(held_out["d_mm"], float)[::step], np.asarray(held_out["i_mA"], float)[::step]
-    fitted = {"constant": bl.ConstantBaseline.fit(d_tr, i_tr), "linear": bl.LinearBaseline.fit(_inputs(kind, d_tr), i_tr)}
-    base = {name: _rmse_mA(b.predict(_inputs(kind, d)), i) for name, b in fitted.items()}
-    model_mA = _rmse_mA(predict(model, d), i)
-    return {"controller": controller, "model": what, "judged_on": split, "samples": int(len(d)),
+    x_tr, x = _inputs(kind, d_tr), _inputs(kind, d)  # direction tags from the whole sequences
+    in_tr, in_band = (d_tr >= band_mm[0]) & (d_tr <= band_mm[1]), (d >= band_mm[0]) & (d <= band_mm[1])
+    if in_tr.sum() < 10 or in_band.sum() < 10:
+        raise bl.FailedFitError(f"{controller}'s inverse model: {in_tr.sum()} training and {in_band.sum()} {split} samples "
+                         f"in the tracked band {band_mm[0]:.2f}-{band_mm[1]:.2f} mm, too few to score it")
+    fitted = {"constant": bl.ConstantBaseline.fit(x_tr[in_tr], i_tr[in_tr]),
+              "linear": bl.LinearBaseline.fit(x_tr[in_tr], i_tr[in_tr])}
+    base = {name: _rmse_mA(b.predict(x[in_band]), i[in_band]) for name, b in fitted.items()}
+    model_mA = _rmse_mA(np.asarray(predict(model, d))[in_band], i[in_band])
+    return {"controller": controller, "model": what, "judged_on": split, "samples": int(in_band.sum()),
+            "band_mm": [float(band_mm[0]), float(band_mm[1])],
             f"{split}_rmse_mA": model_mA, "baselines_rmse_mA": base,
             "verdict": bl.verdict(model_mA, base, min_improvement)}
 
@@ -73,11 +100,12 @@ def score_fitted(fitted: Mapping, train: Mapping[str, np.ndarray], held_out: Map
     """``{controller: score}`` for every inverse model a wire's controllers fitted (``fitted``: control.stage's
     per-wire dict, keyed ``"feedforward"``, ``("nn_inverse", hidden)``, ``("preisach", n_intervals)``)."""
     split, margin = bl.judge_split(b), float(b.min_improvement)
+    band_mm = tracked_band_mm(train, b.inverse_band_fraction_of_stroke)
     out = {}
     for key, model in fitted.items():
         kind = key[0] if isinstance(key, tuple) else key
         if kind in INVERSE_MODELS:
-            score = score_one(kind, model, train, held_out, split, margin)
+            score = score_one(kind, model, train, held_out, split, margin, band_mm)
             out[score["controller"]] = score
     return out
 
@@ -104,16 +132,18 @@ def markdown(scores: Mapping[str, Mapping[str, dict]], failed: list[tuple[str, s
         lines += ["> **WARNING: failed fits** (an inverse model that does not clearly beat a trivial baseline):", ">"]
         lines += [f"> - {msg}" for _, msg in failed] + [""]
     lines += ["Fitted offline on the wire's training data, scored on held-out data beside the training-mean current "
-              "and a linear least-squares fit on the same inputs (`smasense.control.inverse_scores`). The NN-direct "
+              "and a linear least-squares fit on the same inputs (`smasense.control.inverse_scores`), over the "
+              "samples whose displacement lies in the band the controllers track (column band). The NN-direct "
               "controller (seed 003) fits nothing offline (it learns online from random weights).", "",
               "| wire | controller | inverse model | split | RMSE [mA] | constant [mA] | linear [mA] | "
-              "model / linear | beats baselines |", "|---|---|---|---|---:|---:|---:|---:|---|"]
+              "model / linear | beats baselines | band [mm] |", "|---|---|---|---|---:|---:|---:|---:|---|---|"]
     for wire, by_controller in scores.items():
         for controller, s in by_controller.items():
             split = s["judged_on"]
             lines.append(f"| {wire} | {controller} | {s['model']} | {split} | {s[f'{split}_rmse_mA']:.2f} | "
                          f"{s['baselines_rmse_mA']['constant']:.2f} | {s['baselines_rmse_mA']['linear']:.2f} | "
-                         f"{s['verdict']['vs_linear']:.2f} | {bl.warn_mark(s['verdict']['passed'])} |")
+                         f"{s['verdict']['vs_linear']:.2f} | {bl.warn_mark(s['verdict']['passed'])} | "
+                         f"{s['band_mm'][0]:.2f}-{s['band_mm'][1]:.2f} |")
     return "\n".join(lines) + "\n"
 
 
