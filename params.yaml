@@ -12,6 +12,7 @@ profile:
   baselines:
     required:
     - nn10
+    - preisach_mrac_inverse
   crosswire:
     few_shot_max_epochs: 40
   calibrate:
@@ -899,6 +900,10 @@ baselines:
   judge_split: val
   required:
   - nn10
+  - preisach_mrac_inverse
+  inverse_band_fraction_of_stroke:
+  - 0.1
+  - 0.85
 crosswire:
   wires:
   - type1
