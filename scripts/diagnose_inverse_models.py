@@ -4,7 +4,8 @@ Usage: PYTHONPATH=src python scripts/diagnose_inverse_models.py [processed_wire_
 For the cubic feedforward, the old NN inverse (300 fixed Adam steps on all samples: ``max_steps=300, patience
 off, d_min_mm=-inf``) and the current NN inverse (early stopping, D >= 0.1 mm) and the Preisach inverse, prints
 the val RMSE beside the linear and constant baselines on all samples, at D < 0.1 mm (where i(D) is not a
-function) and in the tracked band (``baselines.inverse_band_fraction_of_stroke``), with each fit's time.
+function) and in the tracked band (``baselines.inverse_band_fraction_of_stroke``), with each fit's time; then
+the floor any function of D, or of D and the direction tag, reaches in that band (the model classes' bound).
 """
 
 from __future__ import annotations
@@ -50,10 +51,10 @@ def main() -> None:
             print(f"{name:38s} fit {fit_s:5.0f} s  {region:13s} n={s['samples']:7d}  model {s['val_rmse_mA']:6.2f}  "
                   f"linear {base['linear']:6.2f}  constant {base['constant']:6.2f}  model/linear "
                   f"{s['verdict']['vs_linear']:.2f}  {'passes' if s['verdict']['passed'] else 'FAILS'}")
+    floor = floor_of_any_function(train, val, band)
+    print("the best any function can do in the tracked band (conditional mean per D bin of the training data): "
+          + ", ".join(f"{k} {v:.2f} mA" for k, v in floor.items()))
 
-
-if __name__ == "__main__":
-    main()
 
 
 def floor_of_any_function(train: dict, val: dict, band: tuple[float, float], bins: int = 200) -> dict:
@@ -74,3 +75,7 @@ def floor_of_any_function(train: dict, val: dict, band: tuple[float, float], bin
         mean = np.where(counts > 0, sums / np.maximum(counts, 1), train["i_mA"][m_tr].mean())
         out[name] = float(np.sqrt(np.mean((mean[k_va] - val["i_mA"][m_va]) ** 2)))
     return out
+
+
+if __name__ == "__main__":
+    main()
