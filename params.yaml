@@ -1024,6 +1024,7 @@ tune:
   n_trials: 40
   duration_scale: 1.0
   seed: 0
+  n_jobs: 2
   temperature_penalty_mm: 10.0
   search_space:
     pi_feedforward:

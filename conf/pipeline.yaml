@@ -194,6 +194,7 @@ tune:
   n_trials: ${profile.tune.n_trials}
   duration_scale: ${profile.closedloop.duration_scale}
   seed: 0
+  n_jobs: 2                         # the controllers' studies in parallel, one core each (the same results)
   temperature_penalty_mm: 10.0      # added to the RMSE of a trial whose wire passes its temperature limit
   search_space:                     # per controller: parameter -> {low, high, log}; in conf/controller/ units
     pi_feedforward:

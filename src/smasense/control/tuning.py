@@ -22,6 +22,7 @@ from smasense.config import stage_params
 from smasense.control.metrics import tracking_metrics
 from smasense.errors import ConfigError
 from smasense.util.io import atomic_write_bytes
+from smasense.util.parallel import map_jobs
 from smasense.rig.params import rig_from_config
 
 log = logging.getLogger(__name__)
@@ -102,8 +103,11 @@ def run_stage(cfg: DictConfig) -> dict:
     result = {}
     with stage_run(cfg.tracking, run_name="tune", params=stage_params(cfg),
                    tags={"stage": "tune", "wire": t.wire}) as mlf:
-        for i, name in enumerate(t.controllers):
-            result[name] = tune_controller(view, ctx, rig0, name, int(t.n_trials), int(t.seed) + i)
+        # one study per controller, independent and seeded: side by side on the cores, the same results
+        studies = map_jobs(tune_controller, [(view, ctx, rig0, name, int(t.n_trials), int(t.seed) + i)
+                                             for i, name in enumerate(t.controllers)], int(t.n_jobs))
+        for name, study in zip(t.controllers, studies):
+            result[name] = study
             rmse = {k: result[name][k] for k in ("tuning_rmse_mm", "seed_tuning_rmse_mm")}
             log.info("%s: tuning-scenario RMSE %s mm (seed gains %s)", name, rmse["tuning_rmse_mm"],
                      rmse["seed_tuning_rmse_mm"])

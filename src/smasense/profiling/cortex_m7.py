@@ -136,14 +136,11 @@ class Emulator:
                                                                 capture_output=True, text=True, check=True).stdout)
         self.count = 0
         self.trace: list[tuple[int, int]] = []  # (address, size) of every counted instruction of the last call
-        self._counting = False
-        self.uc.hook_add(UC_HOOK_CODE, self._on_code)
         self._hook_code = UC_HOOK_CODE
 
     def _on_code(self, uc, address, size, user_data):
-        if self._counting:
-            self.count += 1
-            self.trace.append((address, size))
+        self.count += 1
+        self.trace.append((address, size))
 
     def cycles(self) -> dict[str, int]:
         """The estimated cycle bracket of the last counted call (``m7_cycles``)."""
@@ -161,9 +158,15 @@ class Emulator:
             self.uc.reg_write(UC_ARM_REG_S0 + k, _f2u(value))
         self.uc.reg_write(UC_ARM_REG_SP, STACK_TOP)
         self.uc.reg_write(UC_ARM_REG_LR, RETURN | 1)
-        self.count, self._counting, self.trace = 0, count, []
-        self.uc.emu_start(self.symbols[name] | 1, RETURN)
-        self._counting = False
+        self.count, self.trace = 0, []
+        # the per-instruction hook only while counting: an uncounted call (the stream's warm-up, ~10^7
+        # instructions) then runs at the emulator's own speed instead of one Python call per instruction
+        hook = self.uc.hook_add(self._hook_code, self._on_code) if count else None
+        try:
+            self.uc.emu_start(self.symbols[name] | 1, RETURN)
+        finally:
+            if hook is not None:
+                self.uc.hook_del(hook)
         return _u2f(self.uc.reg_read(UC_ARM_REG_S0)), self.uc.reg_read(UC_ARM_REG_R0), self.count
 
     def write_floats(self, address: int, values: np.ndarray) -> None:

@@ -1,0 +1,28 @@
+"""Independent jobs on the machine's cores: one process per job, one thread per process.
+
+The pipeline's small jobs (a controller's Optuna study, a batch of closed-loop runs) are single-threaded Python
+loops; running them in ``n_jobs`` processes is what uses the cores. A worker keeps to one thread so ``n_jobs``
+workers on ``n_jobs`` cores do not oversubscribe them (torch would otherwise start one thread per core in each).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Iterable
+
+
+def _single_threaded(fn: Callable, args: tuple) -> Any:
+    import torch
+
+    torch.set_num_threads(1)
+    return fn(*args)
+
+
+def map_jobs(fn: Callable, jobs: Iterable[tuple], n_jobs: int) -> list:
+    """``[fn(*args) for args in jobs]`` in ``n_jobs`` processes (joblib), in the order of ``jobs``; ``n_jobs`` 1
+    runs them here, in this process, one after another (the same results: every job is deterministic)."""
+    jobs = list(jobs)
+    if int(n_jobs) == 1 or len(jobs) <= 1:
+        return [fn(*args) for args in jobs]
+    from joblib import Parallel, delayed
+
+    return Parallel(n_jobs=int(n_jobs))(delayed(_single_threaded)(fn, args) for args in jobs)
