@@ -316,6 +316,7 @@ stages:
       - train
       - models
       - export
+      - baselines
       - profile.name
     outs:
       - data/aggregate

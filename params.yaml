@@ -1001,6 +1001,7 @@ aggregate:
   - preisach_mrac
   runs_per_controller: 1
   run_s: 300
+  n_jobs: 2
   seed: 31337
   target:
     _target_: smasense.rig.excitation.multisine_with_holds

@@ -8,7 +8,7 @@ defaults:
 
 # The sections this stage reads: its MLflow params and config_hash, and its params in dvc.yaml
 # (tests/test_pipeline_config.py keeps the two equal).
-pipeline_sections: [aggregate, closedloop, controllers, scenarios, rig, wires, features, ingest, preprocess, train, models, export, profile.name]
+pipeline_sections: [aggregate, closedloop, controllers, scenarios, rig, wires, features, ingest, preprocess, train, models, export, baselines, profile.name]
 
 tracking:
   experiment: aggregate

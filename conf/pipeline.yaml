@@ -178,6 +178,7 @@ aggregate:
   controllers: [pi_feedforward, sliding_mode_nn, nn_direct_online, preisach_mrac]
   runs_per_controller: 1
   run_s: ${profile.aggregate.run_s}
+  n_jobs: 2                         # collection and evaluation runs in parallel, one core each (the same results)
   seed: 31337                       # the collection targets' own stream (disjoint from closedloop.seed and scenarios)
   target: {_target_: smasense.rig.excitation.multisine_with_holds, _partial_: true, segment_min_s: 2.0,
            segment_max_s: 8.0, hold_probability: 0.5}

@@ -86,10 +86,51 @@ def test_aggregation_adds_closed_loop_logs_that_pass_ingest_and_change_the_train
     assert r1["training_samples"] > base["samples"]
     model = root / "models" / "aggregate" / "type1" / "nn10" / "model_card.json"
     assert json.loads(model.read_text())["data_sha256"]["train.parquet"] != base_sha(root)
+    fit = r1["retrained"]  # the retrained NN10 beside the trivial baselines on the combined training data
+    assert set(fit["baselines_rmse_mm"]) == {"constant", "linear"}
+    assert fit["verdict"]["vs_linear"] == pytest.approx(fit["val_rmse_mm"] / fit["baselines_rmse_mm"]["linear"]["val"])
     for r in (r0, r1):
         assert set(r["controllers"]) == {"pi_feedforward", "nn_direct_online"}
         assert all(np.isfinite(v) for c in r["controllers"].values() for v in c["estimate_rmse_mm"].values())
     assert json.loads((root / "reports" / "aggregate.json").read_text()) == json.loads(json.dumps(result))
+
+
+AGGREGATE_SMOKE = ["profile=smoke", "aggregate.run_s=6", "aggregate.controllers=[pi_feedforward]",
+                   "closedloop.scenarios=[paper_multisine]", "closedloop.duration_scale=0.05"]
+
+
+def test_zero_rounds_writes_round_0_and_every_declared_output(smoke_models, tmp_path):
+    from smasense.control.aggregate import run_stage
+    from smasense.export.stage import run_stage as export
+
+    root, common = smoke_models
+    export(compose_config("export", [*common, "export.mcu.enabled=false", "export.models=[nn10]"]))
+    reports = tmp_path / "reports"
+    result = run_stage(compose_config("aggregate", [*common, *AGGREGATE_SMOKE, "aggregate.rounds=0",
+                                                    f"paths.reports={reports}", f"aggregate.raw_dir={tmp_path}/raw",
+                                                    f"aggregate.models_dir={tmp_path}/models"]))
+    assert [r["round"] for r in result["rounds"]] == [0]
+    assert json.loads((reports / "aggregate.json").read_text()) == json.loads(json.dumps(result))
+    assert (tmp_path / "raw" / "type1").is_dir() and not any((tmp_path / "raw" / "type1").iterdir())
+    # round 0's model is the pipeline's own, trained and exported, in the layout of a retrained one
+    for part in ("type1/nn10/model_card.json", "exports/type1/nn10/c/sma_nn10.c"):
+        assert (tmp_path / "models" / part).read_bytes() == (root / "models" / part).read_bytes()
+
+
+def test_a_retrained_model_that_does_not_beat_its_baselines_stops_the_stage(smoke_models, tmp_path):
+    from smasense.control.aggregate import run_stage
+    from smasense.export.stage import run_stage as export
+    from smasense.nets.baselines import FailedFitError
+
+    root, common = smoke_models
+    export(compose_config("export", [*common, "export.mcu.enabled=false", "export.models=[nn10]"]))
+    # a margin no network meets (100x better than the linear fit): the verdict must be a failed fit
+    with pytest.raises(FailedFitError, match="retrained nn10 .* a failed fit"):
+        run_stage(compose_config("aggregate", [*common, *AGGREGATE_SMOKE, "baselines.required=[nn10]",
+                                               "baselines.min_improvement=0.99", f"paths.reports={tmp_path}",
+                                               f"aggregate.raw_dir={tmp_path}/raw",
+                                               f"aggregate.models_dir={tmp_path}/models"]))
+    assert not (tmp_path / "aggregate.json").exists() and not (tmp_path / "models").exists()
 
 
 def base_sha(root):

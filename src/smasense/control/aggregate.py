@@ -18,7 +18,9 @@ estimate error per controller per round; the last round's model stays under ``ag
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import logging
 import shutil
 import tempfile
 from pathlib import Path
@@ -30,9 +32,12 @@ from smasense.config import compose_config, stage_params
 from smasense.errors import ConfigError
 from smasense.logs.writer import write_run
 from smasense.util.io import atomic_write_bytes
+from smasense.util.parallel import map_jobs
 from smasense.rig.model import SimulatedRig
 from smasense.rig.params import rig_from_config
 from smasense.rig.simulate import RunSpec, run_card
+
+log = logging.getLogger(__name__)
 
 
 def check_disjoint(cfg: DictConfig) -> None:
@@ -59,32 +64,47 @@ def collection_target(a: DictConfig, stroke_mm: float, rate_Hz: float, round_ind
 
 
 def collect_round(cfg: DictConfig, ctx, rig0, round_index: int, raw_dir: Path) -> list[str]:
-    """Step 1-2: the closed-loop runs of one round, written as raw logs; returns their run ids."""
+    """Step 1-2: the closed-loop runs of one round, written as raw logs; returns their run ids. The runs are
+    independent (each its own target and noise stream): side by side on ``aggregate.n_jobs`` cores."""
+    a = cfg.aggregate
+    runs = [(cfg, ctx, rig0, round_index, ci, name, j, raw_dir)
+            for ci, name in enumerate(a.controllers) for j in range(int(a.runs_per_controller))]
+    return map_jobs(collect_run, runs, int(a.n_jobs))
+
+
+def collect_run(cfg: DictConfig, ctx, rig0, round_index: int, ci: int, name: str, j: int, raw_dir: Path) -> str:
+    """One laser-feedback run of controller ``name`` (index ``ci``) over its collection target, as a raw log."""
     from smasense.control.runner import run_closed_loop
     from smasense.control.stage import build_controller, controller_config, sensing_current_mA
 
     a, c = cfg.aggregate, cfg.closedloop
     floor = sensing_current_mA(c, "self_sensing")
-    written = []
-    for ci, name in enumerate(a.controllers):
-        for j in range(int(a.runs_per_controller)):
-            target = collection_target(a, ctx.stroke_mm, rig0.sample_rate_Hz, round_index, ci, j)
-            controller = build_controller(name, controller_config(cfg, name, "seed", None), ctx.wire, rig0.dt_s,
-                                          ctx.characterization, ctx.stroke_mm, ctx.fitted, i_min_mA=floor)
-            noise_seed = np.random.SeedSequence([int(a.seed), round_index, ci, j, 1])
-            spec = RunSpec(a.wire, "train", float(a.run_s) + float(c.warmup_s))
-            card = run_card(ctx.wire, rig0, spec, {"_target_": "closed_loop"}, int(a.seed))
-            card["source"] = "closed_loop"
-            card["closed_loop"] = {"controller": name, "feedback": "laser", "round": round_index,
-                                   "sensing_min_current_mA": floor}
-            out = run_closed_loop(SimulatedRig(ctx.wire, rig0, seed=noise_seed), controller, target, "laser",
-                                  None, None, card, warmup_s=float(c.warmup_s),
-                                  warmup_current_mA=max(floor, float(np.polyval(ctx.fitted["feedforward"], target[0]))),
-                                  record_adc=True)
-            run_id = f"{a.wire}_closed_loop_r{round_index}_{name}_{j}"
-            write_run(raw_dir / a.wire, run_id, out["v_adc"], out["i_adc"], out["laser_adc"], card)
-            written.append(run_id)
-    return written
+    target = collection_target(a, ctx.stroke_mm, rig0.sample_rate_Hz, round_index, ci, j)
+    controller = build_controller(name, controller_config(cfg, name, "seed", None), ctx.wire, rig0.dt_s,
+                                  ctx.characterization, ctx.stroke_mm, ctx.fitted, i_min_mA=floor)
+    noise_seed = np.random.SeedSequence([int(a.seed), round_index, ci, j, 1])
+    spec = RunSpec(a.wire, "train", float(a.run_s) + float(c.warmup_s))
+    card = run_card(ctx.wire, rig0, spec, {"_target_": "closed_loop"}, int(a.seed))
+    card["source"] = "closed_loop"
+    card["closed_loop"] = {"controller": name, "feedback": "laser", "round": round_index,
+                           "sensing_min_current_mA": floor}
+    out = run_closed_loop(SimulatedRig(ctx.wire, rig0, seed=noise_seed), controller, target, "laser",
+                          None, None, card, warmup_s=float(c.warmup_s),
+                          warmup_current_mA=max(floor, float(np.polyval(ctx.fitted["feedforward"], target[0]))),
+                          record_adc=True)
+    run_id = f"{a.wire}_closed_loop_r{round_index}_{name}_{j}"
+    write_run(raw_dir / a.wire, run_id, out["v_adc"], out["i_adc"], out["laser_adc"], card)
+    return run_id
+
+
+def fit_controller_models(cfg: DictConfig, ctx, rig0) -> None:
+    """Fit every controller's models of the characterization data (NN inverse, Preisach inverse) into
+    ``ctx.fitted`` once, here, so the parallel jobs share them instead of each fitting its own."""
+    from smasense.control.stage import build_controller, controller_config
+
+    for name in cfg.aggregate.controllers:
+        build_controller(name, controller_config(cfg, name, "seed", None), ctx.wire, rig0.dt_s,
+                         ctx.characterization, ctx.stroke_mm, ctx.fitted)
 
 
 def inner_config(cfg: DictConfig, name: str, overrides: list[str], groups: tuple[str, ...] = ()) -> DictConfig:
@@ -120,32 +140,76 @@ def retrain(cfg: DictConfig, raw_dirs: list[Path], work: Path, models_dir: Path)
     ingest_report = ingest(inner_config(cfg, "ingest", [*common, f"ingest.wires=[{a.wire}]"]))
     spec = preprocess(inner_config(cfg, "preprocess", [*common, f"preprocess.wires=[{a.wire}]"]))
     train_one(inner_config(cfg, "train", [*common, "train.progress_bar=false"], (f"model={a.model}", f"wire={a.wire}")))
+    fit = judge_retrained(cfg, models_dir / a.wire / a.model, work / "processed" / a.wire)
     export(inner_config(cfg, "export", [*common, f"export.wires=[{a.wire}]", f"export.models=[{a.model}]",
                                         "export.register=[]", "export.mcu.enabled=false"]))
-    return {"ingest_files": ingest_report["totals"]["files"], "spec": spec}
+    return {"ingest_files": ingest_report["totals"]["files"], "spec": spec, "fit": fit}
 
 
-def evaluate(cfg: DictConfig, models_dir: Path, processed_dir: Path, rig0, build: Path) -> dict:
-    """Step 4: every controller on self-sensing over the closed loop's scenarios: the estimate error."""
-    from smasense.control.stage import Job, load_wire, score_run, simulate_job
+def judge_retrained(cfg: DictConfig, model_dir: Path, processed_wire: Path) -> dict:
+    """The retrained model's RMSE beside the trivial baselines (training-mean constant, linear least squares)
+    fitted on the same combined training split; a failed fit of a model the pipeline uses downstream
+    (``baselines.required``) stops the stage before it is exported or evaluated."""
+    from smasense.nets import baselines as bl
+    from smasense.nets.crosswire import wire_baselines
+
+    card = json.loads((model_dir / "model_card.json").read_text())
+    m, b = card["metrics"], cfg.baselines
+    fit = {"model": card["name"], **{f"{s}_rmse_mm": m.get(f"{s}_rmse_mm") for s in ("train", "val", "test")},
+           **wire_baselines(processed_wire, tuple(card["architecture"]["inputs"]), m, b)}
+    if not fit["verdict"]["passed"]:
+        split = fit["judged_on"]
+        message = bl.failed_fit_message(f"aggregate: retrained {card['name']} on {card['wire']}", m[f"{split}_rmse_mm"],
+                                        {k: v[split] for k, v in fit["baselines_rmse_mm"].items()},
+                                        float(b.min_improvement), split)
+        if card["name"] in b.required:
+            raise bl.FailedFitError(f"{model_dir}: {message}")
+        log.warning(message)
+    return fit
+
+
+def evaluate(cfg: DictConfig, models_dir: Path, processed_dir: Path, rig0, build: Path, ctx=None) -> dict:
+    """Step 4: every controller on self-sensing over the closed loop's scenarios: the estimate error. The runs
+    are independent: side by side on ``aggregate.n_jobs`` cores, each job with its own build of the estimator.
+    ``ctx``: the wire's context without an estimator, when the caller has it (the training data are the same)."""
+    from smasense.control.stage import load_wire
 
     a, c = cfg.aggregate, cfg.closedloop
     view = cfg.copy()
     with open_dict(view):
         view.paths.models, view.paths.processed = str(models_dir), str(processed_dir)
-    ctx = load_wire(view, a.wire, rig0, build)
+    if ctx is None:
+        ctx = load_wire(view, a.wire, rig0, None)
+    fit_controller_models(cfg, ctx, rig0)
+    jobs = [(name, scen) for name in a.controllers for scen in c.scenarios]
+    n_jobs = max(1, min(int(a.n_jobs), len(jobs)))
+    chunks = [jobs[k::n_jobs] for k in range(n_jobs)]
+    scored = map_jobs(evaluate_runs, [(view, ctx, rig0, chunk, build / f"job{k}") for k, chunk in enumerate(chunks)],
+                      n_jobs)
+    rows = {(r["controller"], r["scenario"]): r for chunk in scored for r in chunk}
     per_controller = {}
     for name in a.controllers:
-        rows = []
-        for scen in c.scenarios:
-            job = Job(a.wire, scen, name, "self_sensing", "seed")
-            out, setting = simulate_job(view, ctx, rig0, job, None)
-            rows.append(score_run(job, out, setting, float(c.warmup_s)))
+        own = [rows[name, scen] for scen in c.scenarios]
         per_controller[name] = {
-            "estimate_rmse_mm": {r["scenario"]: r["estimate_rmse_mm"] for r in rows},
-            "estimate_rmse_mm_max": max(r["estimate_rmse_mm"] for r in rows),
-            "tracking_rmse_mm": {r["scenario"]: r["rmse_mm"] for r in rows}}
+            "estimate_rmse_mm": {r["scenario"]: r["estimate_rmse_mm"] for r in own},
+            "estimate_rmse_mm_max": max(r["estimate_rmse_mm"] for r in own),
+            "tracking_rmse_mm": {r["scenario"]: r["rmse_mm"] for r in own}}
     return per_controller
+
+
+def evaluate_runs(view: DictConfig, ctx, rig0, jobs: list[tuple[str, str]], build: Path) -> list[dict]:
+    """Self-sensing runs ``(controller, scenario)`` with the exported C estimator of ``view.paths.models``."""
+    from smasense.control.stage import Job, estimator_host, score_run, simulate_job
+
+    a, c = view.aggregate, view.closedloop
+    build.mkdir(parents=True, exist_ok=True)
+    ctx = dataclasses.replace(ctx, host=estimator_host(view, a.wire, build))
+    rows = []
+    for name, scen in jobs:
+        job = Job(a.wire, scen, name, "self_sensing", "seed")
+        out, setting = simulate_job(view, ctx, rig0, job, None)
+        rows.append(score_run(job, out, setting, float(c.warmup_s)))
+    return rows
 
 
 def run_stage(cfg: DictConfig) -> dict:
@@ -159,31 +223,39 @@ def run_stage(cfg: DictConfig) -> dict:
     for d in (raw_out, models_out):
         if d.exists():
             shutil.rmtree(d)
+    (raw_out / a.wire).mkdir(parents=True)  # a declared output even when no round collects (rounds=0)
     rounds = []
     with tempfile.TemporaryDirectory() as tmp, stage_run(cfg.tracking, run_name="aggregate", params=stage_params(cfg),
                                                          tags={"stage": "aggregate", "wire": a.wire}) as mlf:
         work = Path(tmp)
         base_ctx = load_wire(cfg, a.wire, rig0, None)
-        (work / "build0").mkdir()
         rounds.append({"round": 0, "closed_loop_runs": 0,
                        "controllers": evaluate(cfg, Path(cfg.paths.models), Path(cfg.paths.processed), rig0,
-                                               work / "build0")})
+                                               work / "build0", ctx=base_ctx)})
+        last_models = Path(cfg.paths.models)  # round 0: the pipeline's own model
         collected: list[str] = []
         for k in range(1, int(a.rounds) + 1):
             collected += collect_round(cfg, base_ctx, rig0, k, raw_out)
             round_models = work / f"models_{k}"
             info = retrain(cfg, [Path(cfg.paths.raw) / a.wire, raw_out / a.wire], work / f"round_{k}", round_models)
-            build = work / f"build{k}"
-            build.mkdir()
             counts = info["spec"][a.wire]["counts"]["train"]
             rounds.append({"round": k, "closed_loop_runs": len(collected), "ingested_files": info["ingest_files"],
                            "training_runs": counts["runs"], "training_samples": counts["samples"],
-                           "controllers": evaluate(cfg, round_models, work / f"round_{k}" / "processed", rig0, build)})
-            if k == int(a.rounds):
-                shutil.copytree(round_models, models_out)
+                           "retrained": info["fit"],
+                           "controllers": evaluate(cfg, round_models, work / f"round_{k}" / "processed", rig0,
+                                                   work / f"build{k}")})
+            last_models = round_models
             if mlf:
                 mlf.log_metrics({f"round{k}.{n}.estimate_rmse_mm_max": v["estimate_rmse_mm_max"]
                                  for n, v in rounds[-1]["controllers"].items()})
+        copy_model(last_models, models_out, a.wire, a.model)
         result = {"wire": a.wire, "rounds": rounds}
         atomic_write_bytes(Path(cfg.paths.reports) / "aggregate.json", json.dumps(result, indent=2).encode())
     return result
+
+
+def copy_model(models_root: Path, out: Path, wire: str, model: str) -> None:
+    """The last round's model (its training output and its export) to ``out`` in the same layout:
+    ``<wire>/<model>/`` and ``exports/<wire>/<model>/``; after round 0 that is the pipeline's own."""
+    for part in (Path(wire) / model, Path("exports") / wire / model):
+        shutil.copytree(models_root / part, out / part)

@@ -141,12 +141,7 @@ def load_wire(cfg: DictConfig, wire_name: str, rig0, build_dir: Path | None) -> 
     wire = wire_from_config(cfg.wires[wire_name], ambient_C=rig0.ambient_C)
     train = split_signals(processed, "train")
     i_char, d_char = train["i_mA"], train["d_mm"]
-    host = None
-    if build_dir is not None:
-        source = Path(cfg.paths.models) / "exports" / wire_name / c.estimator / "c" / f"sma_{c.estimator}.c"
-        if not source.exists():
-            raise SmasenseError(f"{source.parent.parent}: no exported C estimator (run the export stage first)")
-        host = HostModel(compile_shared(source, build_dir / f"{wire_name}.so"), f"sma_{c.estimator}", 10, 2)
+    host = estimator_host(cfg, wire_name, build_dir) if build_dir is not None else None
     spec = load_spec(processed)
     m = c.monitor
     calibration = calibrate(train, split_signals(processed, "val"), rig0.dt_s, float(m.filter_tau_s),
@@ -154,6 +149,15 @@ def load_wire(cfg: DictConfig, wire_name: str, rig0, build_dir: Path | None) -> 
     calibration["sensing_threshold_mA"] = float(spec["low_current"]["threshold_mA"])
     return WireContext(wire, (i_char, d_char), host, float(np.nanpercentile(d_char, 99.9)),
                        {"feedforward": fit_cubic_feedforward(i_char, d_char)}, calibration)
+
+
+def estimator_host(cfg: DictConfig, wire_name: str, build_dir: Path) -> HostModel:
+    """The wire's exported C estimator (``closedloop.estimator``), built in ``build_dir`` and loaded."""
+    est = cfg.closedloop.estimator
+    source = Path(cfg.paths.models) / "exports" / wire_name / est / "c" / f"sma_{est}.c"
+    if not source.exists():
+        raise SmasenseError(f"{source.parent.parent}: no exported C estimator (run the export stage first)")
+    return HostModel(compile_shared(source, build_dir / f"{wire_name}.so"), f"sma_{est}", 10, 2)
 
 
 def build_monitor(m: DictConfig, ctx: WireContext, wire, dt_s: float, sensing_mA: float) -> PlausibilityMonitor:
