@@ -925,6 +925,7 @@ export:
   models: null
   register:
   - nn10
+  n_jobs: 2
   tolerance_mm:
     onnx_vs_torch: 1.0e-05
     c_net_vs_onnxruntime: 0.0001

@@ -128,6 +128,7 @@ export:
   wires: null                 # null: every wire under models/
   models: null                # null: every trained model; or a list, e.g. [nn10]
   register: [nn10]            # registered in the MLflow model registry as smasense-<wire>-<model>
+  n_jobs: 2                   # models checked and profiled in parallel, one core each (the same results)
   tolerance_mm:               # max |difference| on the test data
     onnx_vs_torch: 1.0e-5
     c_net_vs_onnxruntime: 1.0e-4

@@ -153,7 +153,9 @@ def test_cortex_m7_instruction_counts_beat_emx_and_meet_targets(tmp_path):
     assert ours["net_output_mm"] == pytest.approx(expected, abs=1e-4)  # the M7 computes the same number
     assert emx["net_output_mm"] == pytest.approx(expected, abs=1e-4)
     assert ours["instructions_per_inference"] <= M7_MAX_INSTRUCTIONS_PER_INFERENCE < emx["instructions_per_inference"]
-    assert ours["instructions_per_tick"] <= M7_MAX_INSTRUCTIONS_PER_TICK
+    # a steady-state tick runs the front end and one inference: more than the inference alone (a count of 0
+    # is the emulator's cached translation skipping the counting hook)
+    assert ours["instructions_per_inference"] < ours["instructions_per_tick"] <= M7_MAX_INSTRUCTIONS_PER_TICK
     for profile in (ours, emx):  # an estimated bracket, above the dual-issue floor and ordered
         cycles = profile["cycles_per_inference"]
         assert profile["instructions_per_inference"] / 2 <= cycles["low"] <= cycles["high"]

@@ -25,7 +25,6 @@ import numpy as np
 import pyarrow.parquet as pq
 import torch
 from omegaconf import DictConfig, OmegaConf
-from tqdm.auto import tqdm
 
 from smasense.config import stage_params
 from smasense import targets
@@ -38,6 +37,7 @@ from smasense.features.preprocess import FeatureSettings, features_from_signals
 from smasense.features.windows import WindowSpec, gather, valid_window_ends
 from smasense.logs.ingest import read_interim
 from smasense.util.io import atomic_write_bytes
+from smasense.util.parallel import map_jobs
 from smasense.nets.train import load_net
 from smasense.profiling import cortex_m7
 
@@ -105,6 +105,13 @@ def edge_input_outputs(host: HostModel, v_ok: float, i_ok: float) -> dict[str, f
 
 def export_model(model_dir: Path, out_dir: Path, processed_wire: Path, interim_wire: Path, cfg: DictConfig,
                  mlf=None) -> dict:
+    """One model exported, checked and (with ``mlf``) logged; SmasenseError if a check failed."""
+    return publish(check_model(model_dir, out_dir, processed_wire, interim_wire, cfg), mlf, cfg)
+
+
+def check_model(model_dir: Path, out_dir: Path, processed_wire: Path, interim_wire: Path, cfg: DictConfig) -> dict:
+    """ONNX and C of one model with every parity and edge-input check (no MLflow: the work of a parallel job);
+    ``{"result": the report's row, "example": (windows, outputs) for the signature, "card", "c_dir", "onnx"}``."""
     net, card = load_net(model_dir)
     arch = card["architecture"]
     inputs = arch["inputs"]
@@ -161,23 +168,43 @@ def export_model(model_dir: Path, out_dir: Path, processed_wire: Path, interim_w
         "edge_inputs_finite": all(np.isfinite(x) for x in result["edge_inputs_max_abs_output_mm"].values()),
     }
     result["checks"] = checks
-    passed = all(checks.values())
-    if mlf:  # the figures of a failed model too (they show why); a registered version only if it passed
+    return {"result": result, "example": (windows[:4], ort_out[:4]), "card": card, "c_dir": c_dir,
+            "onnx": onnx_path, "model_dir": model_dir}
+
+
+def publish(checked: dict, mlf, cfg: DictConfig) -> dict:
+    """Log a checked model's figures and C (a failed model's too: they show why), stop on a failed check, and
+    log the ONNX model (registered as the wire's champion when chosen); returns the report's row."""
+    result, card, checks = checked["result"], checked["card"], checked["result"]["checks"]
+    if mlf:
         mlf.log_metrics({f"{card['wire']}.{card['name']}.{k}": v for k, v in result.items()
                          if isinstance(v, float)})
-        mlf.log_artifacts(str(c_dir), artifact_path=f"c/{card['wire']}/{card['name']}")
-    if not passed:
-        raise SmasenseError(f"{model_dir}: export checks failed: {checks} ({result})")
+        mlf.log_artifacts(str(checked["c_dir"]), artifact_path=f"c/{card['wire']}/{card['name']}")
+    if not all(checks.values()):
+        raise SmasenseError(f"{checked['model_dir']}: export checks failed: {checks} ({result})")
     if mlf:
         import onnx
         from mlflow.models import infer_signature
 
-        info = mlf.onnx.log_model(onnx.load(str(onnx_path)), name=f"{card['wire']}-{card['name']}",
+        # the requirements of an ONNX graph are the flavor's (onnx, onnxruntime): given, MLflow need not
+        # infer them by loading the model in a subprocess (seconds per model)
+        info = mlf.onnx.log_model(onnx.load(str(checked["onnx"])), name=f"{card['wire']}-{card['name']}",
                                   onnx_execution_providers=["CPUExecutionProvider"],
-                                  signature=infer_signature(windows[:4], ort_out[:4]))
+                                  pip_requirements=mlf.onnx.get_default_pip_requirements(),
+                                  signature=infer_signature(*checked["example"]))
         if card["name"] in cfg.export.register:  # the chosen model of each wire
             result["registered_model"] = register_champion(mlf, info.model_uri, card)
     return result
+
+
+def export_job(model_dir: Path, out_dir: Path, processed_wire: Path, interim_wire: Path, cfg: DictConfig,
+               profile: bool) -> dict:
+    """A parallel job: one model checked and, if it passed and ``profile``, profiled on the Cortex-M7."""
+    checked = check_model(model_dir, out_dir, processed_wire, interim_wire, cfg)
+    passed = all(checked["result"]["checks"].values())
+    checked["profile"] = profile_model(out_dir, model_dir, processed_wire, interim_wire, cfg) if passed and profile \
+        else None
+    return checked
 
 
 def register_champion(mlf, model_uri: str, card: dict) -> dict:
@@ -269,11 +296,15 @@ def run_stage(cfg: DictConfig) -> dict:
     with stage_run(cfg.tracking, run_name="export", params=stage_params(cfg),
                    tags={"stage": "export", "wire": ",".join(wires),
                          "architecture": ",".join(sorted({d.name for _, d in jobs}))}) as mlf:
-        for wire, model_dir in tqdm(jobs, desc="export", unit="model"):
-            out_dir = out_root / wire / model_dir.name
-            results.append(export_model(model_dir, out_dir, processed / wire, interim / wire, cfg, mlf))
-            if mcu["available"] and (not cfg.export.mcu.models or model_dir.name in cfg.export.mcu.models):
-                prof = profile_model(out_dir, model_dir, processed / wire, interim / wire, cfg)
+        # the models are independent: checked and profiled side by side on the cores; logged here, in order
+        checked = map_jobs(export_job, [
+            (model_dir, out_root / wire / model_dir.name, processed / wire, interim / wire, cfg,
+             mcu["available"] and (not cfg.export.mcu.models or model_dir.name in cfg.export.mcu.models))
+            for wire, model_dir in jobs], int(cfg.export.n_jobs))
+        for (wire, model_dir), one in zip(jobs, checked):
+            results.append(publish(one, mlf, cfg))
+            prof = one["profile"]
+            if prof is not None:
                 paper = (json.loads((model_dir / "model_card.json").read_text()).get("paper") or {})
                 mcu["models"][f"{wire}/{model_dir.name}"] = {"wire": wire, "model": model_dir.name,
                                                              "paper_ms": paper.get("execution_time_ms"), **prof,

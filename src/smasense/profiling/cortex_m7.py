@@ -160,13 +160,19 @@ class Emulator:
         self.uc.reg_write(UC_ARM_REG_LR, RETURN | 1)
         self.count, self.trace = 0, []
         # the per-instruction hook only while counting: an uncounted call (the stream's warm-up, ~10^7
-        # instructions) then runs at the emulator's own speed instead of one Python call per instruction
-        hook = self.uc.hook_add(self._hook_code, self._on_code) if count else None
+        # instructions) then runs at the emulator's own speed instead of one Python call per instruction.
+        # Unicorn instruments code when it translates it: the translated blocks are flushed whenever the hook
+        # comes or goes, or blocks cached by an uncounted call would run uncounted.
+        hook = None
+        if count:
+            hook = self.uc.hook_add(self._hook_code, self._on_code)
+            self.uc.ctl_flush_tb()
         try:
             self.uc.emu_start(self.symbols[name] | 1, RETURN)
         finally:
             if hook is not None:
                 self.uc.hook_del(hook)
+                self.uc.ctl_flush_tb()
         return _u2f(self.uc.reg_read(UC_ARM_REG_S0)), self.uc.reg_read(UC_ARM_REG_R0), self.count
 
     def write_floats(self, address: int, values: np.ndarray) -> None:
