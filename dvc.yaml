@@ -334,6 +334,7 @@ stages:
       - train
       - models
       - export
+      - baselines
       - profile.name
     outs:
       - data/aggregate

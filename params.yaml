@@ -938,6 +938,7 @@ export:
   models: null
   register:
   - nn10
+  n_jobs: 2
   tolerance_mm:
     onnx_vs_torch: 1.0e-05
     c_net_vs_onnxruntime: 0.0001
@@ -1019,6 +1020,7 @@ aggregate:
   - preisach_mrac
   runs_per_controller: 1
   run_s: 300
+  n_jobs: 2
   seed: 31337
   target:
     _target_: smasense.rig.excitation.multisine_with_holds
@@ -1042,6 +1044,7 @@ tune:
   n_trials: 40
   duration_scale: 1.0
   seed: 0
+  n_jobs: 2
   temperature_penalty_mm: 10.0
   search_space:
     pi_feedforward:

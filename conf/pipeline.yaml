@@ -139,6 +139,7 @@ export:
   wires: null                 # null: every wire under models/
   models: null                # null: every trained model; or a list, e.g. [nn10]
   register: [nn10]            # registered in the MLflow model registry as smasense-<wire>-<model>
+  n_jobs: 2                   # models checked and profiled in parallel, one core each (the same results)
   tolerance_mm:               # max |difference| on the test data
     onnx_vs_torch: 1.0e-5
     c_net_vs_onnxruntime: 1.0e-4
@@ -197,6 +198,7 @@ aggregate:
   controllers: [pi_feedforward, sliding_mode_nn, nn_direct_online, preisach_mrac]
   runs_per_controller: 1
   run_s: ${profile.aggregate.run_s}
+  n_jobs: 2                         # collection and evaluation runs in parallel, one core each (the same results)
   seed: 31337                       # the collection targets' own stream (disjoint from closedloop.seed and scenarios)
   target: {_target_: smasense.rig.excitation.multisine_with_holds, _partial_: true, segment_min_s: 2.0,
            segment_max_s: 8.0, hold_probability: 0.5}
@@ -213,6 +215,7 @@ tune:
   n_trials: ${profile.tune.n_trials}
   duration_scale: ${profile.closedloop.duration_scale}
   seed: 0
+  n_jobs: 2                         # the controllers' studies in parallel, one core each (the same results)
   temperature_penalty_mm: 10.0      # added to the RMSE of a trial whose wire passes its temperature limit
   search_space:                     # per controller: parameter -> {low, high, log}; in conf/controller/ units
     pi_feedforward:

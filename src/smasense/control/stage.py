@@ -171,19 +171,23 @@ def load_wire(cfg: DictConfig, wire_name: str, rig0, build_dir: Path | None) -> 
     wire = wire_from_config(cfg.wires[wire_name], ambient_C=rig0.ambient_C)
     train = split_signals(processed, "train")
     i_char, d_char = train["i_mA"], train["d_mm"]
-    host = None
-    if build_dir is not None:
-        source = estimator_models_dir(cfg) / "exports" / wire_name / c.estimator / "c" / f"sma_{c.estimator}.c"
-        if not source.exists():
-            raise SmasenseError(f"{source.parent.parent}: no exported C estimator (run the "
-                                f"{'aggregate' if c.estimator_source == 'aggregate' else 'export'} stage first, "
-                                f"or closedloop.estimator_source=sweep|aggregate)")
-        host = HostModel(compile_shared(source, build_dir / f"{wire_name}.so"), f"sma_{c.estimator}", 10, 2)
+    host = estimator_host(cfg, wire_name, build_dir) if build_dir is not None else None
     spec = load_spec(processed)
     # the monitor watches a self-sensing loop: without an estimator there is none to calibrate
     calibration = monitor_calibration(cfg, wire_name, rig0, spec) if build_dir is not None else {}
     return WireContext(wire, (i_char, d_char), host, float(np.nanpercentile(d_char, 99.9)),
                        {"feedforward": fit_cubic_feedforward(i_char, d_char)}, calibration)
+
+
+def estimator_host(cfg: DictConfig, wire_name: str, build_dir: Path) -> HostModel:
+    """The wire's exported C estimator (``closedloop.estimator``), built in ``build_dir`` and loaded."""
+    c = cfg.closedloop
+    source = estimator_models_dir(cfg) / "exports" / wire_name / c.estimator / "c" / f"sma_{c.estimator}.c"
+    if not source.exists():
+        raise SmasenseError(f"{source.parent.parent}: no exported C estimator (run the "
+                            f"{'aggregate' if c.estimator_source == 'aggregate' else 'export'} stage first, "
+                            f"or closedloop.estimator_source=sweep|aggregate)")
+    return HostModel(compile_shared(source, build_dir / f"{wire_name}.so"), f"sma_{c.estimator}", 10, 2)
 
 
 def build_monitor(m: DictConfig, ctx: WireContext, wire, dt_s: float, sensing_mA: float) -> PlausibilityMonitor:
