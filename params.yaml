@@ -940,8 +940,8 @@ export:
   - nn10
   n_jobs: 2
   tolerance_mm:
-    onnx_vs_torch: 1.0e-05
-    c_net_vs_onnxruntime: 0.0001
+    onnx_vs_torch: 0.0001
+    c_net_vs_onnxruntime: 0.0003
     c_stream_vs_python: 0.001
   mcu:
     enabled: auto
@@ -983,6 +983,7 @@ closedloop:
   estimator: nn10
   estimator_source: aggregate
   aggregate_models_dir: models/aggregate
+  aggregate_wire: type1
   duration_scale: 1.0
   warmup_s: 2.0
   seed: 11

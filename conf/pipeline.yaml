@@ -141,8 +141,12 @@ export:
   register: [nn10]            # registered in the MLflow model registry as smasense-<wire>-<model>
   n_jobs: 2                   # models checked and profiled in parallel, one core each (the same results)
   tolerance_mm:               # max |difference| on the test data
-    onnx_vs_torch: 1.0e-5
-    c_net_vs_onnxruntime: 1.0e-4
+    # Export defects (a lost normalization, a transposed weight, a missing bias) move outputs by >= 0.01 mm.
+    # Float32 evaluation-order differences grow with the weights' size: the L-BFGS-trained simple networks
+    # (weights up to ~90, NN10's below 2) differ by up to 7e-5 (ONNX) and 1.8e-4 mm (C network) where NN10
+    # differs by 1e-6; 1e-4 / 3e-4 mm stay 10-30x below the laser's 3 um resolution (were 1e-5 / 1e-4).
+    onnx_vs_torch: 1.0e-4
+    c_net_vs_onnxruntime: 3.0e-4
     c_stream_vs_python: 1.0e-3
   mcu:
     enabled: auto             # auto: profile when arm-none-eabi-gcc and unicorn are there; true: require them
@@ -168,6 +172,7 @@ closedloop:
                                                # NN10 retrained on closed-loop data (aggregate_models_dir/exports),
                                                # measured better (reports/closed_loop.md)
   aggregate_models_dir: ${aggregate.models_dir}
+  aggregate_wire: ${aggregate.wire}            # the one wire aggregate retrains: the others keep the sweep's NN10
   duration_scale: ${profile.closedloop.duration_scale}
   warmup_s: 2.0
   seed: 11

@@ -165,11 +165,14 @@ def test_the_closed_loop_reads_the_estimator_of_its_source(tmp_path):
 
     root = [f"paths.root={tmp_path}", f"paths.models={tmp_path / 'models'}"]
     sweep = compose_config("closedloop", [*root, "closedloop.estimator_source=sweep"])
-    assert estimator_models_dir(sweep) == tmp_path / "models"
+    assert estimator_models_dir(sweep, "type1") == tmp_path / "models"
     agg = compose_config("closedloop", [*root, "closedloop.estimator_source=aggregate"])
-    assert estimator_models_dir(agg) == tmp_path / agg.closedloop.aggregate_models_dir
+    assert estimator_models_dir(agg, agg.closedloop.aggregate_wire) == tmp_path / agg.closedloop.aggregate_models_dir
+    # aggregate retrains one wire's NN10: the other wires keep the sweep's (their aggregate export does not exist)
+    other = next(w for w in agg.closedloop.wires if w != agg.closedloop.aggregate_wire)
+    assert estimator_models_dir(agg, other) == tmp_path / "models"
     with pytest.raises(ConfigError, match="sweep, aggregate"):
-        estimator_models_dir(compose_config("closedloop", [*root, "closedloop.estimator_source=laser"]))
+        estimator_models_dir(compose_config("closedloop", [*root, "closedloop.estimator_source=laser"]), "type1")
     # the monitor is calibrated on that estimator's own training data: none there, a clear error naming it
     from smasense.control.stage import monitor_calibration
     from smasense.errors import SmasenseError

@@ -136,15 +136,21 @@ def split_signals(processed_wire: Path, split: str) -> dict[str, np.ndarray]:
     return {name: table.column(name).to_numpy(zero_copy_only=False) for name in table.column_names}
 
 
-def estimator_models_dir(cfg: DictConfig) -> Path:
-    """Where the closed loop's estimator comes from: ``sweep``, the Table 1 sweep's export (``paths.models``);
-    ``aggregate``, the NN10 that the aggregate stage retrained on closed-loop data (``aggregate_models_dir``)."""
+def estimator_source(cfg: DictConfig, wire_name: str) -> str:
+    """The wire's estimator source: ``aggregate`` retrains the NN10 of ``aggregate.wire`` only, so every other
+    wire's self-sensing runs on the sweep's (crosswire's) export whatever ``closedloop.estimator_source`` says."""
     c = cfg.closedloop
-    if c.estimator_source == "sweep":
+    if c.estimator_source not in ("sweep", "aggregate"):
+        raise ConfigError(f"unknown closedloop.estimator_source '{c.estimator_source}'; choices: sweep, aggregate")
+    return "aggregate" if c.estimator_source == "aggregate" and wire_name == c.aggregate_wire else "sweep"
+
+
+def estimator_models_dir(cfg: DictConfig, wire_name: str) -> Path:
+    """Where the wire's closed-loop estimator comes from: ``sweep``, the Table 1 sweep's export (``paths.models``);
+    ``aggregate``, the NN10 that the aggregate stage retrained on closed-loop data (``aggregate_models_dir``)."""
+    if estimator_source(cfg, wire_name) == "sweep":
         return Path(cfg.paths.models)
-    if c.estimator_source == "aggregate":
-        return under_root(cfg, c.aggregate_models_dir)
-    raise ConfigError(f"unknown closedloop.estimator_source '{c.estimator_source}'; choices: sweep, aggregate")
+    return under_root(cfg, cfg.closedloop.aggregate_models_dir)
 
 
 def monitor_calibration(cfg: DictConfig, wire_name: str, rig0, spec: dict) -> dict:
@@ -152,8 +158,8 @@ def monitor_calibration(cfg: DictConfig, wire_name: str, rig0, spec: dict) -> di
     splits for the sweep's NN10; with them the closed-loop logs for the aggregate's), margins from validation."""
     c, m = cfg.closedloop, cfg.closedloop.monitor
     data = Path(cfg.paths.processed) / wire_name
-    if c.estimator_source != "sweep":
-        data = estimator_models_dir(cfg) / "processed" / wire_name
+    if estimator_source(cfg, wire_name) != "sweep":
+        data = estimator_models_dir(cfg, wire_name) / "processed" / wire_name
     if not (data / "train.parquet").exists():
         raise SmasenseError(f"{data}: no training data of the estimator (run the aggregate stage first, "
                             "or closedloop.estimator_source=sweep)")
@@ -182,10 +188,10 @@ def load_wire(cfg: DictConfig, wire_name: str, rig0, build_dir: Path | None) -> 
 def estimator_host(cfg: DictConfig, wire_name: str, build_dir: Path) -> HostModel:
     """The wire's exported C estimator (``closedloop.estimator``), built in ``build_dir`` and loaded."""
     c = cfg.closedloop
-    source = estimator_models_dir(cfg) / "exports" / wire_name / c.estimator / "c" / f"sma_{c.estimator}.c"
+    source = estimator_models_dir(cfg, wire_name) / "exports" / wire_name / c.estimator / "c" / f"sma_{c.estimator}.c"
     if not source.exists():
         raise SmasenseError(f"{source.parent.parent}: no exported C estimator (run the "
-                            f"{'aggregate' if c.estimator_source == 'aggregate' else 'export'} stage first, "
+                            f"{'aggregate' if estimator_source(cfg, wire_name) == 'aggregate' else 'export'} stage first, "
                             f"or closedloop.estimator_source=sweep|aggregate)")
     return HostModel(compile_shared(source, build_dir / f"{wire_name}.so"), f"sma_{c.estimator}", 10, 2)
 
@@ -355,6 +361,7 @@ def run_stage(cfg: DictConfig) -> dict:
                 mlf.log_metrics({f"{key}.{k}": v for k, v in row.items() if isinstance(v, float) and np.isfinite(v)})
         result = summarize(rows)
         result["monitor_calibration"] = {w: ctx.monitor_calibration for w, ctx in contexts.items()}
+        result["estimator_source"] = {w: estimator_source(cfg, w) for w in contexts}
         result["inverse_models"] = {w: inverse_scores.score_fitted(  # beside trivial baselines, held-out data
             ctx.fitted, split_signals(Path(cfg.paths.processed) / w, "train"),
             split_signals(Path(cfg.paths.processed) / w, str(cfg.baselines.judge_split)), cfg.baselines)
