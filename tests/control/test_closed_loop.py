@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 
 import numpy as np
 import pytest
@@ -59,16 +60,28 @@ def run(setup, rig_params, controller, feedback="laser", seed=1, **kw):
                            warmup_current_mA=float(np.polyval(fit_cubic_feedforward(*char), target[0])), **kw)
 
 
+_FITTED: dict = {}
+
+
+def _fitted(setup):
+    """The offline fits, once per module (the NN inverse trains to early stopping: seconds each time)."""
+    if id(setup) not in _FITTED:
+        _, _, (i, d), _ = setup
+        _FITTED[id(setup)] = fit_cubic_feedforward(i, d), train_inverse_model(i, d), identify_inverse(i, d)
+    return _FITTED[id(setup)]
+
+
 def controllers(setup):
     wire, card, (i, d), _ = setup
-    ff = fit_cubic_feedforward(i, d)
+    # fresh copies: a controller may keep state in its model (the Preisach inverse's relays)
+    ff, nn_inverse, preisach_inverse = copy.deepcopy(_fitted(setup))
     return {
         "open_loop": PIFeedforward(0.0, 0.0, 0.0, ff, 0.0, wire.current_max_mA, 1e-3),
         "pi_feedforward": PIFeedforward(27.0, 108.0, 10.8, ff, 0.0, wire.current_max_mA, 1e-3),
-        "sliding_mode_nn": SlidingModeNNInverse(train_inverse_model(i, d), 4.0, 10.0, 5.0, 0.5, 5.0, 0.5, 0.0,
+        "sliding_mode_nn": SlidingModeNNInverse(nn_inverse, 4.0, 10.0, 5.0, 0.5, 5.0, 0.5, 0.0,
                                                 wire.current_max_mA, 1e-3),
         "nn_direct_online": NNDirectOnline(0.0, wire.current_max_mA, 1e-3),
-        "preisach_mrac": PreisachMRAC(identify_inverse(i, d), 2.0, 2.0, 3.14, 3.14, 2.0, 0.0, wire.current_max_mA, 1e-3),
+        "preisach_mrac": PreisachMRAC(preisach_inverse, 2.0, 2.0, 3.14, 3.14, 2.0, 0.0, wire.current_max_mA, 1e-3),
     }
 
 
