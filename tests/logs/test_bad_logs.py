@@ -178,3 +178,31 @@ def test_parquet_with_text_column_names_the_row(tmp_path):
     (path.parent / "run.run.yaml").write_text(yaml.safe_dump(CARD))
     result, _ = ingest(path)
     assert only_quarantined(result) == (2, "non_numeric", "v_adc", "x")
+
+
+def _parquet_log(tmp_path, columns: dict):
+    path = tmp_path / "raw" / "type1" / "run.parquet"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    pq.write_table(pa.table(columns), path)
+    (path.parent / "run.run.yaml").write_text(yaml.safe_dump(CARD))
+    return path
+
+
+def test_parquet_with_a_column_name_not_utf8_fails_naming_the_file(tmp_path):
+    n = 5
+    path = _parquet_log(tmp_path, {c: np.arange(n) for c in ("sample", "v_adc", "i_adc", "laser_adc")})
+    path.write_bytes(path.read_bytes().replace(b"laser_adc", b"laser_\xffdc"))  # a flipped byte in the footer
+    with pytest.raises(IngestError, match="not a readable Parquet file") as info:
+        ingest(path)
+    assert "run.parquet" in str(info.value)
+
+
+def test_parquet_tick_beyond_float_range_quarantines_its_row_only(tmp_path):
+    sample = np.arange(N, dtype=np.int64)
+    sample[20] = 2 ** 60 + 1
+    path = _parquet_log(tmp_path, {"sample": sample, "v_adc": np.arange(10000, 10000 + N),
+                                   "i_adc": np.arange(20000, 20000 + N), "laser_adc": np.arange(13000, 13000 + N)})
+    result, entry = ingest(path)
+    line, reason, field, _ = only_quarantined(result)
+    assert (line, reason, field) == (21, "tick_out_of_range", "sample")
+    assert entry["rows_kept"] == N - 1

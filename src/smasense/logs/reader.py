@@ -609,11 +609,14 @@ def iter_parquet(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
+    # what pyarrow raises on a damaged file: its own errors, OSError, and ValueError (a column name that is not
+    # UTF-8 comes out as UnicodeDecodeError)
+    damaged = (pa.ArrowException, OSError, ValueError)
     try:
         pf = pq.ParquetFile(path)
         names = pf.schema_arrow.names
-    except (pa.ArrowException, OSError) as exc:
-        raise IngestError(path, f"not a readable Parquet file: {exc}")
+    except damaged as exc:
+        raise IngestError(path, f"not a readable Parquet file: {type(exc).__name__}: {exc}")
     fmt = format_from_header(path, list(names), [])
     if pf.metadata.num_rows == 0:
         raise IngestError(path, "no data rows")
@@ -629,7 +632,9 @@ def iter_parquet(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
                 for c, name in enumerate(fmt.columns):
                     col = batch.column(name)
                     if pa.types.is_integer(col.type) or pa.types.is_floating(col.type):
-                        v = col.cast(pa.float64()).fill_null(np.nan).to_numpy(zero_copy_only=False)
+                        # unsafe: an int64 beyond 2^53 becomes its nearest float, which the row checks
+                        # quarantine alone (tick_out_of_range), as they would the same number in a CSV
+                        v = col.cast(pa.float64(), safe=False).fill_null(np.nan).to_numpy(zero_copy_only=False)
                         values[:, c] = v
                         state[np.isnan(v), c] = MISSING
                     else:
@@ -640,8 +645,9 @@ def iter_parquet(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
                             text[(r, c)] = tokens[r]
                 yield Chunk(np.arange(line, line + n, dtype=np.int64), values, state, text, [])
                 line += n
-        except (pa.ArrowException, OSError) as exc:
-            raise IngestError(path, f"Parquet file unreadable after row {line - 1}: {exc}", line=line)
+        except damaged as exc:
+            raise IngestError(path, f"Parquet file unreadable after row {line - 1}: {type(exc).__name__}: {exc}",
+                              line=line)
 
     return fmt, ReadNotes(), chunks()
 
