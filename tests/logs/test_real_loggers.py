@@ -207,7 +207,7 @@ def test_comment_blank_and_repeated_header_lines_are_not_rows(tmp_path):
     assert entry["rows_in"] == N
     warned(entry, "1 comment line(s) skipped (line 2)")
     warned(entry, "1 blank line(s) skipped (line 11)")
-    warned(entry, "1 repeated header line(s) skipped (line 31)")
+    warned(entry, "1 repeated header (logger restart: a new segment) line(s) skipped (line 31)")
 
 
 # ---------------------------------------------------------------- quarantined row by row
@@ -305,3 +305,15 @@ def test_swapped_rows_do_not_fake_the_time_step_of_a_short_log(tmp_path):  # fou
     lines[1], lines[2] = lines[2], lines[1]
     result, entry = ingest(write(tmp_path, lines))
     assert [r[:2] for r in result.quarantine] == [(3, "tick_out_of_order")] and entry["rows_kept"] == 2
+
+
+@pytest.mark.parametrize("before, after", [(30, 3000), (3000, 2000)])
+def test_logger_restart_with_a_counter_reset_starts_a_new_segment(tmp_path, before, after):
+    # a repeated header, then the counter from 0 again: two recordings, both kept, never one segment
+    lines = adc_lines(before) + adc_lines(after)
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_kept"] == before + after and entry["rows_quarantined"] == 0, entry["reasons"]
+    np.testing.assert_array_equal(result.sample, np.r_[np.arange(before), np.arange(after)])
+    np.testing.assert_array_equal(result.segment, np.r_[np.zeros(before), np.ones(after)])
+    np.testing.assert_array_equal(result.lines[before:], before + 3 + np.arange(after))
+    warned(entry, f"1 repeated header (logger restart: a new segment) line(s) skipped (line {before + 2})")

@@ -13,7 +13,7 @@ the scanner accepts, so speed never changes a result (``tests/logs/test_fuzz_ing
 The habits of real loggers and spreadsheet exports, and what happens to each (README "Raw-log format"):
 repaired with a warning: a UTF-8 byte-order mark, CRLF line ends, ``;`` or tab delimiters, a decimal comma
 (``;``/tab files), spaces around fields, quoted fields, a trailing delimiter, blank lines, ``#`` comment
-lines, a repeated header line; quarantined row by row: NaN tokens (``nan``, ``+nan``, ``-nan``, ``NA``, ...)
+lines, a repeated header line (a logger restart: a new segment); quarantined row by row: NaN tokens (``nan``, ``+nan``, ``-nan``, ``NA``, ...)
 as missing values, infinities (out of range), a last line without a line end (it may be cut off);
 rejected as a file: UTF-16/32 text, CR-only line ends, a header without the columns.
 """
@@ -90,10 +90,30 @@ class Chunk:
     state: np.ndarray                 # uint8 (rows, 4): OK, MISSING or NON_NUMERIC
     text: dict[tuple[int, int], str]  # (row, column) -> the field as written, where it is not a number
     malformed: list[tuple[int, str]] = field(default_factory=list)  # (line, description)
+    # row positions where a repeated header (a logger restart) starts a new recording: its counter is judged
+    # afresh, in a new segment
+    restarts: list[int] = field(default_factory=list)
 
     @property
     def rows_in(self) -> int:
         return len(self.lines) + len(self.malformed)
+
+    def split_at_restarts(self) -> list[Chunk]:
+        """The chunk cut at its restarts (the first part may be empty; every later part follows a restart);
+        a malformed line goes with the part whose lines it falls between."""
+        if not self.restarts:
+            return [self]
+        bounds = [0, *self.restarts, len(self.lines)]
+        first_lines = [int(self.lines[b]) if b < len(self.lines) else np.iinfo(np.int64).max
+                       for b in self.restarts]
+        parts = []
+        for p, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:])):
+            line_lo = first_lines[p - 1] if p else np.iinfo(np.int64).min
+            line_hi = first_lines[p] if p < len(first_lines) else np.iinfo(np.int64).max
+            parts.append(Chunk(self.lines[lo:hi], self.values[lo:hi], self.state[lo:hi],
+                               {(r - lo, c): t for (r, c), t in self.text.items() if lo <= r < hi},
+                               [m for m in self.malformed if line_lo <= m[0] < line_hi]))
+        return parts
 
 
 @dataclass
@@ -493,6 +513,7 @@ class _ChunkBuilder:
         if len(slow) == 0:
             return Chunk(lines, values, state, text, malformed)
         keep = np.ones(n, dtype=bool)
+        headers: list[int] = []
         for k in slow.tolist():
             raw = block[spans[k, 0]:spans[k, 1]].tobytes().rstrip(b"\n")
             kind, content = _parse_line(raw, self.fmt)
@@ -508,13 +529,16 @@ class _ChunkBuilder:
             if kind == "malformed":
                 malformed.append((int(lines[k]), content))
             else:
-                self.notes.skip({"blank": "blank", "comment": "comment", "header": "repeated header"}[kind],
-                                int(lines[k]))
+                if kind == "header":
+                    headers.append(k)
+                self.notes.skip({"blank": "blank", "comment": "comment",
+                                 "header": "repeated header (logger restart: a new segment)"}[kind], int(lines[k]))
+        restarts = [int(np.count_nonzero(keep[:k])) for k in headers]  # rows kept before each header
         if not keep.all():
             index = np.cumsum(keep) - 1  # row positions after dropping the non-rows
             text = {(int(index[r]), c): t for (r, c), t in text.items()}
             lines, values, state = lines[keep], values[keep], state[keep]
-        return Chunk(lines, values, state, text, malformed)
+        return Chunk(lines, values, state, text, malformed, restarts)
 
 
 class _LineBlocks:

@@ -421,7 +421,13 @@ class Validator:
         return concat_kept([head, kept]), head_records + self._flush(records)
 
     def _fit_and_drain(self) -> tuple[dict, list]:
-        t_s = np.concatenate([np.zeros(0)] + [c.values[r == 0, 0] for c, r, _, _ in self.waiting])[:CLOCK_FIT_ROWS]
+        first_run = []  # the good stamps of the first recording (a restart's stamps start again)
+        for c, r, _, _ in self.waiting:
+            end = c.restarts[0] if c.restarts else len(r)
+            first_run.append(c.values[:end][r[:end] == 0, 0])
+            if c.restarts:
+                break
+        t_s = np.concatenate([np.zeros(0)] + first_run)[:CLOCK_FIT_ROWS]
         self._fit_clock(t_s * self.rate, t_s)
         parts, records = [], []
         for chunk, reason, fld, ticks in self.waiting:
@@ -432,6 +438,33 @@ class Validator:
         return concat_kept(parts), records
 
     def _process(self, chunk: Chunk, reason: np.ndarray, fld: np.ndarray, ticks: np.ndarray) -> tuple[dict, list]:
+        if not chunk.restarts:
+            return self._process_part(chunk, reason, fld, ticks)
+        kept, records, lo = [], [], 0
+        for p, part in enumerate(chunk.split_at_restarts()):
+            if p:
+                k, r = self._restart()
+                kept.append(k)
+                records.extend(r)
+            hi = lo + len(part.lines)
+            k, r = self._process_part(part, reason[lo:hi], fld[lo:hi], ticks[lo:hi])
+            kept.append(k)
+            records.extend(r)
+            lo = hi
+        return concat_kept(kept), records
+
+    def _restart(self) -> tuple[dict, list]:
+        """A repeated header: the logger restarted. The rows so far are judged without look-ahead past it; the
+        new recording's counter is judged afresh (it may start again from 0), in a new segment."""
+        kept, records = self._judge(final=True)
+        if self.tick_state[1]:
+            self.tick_state[1] = 0
+            self.tick_state[2] += 1
+        self.clock[_HAS_PREV] = 0.0
+        return kept, self._flush(records)
+
+    def _process_part(self, chunk: Chunk, reason: np.ndarray, fld: np.ndarray,
+                      ticks: np.ndarray) -> tuple[dict, list]:
         records, good, ticks = self._row_checks(chunk, reason, fld, ticks)
         rows = slice(None) if good.all() else np.flatnonzero(good)
         new = {"lines": chunk.lines[rows], "ticks": ticks[rows], "raw": chunk.values[rows, 0]}
