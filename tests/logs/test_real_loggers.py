@@ -101,11 +101,13 @@ def test_daq_clock_offset_keeps_checking_the_grid(tmp_path):
     assert result.quarantine == [(31, "off_sampling_grid", "t_s", "0.0297")]
 
 
-def drifting_lines(ppm, rows=20_000, decimals=7, offset_samples=0.3, start_s=2.0):
-    """A physical-unit log from a DAQ whose sample step is ``ppm`` off 1 ms, stamped with ``decimals``."""
+def drifting_lines(ppm, rows=20_000, decimals=7, offset_samples=0.3, start_s=2.0, ppm_change=0.0):
+    """A physical-unit log from a DAQ whose sample step is ``ppm`` off 1 ms, stamped with ``decimals``; its rate
+    changes steadily by ``ppm_change`` over the log (a crystal warming)."""
+    curvature = ppm_change * 1e-6 / (2 * rows)
     return ["t_s,v_V,i_mA,laser_mm"] + [
-        f"{(k * (1 + ppm * 1e-6) + offset_samples) / 1000 + start_s:.{decimals}f},5,50,{0.1 * (k % 50):.3f}"
-        for k in range(rows)]
+        f"{(k * (1 + ppm * 1e-6) + curvature * k * k + offset_samples) / 1000 + start_s:.{decimals}f},5,50,"
+        f"{0.1 * (k % 50):.3f}" for k in range(rows)]
 
 
 @pytest.mark.parametrize("ppm,decimals", [(100, 7), (-200, 7), (150, 4), (50, 6)])
@@ -115,7 +117,17 @@ def test_a_drifting_daq_clock_is_followed_not_lost(tmp_path, ppm, decimals):
     assert entry["rows_kept"] == 20_000 and entry["rows_quarantined"] == 0, entry["reasons"]
     np.testing.assert_array_equal(result.sample, np.arange(2000, 22_000))
     assert abs(entry["clock"]["rate_error_ppm"] - ppm) < 1 and entry["clock"]["rate_followed"]
-    warned(entry, f"their step is {ppm:+.1f} ppm off the run card's")
+    warned(entry, "ppm off the run card's")  # the recent rows' rate: within 0.2 ppm from stamps at 0.1 ms
+
+
+def test_a_clock_whose_rate_changes_is_followed(tmp_path):
+    # +50 ppm rising to +170 over 100 s: one line through all rows bends 1 sample away from the late stamps
+    # (a third of the rows lost, a fifth kept with wrong ticks); a fit on the recent rows follows it
+    result, entry = ingest(write(tmp_path, drifting_lines(50, rows=100_000, ppm_change=120)))
+    assert entry["rows_kept"] == 100_000, entry["reasons"]
+    np.testing.assert_array_equal(result.sample, np.arange(2000, 102_000))
+    # the recent rows' rate (170 ppm at the end, 146 weighted over the last 10^4 rows), not the average (110)
+    assert entry["clock"]["rate_error_ppm"] > 135
 
 
 def test_a_drifting_clock_keeps_checking_the_grid(tmp_path):

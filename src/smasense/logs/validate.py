@@ -41,7 +41,14 @@ REASONS = ("malformed_row", "missing_value", "non_numeric", "non_integer", "tick
 GRID_TOLERANCE_SAMPLES = 0.25   # a time stamp within a quarter sample of the (aligned) grid is that tick
 TICK_LOOKAHEAD_ROWS = 8         # rows after a tick that judge it (bursts of up to 3 wild ticks are caught)
 CLOCK_FIT_ROWS = 1000          # a physical-unit log's step and grid offset come from its first good rows
-CLOCK_REFIT_ROWS = 1000        # a drifting clock's offset and rate are refitted on all rows so far, this often
+CLOCK_REFIT_ROWS = 1000        # a drifting clock's offset and rate are refitted on the recent rows, this often
+# The refit weighs each row by exp(-age / CLOCK_MEMORY_ROWS) (exponential forgetting): a rate that changes
+# (a crystal warming, tens of ppm over minutes) is followed, where one line through all rows so far bends away
+# from the stamps. The fitted line at the newest row then lags a rate changing by r per row by about
+# r * CLOCK_MEMORY_ROWS^2 samples: 10 s of samples keeps that under 0.001 sample for 10 ppm over 30 min (and
+# under the 0.25-sample tolerance up to about 2500 ppm per minute), while averaging 10^4 stamps keeps the rate's
+# own noise negligible (stamps at 0.1 us resolution: under 10^-9 sample per row).
+CLOCK_MEMORY_ROWS = 10000.0
 # A DAQ timebase is a quartz oscillator, accurate to tens of ppm (NI USB-6341: 50 ppm of the sample rate,
 # https://knowledge.ni.com/KnowledgeArticleDetails?id=kA00Z0000019NMWSA2). Twenty times that is still a clock
 # that keeps the pipeline's time: across the network's 0.9 s input window a 1000 ppm clock puts a sample
@@ -136,18 +143,20 @@ def _judge_ticks(ticks, state, lookahead, decide, status, segment):
 _R = {name: k + 1 for k, name in enumerate(REASONS)}  # reason codes of the row kernel (0: none)
 
 # the clock of a physical-unit log, carried across chunks: model stamp x = t_s * rate = a + b * tick
-_A, _B, _FIT_RATE, _N, _MEAN_K, _MEAN_X, _C_KK, _C_KX, _K_PREV, _HAS_PREV = range(10)
+_A, _B, _FIT_RATE, _W, _MEAN_K, _MEAN_X, _C_KK, _C_KX, _K_PREV, _HAS_PREV, _N = range(11)
 
 
 @njit(cache=True)
-def _align_clock(x, reason, clock, off_code, tolerance, refit_rows, ticks):
+def _align_clock(x, reason, clock, off_code, tolerance, refit_rows, memory_rows, ticks):
     """The tick of each good row, ``round((x - a) / b)``; a row more than ``tolerance`` from it is off the grid.
 
     With ``clock[_FIT_RATE]`` set, the model follows a clock whose rate differs from the nominal one: every
-    on-grid row that follows its predecessor by one or two ticks (not a wild stamp) joins a running least-squares
-    fit of x on the tick (Welford's updates, stable over millions of rows), and (a, b) are refitted from all
-    such rows so far every ``refit_rows`` of them. Rows are taken in file order, so the result does not depend
-    on how the log is cut into chunks."""
+    on-grid row that follows its predecessor by one or two ticks (not a wild stamp) joins a running weighted
+    least-squares fit of x on the tick, each earlier row's weight decaying by ``1 - 1/memory_rows`` per row
+    (weighted Welford updates: stable over millions of rows, bounded memory), and (a, b) are refitted from it
+    every ``refit_rows`` such rows. Rows are taken in file order, so the result does not depend on how the log
+    is cut into chunks."""
+    forget = 1.0 - 1.0 / memory_rows
     a, b = clock[_A], clock[_B]
     for j in range(len(x)):
         if reason[j] != 0:
@@ -161,14 +170,15 @@ def _align_clock(x, reason, clock, off_code, tolerance, refit_rows, ticks):
         if clock[_FIT_RATE] == 0.0:
             continue
         if clock[_HAS_PREV] == 1.0 and 0.0 < k - clock[_K_PREV] <= 2.0:
-            n = clock[_N] + 1.0
+            w = clock[_W] * forget + 1.0  # the older rows' weights decay, the new row weighs 1
             dk = k - clock[_MEAN_K]
-            clock[_MEAN_K] += dk / n
-            clock[_MEAN_X] += (x[j] - clock[_MEAN_X]) / n
-            clock[_C_KK] += dk * (k - clock[_MEAN_K])
-            clock[_C_KX] += dk * (x[j] - clock[_MEAN_X])
-            clock[_N] = n
-            if n % refit_rows == 0 and clock[_C_KK] > 0:
+            clock[_MEAN_K] += dk / w
+            clock[_MEAN_X] += (x[j] - clock[_MEAN_X]) / w
+            clock[_C_KK] = clock[_C_KK] * forget + dk * (k - clock[_MEAN_K])
+            clock[_C_KX] = clock[_C_KX] * forget + dk * (x[j] - clock[_MEAN_X])
+            clock[_W] = w
+            clock[_N] += 1.0
+            if clock[_N] % refit_rows == 0 and clock[_C_KK] > 0:
                 b = clock[_C_KX] / clock[_C_KK]
                 a = clock[_MEAN_X] - b * clock[_MEAN_K]
         clock[_K_PREV] = k
@@ -235,7 +245,7 @@ class Validator:
         self.rows_in = 0
         self.warnings: list[str] = []
         self.phase: float | None = None if fmt.variant == "physical" else 0.0
-        self.clock = np.zeros(10)  # see _align_clock: set by _fit_clock
+        self.clock = np.zeros(11)  # see _align_clock: set by _fit_clock
         self.queue: list[dict] = []  # good rows of chunks waiting for the look-ahead of their last ticks
         self.tick_state = np.zeros(6, dtype=np.int64)  # see _judge_ticks
         self.pending: list[tuple[int, str, str, str]] = []
@@ -262,7 +272,7 @@ class Validator:
         v = chunk.values
         if self.fmt.variant == "physical":
             _align_clock(v[:, 0] * self.rate, reason, self.clock, _R["off_sampling_grid"], GRID_TOLERANCE_SAMPLES,
-                         CLOCK_REFIT_ROWS, ticks)  # fld is 0 (t_s) for the rows it puts off the grid
+                         CLOCK_REFIT_ROWS, CLOCK_MEMORY_ROWS, ticks)  # fld is 0 (t_s) for the rows it puts off the grid
         records = [(line, "malformed_row", "", why) for line, why in chunk.malformed]
         bad = np.flatnonzero(reason)
         for k, r, c in zip(bad.tolist(), reason[bad].tolist(), fld[bad].tolist()):
@@ -351,12 +361,13 @@ class Validator:
                 "rate_error_ppm": float((self.clock[_B] - 1.0) * 1e6), "rate_followed": bool(self.clock[_FIT_RATE])}
 
     def _clock_warning(self) -> None:
-        """The warning of a followed clock rate, with the rate of the last fit (all rows)."""
+        """The warning of a followed clock rate, with the rate of the last fit (the recent rows)."""
         a, b = self.clock[_A], self.clock[_B]
         self.warnings.append(
             f"time stamps drift from the {self.rate:g} Hz grid: their step is {(b - 1.0) * 1e6:+.1f} ppm off the "
             f"run card's (a DAQ with its own clock): aligned with a fitted offset and rate (least squares of t_s "
-            f"on the tick, refitted every {CLOCK_REFIT_ROWS} rows; tick = round((t_s x {self.rate:g} - a) / b), "
+            f"on the tick, refitted every {CLOCK_REFIT_ROWS} rows on the recent ones (weights exp(-age / "
+            f"{CLOCK_MEMORY_ROWS:g} rows)); tick = round((t_s x {self.rate:g} - a) / b), "
             f"a = {a:.6g}, b = {b:.9f}); tolerance {GRID_TOLERANCE_SAMPLES:g} sample")
 
     def _to_physical(self, v: np.ndarray, rows) -> list[np.ndarray]:
