@@ -206,3 +206,13 @@ def test_parquet_tick_beyond_float_range_quarantines_its_row_only(tmp_path):
     line, reason, field, _ = only_quarantined(result)
     assert (line, reason, field) == (21, "tick_out_of_range", "sample")
     assert entry["rows_kept"] == N - 1
+
+
+def test_a_data_row_behind_a_comment_mark_is_quarantined_not_skipped(tmp_path):
+    lines = adc_lines()
+    lines.insert(1, "# logger 2, 10, 20, 30")  # a comment, even with the header's field count
+    lines[21] = "#" + lines[21][1:]  # row 19's first byte damaged into '#'
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_in"] == N
+    line, reason, _, why = only_quarantined(result)
+    assert (line, reason) == (22, "malformed_row") and "behind '#'" in why

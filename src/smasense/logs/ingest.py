@@ -11,6 +11,7 @@ from __future__ import annotations
 import io
 import json
 import logging
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,7 +28,7 @@ from smasense.logs.errors import IngestError
 from smasense.logs.reader import open_log
 from smasense.logs.runcard import load_run_card
 from smasense.logs.schema import PHYSICAL_COLUMNS
-from smasense.logs.validate import Validated, Validator, concat_kept, count_reasons
+from smasense.logs.validate import REASONS, Validated, Validator, concat_kept
 from smasense.util.io import PendingFile, atomic_write_bytes
 
 log = logging.getLogger(__name__)
@@ -180,17 +181,17 @@ def _stream_log(path: Path, wire: str, settings: IngestSettings, card: dict, sin
     """Read, check and convert one log into ``sink``; returns its report entry."""
     fmt, notes, chunks = open_log(path)
     validator = Validator(fmt, card, settings.sample_rate_Hz, settings.physical_range)
-    reasons: list[str] = []
+    reasons: Counter[str] = Counter()  # counts only: bounded memory however many rows are quarantined
     kept = 0
     for chunk in chunks:
         rows, records = validator.feed(chunk)
         sink.write(rows, records)
         kept += len(rows["sample"])
-        reasons.extend(r[1] for r in records)
+        reasons.update(r[1] for r in records)
     rows, records = validator.finish()
     sink.write(rows, records)
     kept += len(rows["sample"])
-    reasons.extend(r[1] for r in records)
+    reasons.update(r[1] for r in records)
     if validator.rows_in == 0:
         raise IngestError(path, "header only: no data rows", line=1)
     warnings = [*fmt.repairs, *notes.warnings(), *validator.warnings]
@@ -204,8 +205,8 @@ def _stream_log(path: Path, wire: str, settings: IngestSettings, card: dict, sin
                         f"split into {gaps['count'] + 1} segments")
     entry = {
         "file": str(path), "wire": wire, "run_id": card.get("run_id", path.stem), "split": card["split"],
-        "variant": fmt.variant, "rows_in": validator.rows_in, "rows_kept": kept, "rows_quarantined": len(reasons),
-        "reasons": count_reasons(reasons), "gaps": dict(gaps), "warnings": warnings,
+        "variant": fmt.variant, "rows_in": validator.rows_in, "rows_kept": kept, "rows_quarantined": sum(reasons.values()),
+        "reasons": {k: reasons[k] for k in REASONS if reasons[k]}, "gaps": dict(gaps), "warnings": warnings,
     }
     if validator.clock_fit() is not None:
         entry["clock"] = validator.clock_fit()

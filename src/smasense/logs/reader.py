@@ -445,6 +445,17 @@ def parse_tokens(tokens: list[str], decimal: str = ".") -> tuple[np.ndarray, np.
     return values, state
 
 
+def _is_data_row(text: str, fmt: LogFormat) -> bool:
+    """Whether ``text`` holds as many fields as the header, all numbers (a data row, not a comment)."""
+    try:
+        fields = next(csv.reader([text], delimiter=fmt.delimiter, strict=True, skipinitialspace=True))
+    except (csv.Error, StopIteration):
+        return False
+    if len(fields) != len(fmt.header):
+        return False
+    return bool(np.all(parse_tokens(fields, fmt.decimal)[1] == OK))
+
+
 def _parse_line(raw: bytes, fmt: LogFormat) -> tuple[str, object]:
     """One line the scanner left alone: ('row', fields) | ('malformed', why) | ('blank'|'comment'|'header', None)."""
     text = raw.decode("utf-8", errors="replace")
@@ -454,6 +465,8 @@ def _parse_line(raw: bytes, fmt: LogFormat) -> tuple[str, object]:
     if not stripped:
         return "blank", None
     if stripped.startswith("#"):
+        if _is_data_row(stripped[1:], fmt):  # a row commented out, or a first byte damaged into '#': not lost
+            return "malformed", f"a data row behind '#' (commented out, or a damaged first byte): {text[:80]!r}"
         return "comment", None
     try:
         fields = next(csv.reader([text], delimiter=fmt.delimiter, strict=True, skipinitialspace=True))
