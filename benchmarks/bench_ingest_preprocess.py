@@ -11,6 +11,7 @@
    line split and parsed (numbers exactly as Python's ``float``), every row-level check (missing, non-numeric,
    non-integer, ranges, saturation), the tick order judged (jumps, order, duplicates, gaps into segments),
    ADC counts converted to V, mA, mm, every rejected row recorded with its line and reason;
+   ... for the log as written (LF), with CRLF line ends, and in physical units, side by side;
 1a. the same two with their output written as the stage writes it: ingest streamed to its interim Parquet
    (zstd) and quarantine CSV (``ingest_to_files``), pandas ``read_csv`` then ``to_parquet`` (zstd);
 1b. bounded memory: a ``--big-GB`` ADC log (generated in a temporary folder, deleted after) ingested the
@@ -116,6 +117,23 @@ def big_log_rss(folder: Path, card_from: Path, gigabytes: float) -> None:
           f"the file is {size_GB * 1e3:,.0f} MB)")
 
 
+def variants_of(csv: Path, validated) -> dict[str, Path]:
+    """The benchmark log as written, with CRLF line ends, and in physical units (t_s, V, mA, mm, with the
+    decimals of a DAQ export), each beside its own run card."""
+    card = csv.with_name(csv.stem + ".run.yaml").read_text()
+    crlf = csv.with_name("crlf.csv")
+    crlf.write_bytes(csv.read_bytes().replace(b"\n", b"\r\n"))
+    physical = csv.with_name("physical.csv")
+    with open(physical, "w") as f:
+        f.write("t_s,v_V,i_mA,laser_mm\n")
+        for k, v, i, d in zip(validated.sample.tolist(), validated.v_V.tolist(), validated.i_mA.tolist(),
+                              validated.d_mm.tolist()):
+            f.write(f"{k / 1000:.3f},{v:.5f},{i:.4f},{d:.5f}\n")
+    for path in (crlf, physical):
+        path.with_name(path.stem + ".run.yaml").write_text(card)
+    return {"ADC counts, LF": csv, "ADC counts, CRLF": crlf, "physical units, LF": physical}
+
+
 def best_of(fn, repeat=3):
     times = []
     for _ in range(repeat):
@@ -159,13 +177,15 @@ def main() -> None:
         settings = IngestSettings(1000.0, {"v_V": (-1, 30), "i_mA": (-1, 300), "laser_mm": (-1, 11)}, "fail", {"type1"})
         validated, _, entry = ingest_file(csv, "type1", settings)  # compiles the scanner (cached on disk)
         assert entry["rows_kept"] == n, entry
-        (t_ingest, t_pandas), (c_ingest, c_pandas) = alternate_median_of(
-            [lambda: ingest_file(csv, "type1", settings), lambda: pd.read_csv(csv)], args.repeat)
         print(f"log: {n:,} rows, {mb:.1f} MB CSV, one core, median of {args.repeat} each, timed alternately "
               f"(load average {os.getloadavg()[0]:.1f})")
-        print(f"ingest (read+validate+convert): {n / t_ingest:12,.0f} rows/s ({t_ingest:.3f} s; CPU {c_ingest:.3f} s)")
-        print(f"pandas.read_csv (defaults)    : {n / t_pandas:12,.0f} rows/s ({t_pandas:.3f} s; CPU {c_pandas:.3f} s)")
-        print(f"  ratio ingest / pandas.read_csv: {t_pandas / t_ingest:.2f} (wall), {c_pandas / c_ingest:.2f} (CPU)")
+        for name, variant in variants_of(csv, validated).items():
+            assert ingest_file(variant, "type1", settings)[2]["rows_kept"] == n, name
+            (t_ingest, t_pandas), (c_ingest, c_pandas) = alternate_median_of(
+                [lambda: ingest_file(variant, "type1", settings), lambda: pd.read_csv(variant)], args.repeat)
+            print(f"{name:<24} ingest {n / t_ingest:12,.0f} rows/s ({t_ingest:.3f} s; CPU {c_ingest:.3f} s), "
+                  f"pandas.read_csv {n / t_pandas:12,.0f} rows/s ({t_pandas:.3f} s; CPU {c_pandas:.3f} s), "
+                  f"ratio ingest / pandas {t_pandas / t_ingest:.2f} (wall), {c_pandas / c_ingest:.2f} (CPU)")
         out = Path(tmp) / "out"
         out.mkdir()
         (t_stage, t_pandas_pq), _ = alternate_median_of([

@@ -166,6 +166,16 @@ def test_a_drifting_clock_gives_the_same_result_in_any_blocks(tmp_path, monkeypa
 
 # ---------------------------------------------------------------- habits repaired with a warning
 
+def test_crlf_lines_are_read_by_the_plain_scanner():
+    # the commonest CRLF line must not fall to the general scanner (CRLF ingest ran at 0.64 x pandas)
+    slot = np.arange(4, dtype=np.int64)
+    values = np.zeros((1, 4))
+    for buf in (b"7,10000,20000,13000\r\n", b"7,10000,20000,13000\n"):
+        end = reader._plain_line(np.frombuffer(buf, np.uint8), 0, ord(","), slot, values, 0)
+        assert end == len(buf) and values.tolist() == [[7, 10000, 20000, 13000]]
+    assert reader._plain_line(np.frombuffer(b"7,1,2,3\r7", np.uint8), 0, ord(","), slot, values, 0) == -1
+
+
 def test_crlf_line_ends(tmp_path):
     result, entry = ingest(write_bytes(tmp_path, text(adc_lines(), end="\r\n")))
     same_rows(result, clean(tmp_path))

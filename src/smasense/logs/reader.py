@@ -303,7 +303,7 @@ def _parse_number(buf, p, e, decimal):
 @njit(cache=True, inline="always")
 def _plain_line(buf, pos, delimiter, slot, values, line):
     """The commonest line, read without any branch for the rarer forms: unsigned integers of at most 15
-    digits (no leading zero) between delimiters, ended by LF. Returns the position after the LF, or -1
+    digits (no leading zero) between delimiters, ended by LF or CRLF. Returns the position after the LF, or -1
     (the line is not in this form: the general scanner decides; what was written to ``values`` is then
     overwritten or never used)."""
     n = len(buf)
@@ -321,7 +321,14 @@ def _plain_line(buf, pos, delimiter, slot, values, line):
         width = q - p
         if width == 0 or width > 15 or q >= n or (width > 1 and buf[p] == 48):
             return -1
-        if buf[q] != (delimiter if col + 1 < ncols else 10):
+        if col + 1 < ncols:
+            if buf[q] != delimiter:
+                return -1
+        elif buf[q] == 13:  # CRLF: the caller sees the CR before the returned position's LF
+            if q + 1 >= n or buf[q + 1] != 10:
+                return -1
+            q += 1
+        elif buf[q] != 10:
             return -1
         values[line, slot[col]] = float(mant)
         p = q + 1
@@ -347,7 +354,11 @@ def _scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines):
         if all_mapped:
             p = _plain_line(buf, pos, delimiter, slot, values, line)
             if p >= 0:
-                flags[line] = 0
+                if buf[p - 2] == 13:  # a CRLF line end (a digit precedes the LF of an LF one)
+                    flags[line] = _CR
+                    flag_lines[1] += 1
+                else:
+                    flags[line] = 0
                 if p >= n:
                     spans[line, 0] = pos
                     spans[line, 1] = n
