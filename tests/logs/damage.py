@@ -30,11 +30,19 @@ INTERESTING = [b",", b"\n", b"\r", b"-", b"+", b".", b'"', b"e", b" ", b"#", b"0
                b"nan", b"inf", b"\t", b"\xef\xbb\xbf"]
 
 
+# clock rate errors of the long physical-unit logs (ppm): none, a DAQ crystal's, and one past the 1000 ppm limit
+LONG_LOG_PPM = [0.0, 40.0, -150.0, 600.0, -900.0, 1500.0]
+MAX_CLOCK_PPM = 1000.0
+
+
 @st.composite
-def valid_logs(draw):
-    """(lines, line end, delimiter, decimal mark, variant): a valid log in one of the habits ingest repairs."""
-    variant = draw(st.sampled_from(["adc", "physical"]))
-    n = draw(st.integers(1, 60))
+def valid_logs(draw, long_physical: bool = False):
+    """(lines, line end, delimiter, decimal mark, variant, clock): a valid log in one of the habits ingest
+    repairs. ``long_physical``: a physical-unit log of over 2000 rows (the clock's rate fit, its refits and the
+    rate limit run), from a DAQ clock ``clock["ppm"]`` off (past the limit: the file must be rejected on t_s)."""
+    variant = "physical" if long_physical else draw(st.sampled_from(["adc", "physical"]))
+    n = draw(st.integers(2001, 4000)) if long_physical else draw(st.integers(1, 60))
+    ppm = draw(st.sampled_from(LONG_LOG_PPM)) if long_physical else 0.0
     start = draw(st.integers(0, 10 ** 6))
     rng = np.random.default_rng(draw(st.integers(0, 2 ** 32 - 1)))
     delimiter, decimal = draw(st.sampled_from([(",", "."), (",", "."), (";", ","), ("\t", ".")]))
@@ -47,12 +55,14 @@ def valid_logs(draw):
     else:
         header = PHYSICAL_HEADER
         offset = draw(st.sampled_from([0.0, 0.0, 0.0004, -0.0002]))
-        rows = [[f"{(start + k) / 1000 + offset:.7f}", f"{rng.uniform(0, 29):.4f}", f"{rng.uniform(0, 299):.3f}",
+        rows = [[f"{(start + k * (1 + ppm * 1e-6)) / 1000 + offset:.7f}", f"{rng.uniform(0, 29):.4f}", f"{rng.uniform(0, 299):.3f}",
                  f"{rng.uniform(-0.9, 10.9):.5f}"] for k in range(n)]
         rows = [[f.replace(".", decimal) for f in r] for r in rows]
     order = draw(st.permutations(range(4)))
     lines = [(delimiter + space).join(quote + r[i] + quote for i in order) for r in [header] + rows]
-    return lines, end, delimiter, decimal, variant
+    clock = None if variant == "adc" else {"ppm": ppm, "start": start, "offset_s": offset,
+                                            "rejected_as": "t_s" if abs(ppm) > MAX_CLOCK_PPM else None}
+    return lines, end, delimiter, decimal, variant, clock
 
 
 def _byte_op(draw, data: bytes) -> bytes:
@@ -112,9 +122,11 @@ def _encode(draw, data: bytes) -> bytes:
 
 
 @st.composite
-def damaged_logs(draw, local_only: bool = False):
-    """(bytes, valid log, whether the damage is one local change); ``local_only``: one byte or one line."""
-    lines, end, delimiter, decimal, variant = draw(valid_logs())
+def damaged_logs(draw, local_only: bool = False, long_physical: bool = False):
+    """(bytes, valid log, whether the damage is one local change); ``local_only``: one byte or one line;
+    ``long_physical``: made from a long physical-unit log (see ``valid_logs``)."""
+    valid = draw(valid_logs(long_physical))
+    lines, end, delimiter, decimal, variant, _ = valid
     data = "".join(line + end for line in lines).encode()
     header_len = len(lines[0].encode()) + len(end)
     n_ops = 1 if local_only else draw(st.integers(0, 4))
@@ -136,7 +148,7 @@ def damaged_logs(draw, local_only: bool = False):
             data = _encode(draw, data)
         else:
             data = data[:draw(st.integers(0, len(data)))]
-    return data, (lines, end, delimiter, decimal, variant), local_only
+    return data, valid, local_only
 
 
 def _oracle_fields(raw: bytes, header: list[str], delimiter: str, decimal: str) -> list[float]:
@@ -166,25 +178,34 @@ def ingest_bytes(folder: Path, data: bytes):
     try:
         result, _, entry = ingest_file(path, "type1", SETTINGS)
     except IngestError as exc:
-        assert exc.path.endswith(("run.csv", "run.run.yaml")) and exc.reason, exc
+        # the project's error names the file and the line, and the field where it names one
+        assert exc.path.endswith("run.csv") and str(exc).startswith(f"{exc.path}, line ") and exc.reason, exc
+        assert isinstance(exc.line, int) and exc.line >= 1, exc
+        assert exc.field is None or exc.field in exc.reason, exc
         return exc
     return result, entry
 
 
 def check_damaged_log(folder: Path, data: bytes, valid, local_only: bool, block_bytes: int) -> str:
     """Ingest ``data`` and check every promise; returns "rejected" or "rows"."""
-    lines, _, delimiter, decimal, _ = valid
+    lines, _, delimiter, decimal, _, clock = valid
+    rejected_as = clock and clock["rejected_as"]
     out = ingest_bytes(folder, data)
     if isinstance(out, IngestError):
-        # one local damage may only empty a log of at most two rows
-        assert not (local_only and len(lines) > 3), f"one local damage rejected the whole file: {out}"
+        # one local damage may only empty a log of at most two rows (of one the log must pass)
+        assert not (local_only and len(lines) > 3 and not rejected_as), \
+            f"one local damage rejected the whole file: {out}"
         return "rejected"
+    assert not (local_only and rejected_as), f"a clock {clock['ppm']:+g} ppm off was not rejected"
     result, entry = out
     assert entry["rows_in"] == entry["rows_kept"] + entry["rows_quarantined"]
     q_lines = [r[0] for r in result.quarantine]
     assert all(r[1] in REASONS and isinstance(r[3], str) for r in result.quarantine), result.quarantine
-    assert np.all(np.diff(result.sample) > 0), "ticks must only go up"
-    np.testing.assert_array_equal(np.diff(result.segment), (np.diff(result.sample) > 1).astype(np.int32))
+    step, new_segment = np.diff(result.sample), np.diff(result.segment)
+    assert np.all(np.isin(new_segment, (0, 1))), "segments are numbered in order"
+    # within a segment ticks go up by one; a segment starts at each gap, or at a logger restart (a repeated
+    # header), where the counter may start again
+    assert np.all(step[new_segment == 0] == 1) and np.all(new_segment[step > 1] == 1), "ticks must only go up"
     file_lines = data.split(b"\n")
     kept_lines = result.lines.tolist()
     assert entry["rows_kept"] == len(result.sample) == len(kept_lines)
@@ -197,8 +218,10 @@ def check_damaged_log(folder: Path, data: bytes, valid, local_only: bool, block_
             assert result.sample[k] == tick
             expected = [card_to_physical(CARD, ch, np.array([x]))[0] for ch, x in (("v", v), ("i", i),
                                                                                 ("laser", laser))]
-        else:
-            assert abs(tick * 1000 - result.sample[k]) <= 0.5
+        else:  # the tick the stamp is on, its clock's offset and rate taken out
+            start, ppm, offset_ms = (clock["start"], clock["ppm"], clock["offset_s"] * 1000) if clock else (0, 0, 0)
+            on_grid = start + (tick * 1000 - offset_ms - start) / (1 + ppm * 1e-6)
+            assert abs(on_grid - result.sample[k]) <= 0.5, (line, file_lines[line - 1], result.sample[k])
             expected = [v, i, laser]
         assert [result.v_V[k], result.i_mA[k], result.d_mm[k]] == expected, (line, file_lines[line - 1])
     if local_only:

@@ -105,7 +105,7 @@ def test_zero_current_is_kept_for_the_low_current_policy(tmp_path):
 
 
 @pytest.mark.parametrize("content, message", [
-    ("", r"run.csv: empty file \(0 bytes\)"),
+    ("", r"run.csv, line 1: empty file \(0 bytes\)"),
     ("sample,v_adc,i_adc,laser_adc", r"run.csv, line 1: header only: no data rows"),
     ("t_s,v_V,i_mA,laser_mm", r"run.csv, line 1: header only: no data rows"),  # found by scripts/fuzz_ingest.py
 ])

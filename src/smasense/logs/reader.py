@@ -187,7 +187,7 @@ def format_from_header(path: Path, header: list[str], repairs: list[str], delimi
 def _read_header(path: Path, f) -> LogFormat:
     head = f.read(MAX_LINE_BYTES)
     if not head:
-        raise IngestError(path, "empty file (0 bytes)")
+        raise IngestError(path, "empty file (0 bytes)", line=1)
     repairs: list[str] = []
     for bom, encoding in _BOMS.items():
         if head.startswith(bom):

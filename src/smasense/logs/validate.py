@@ -281,7 +281,7 @@ class Validator:
                             shown if shown is not None else _shown(v[k, c])))
         return records, reason == 0, ticks
 
-    def _fit_clock(self, grid: np.ndarray, t_s: np.ndarray) -> None:
+    def _fit_clock(self, grid: np.ndarray, t_s: np.ndarray, lines: np.ndarray) -> None:
         """The first good time stamps: check the step against the run card; find the grid's offset, and the
         clock's rate where the stamps show one."""
         self.phase = 0.0
@@ -300,8 +300,9 @@ class Validator:
             common = int(np.argmax(counts))
             step = float(np.median(steps[whole == common])) / self.rate
             if common != 1 or not np.any(np.abs(steps[whole == 1] - 1.0) <= 0.01):
-                raise IngestError(self.fmt.path, f"time stamps are {step:.6g} s apart but the run card says "
-                                  f"sample_rate_Hz = {self.rate:g} (a {1 / self.rate:.6g} s step)", field="t_s")
+                raise IngestError(self.fmt.path, f"t_s: time stamps are {step:.6g} s apart but the run card says "
+                                  f"sample_rate_Hz = {self.rate:g} (a {1 / self.rate:.6g} s step; lines "
+                                  f"{lines[0]}-{lines[-1]})", line=int(lines[0]), field="t_s")
         # the offset of each stamp from its nearest tick, averaged on the circle (an offset of 0.5 wraps)
         frac = grid - np.round(grid)
         angle = np.angle(np.mean(np.exp(2j * np.pi * frac)))
@@ -312,7 +313,7 @@ class Validator:
             phase += float(np.median(resid[close]))
         self.phase = phase if abs(phase) > 1e-6 else 0.0
         self.clock[_A] = self.phase
-        self._fit_rate(grid)
+        self._fit_rate(grid, lines)
         if self.phase:
             self.warnings.append(
                 f"time stamps are {self.phase / self.rate * 1e3:+.4g} ms off the {self.rate:g} Hz grid (a DAQ "
@@ -320,7 +321,7 @@ class Validator:
                 f"{'-' if self.phase > 0 else '+'} {abs(self.phase):.4g})); tolerance "
                 f"{GRID_TOLERANCE_SAMPLES:g} sample")
 
-    def _fit_rate(self, grid: np.ndarray) -> None:
+    def _fit_rate(self, grid: np.ndarray, lines: np.ndarray) -> None:
         """A least-squares line of the first stamps on their ticks; the rate it finds is followed (``_align_clock``)
         if it brings the stamps closer to their ticks than the offset alone. Stamps that resolve no drift (a
         stamp rounded to the grid, e.g. in whole ms) are best left to the offset: each is its own tick.
@@ -347,10 +348,11 @@ class Validator:
         if not np.mean(resid_rate ** 2) < np.mean(resid_offset ** 2):
             return
         if abs(b - 1.0) > MAX_CLOCK_RATE_ERROR:
-            raise IngestError(self.fmt.path, f"the time stamps' clock runs {(b - 1.0) * 1e6:+.0f} ppm off the run "
-                              f"card's sample_rate_Hz = {self.rate:g} (fitted on the first {len(grid)} rows): beyond "
+            raise IngestError(self.fmt.path, f"t_s: the time stamps' clock runs {(b - 1.0) * 1e6:+.0f} ppm off the "
+                              f"run card's sample_rate_Hz = {self.rate:g} (fitted on the first {len(grid)} rows, "
+                              f"lines {lines[0]}-{lines[-1]}): beyond "
                               f"the {MAX_CLOCK_RATE_ERROR * 1e6:.0f} ppm a DAQ clock may be off; correct the run card "
-                              "or resample the log to the pipeline's rate", field="t_s")
+                              "or resample the log to the pipeline's rate", line=int(lines[0]), field="t_s")
         self.clock[_A], self.clock[_B], self.clock[_FIT_RATE] = a, b, 1.0
 
     def clock_fit(self) -> dict | None:
@@ -432,14 +434,17 @@ class Validator:
         return concat_kept([head, kept]), head_records + self._flush(records)
 
     def _fit_and_drain(self) -> tuple[dict, list]:
-        first_run = []  # the good stamps of the first recording (a restart's stamps start again)
+        first_run, first_lines = [], []  # the good stamps of the first recording (a restart's start again)
         for c, r, _, _ in self.waiting:
             end = c.restarts[0] if c.restarts else len(r)
-            first_run.append(c.values[:end][r[:end] == 0, 0])
+            good = r[:end] == 0
+            first_run.append(c.values[:end][good, 0])
+            first_lines.append(c.lines[:end][good])
             if c.restarts:
                 break
         t_s = np.concatenate([np.zeros(0)] + first_run)[:CLOCK_FIT_ROWS]
-        self._fit_clock(t_s * self.rate, t_s)
+        lines = np.concatenate([np.zeros(0, np.int64)] + first_lines)[:CLOCK_FIT_ROWS]
+        self._fit_clock(t_s * self.rate, t_s, lines)
         parts, records = [], []
         for chunk, reason, fld, ticks in self.waiting:
             kept, flushed = self._process(chunk, reason, fld, ticks)
