@@ -339,3 +339,11 @@ def test_logger_restart_with_a_counter_reset_starts_a_new_segment(tmp_path, befo
     np.testing.assert_array_equal(result.segment, np.r_[np.zeros(before), np.ones(after)])
     np.testing.assert_array_equal(result.lines[before:], before + 3 + np.arange(after))
     warned(entry, f"1 repeated header (logger restart: a new segment) line(s) skipped (line {before + 2})")
+
+
+def test_logger_restart_in_a_physical_unit_log_starts_a_new_segment(tmp_path):
+    # the stamps start again from 0 s: the clock is fitted on the first recording, the second is its own segment
+    result, entry = ingest(write(tmp_path, physical_lines(30) + physical_lines(100)))
+    assert entry["rows_kept"] == 130, entry["reasons"]
+    np.testing.assert_array_equal(result.sample, np.r_[np.arange(30), np.arange(100)])
+    np.testing.assert_array_equal(result.segment, np.r_[np.zeros(30), np.ones(100)])
