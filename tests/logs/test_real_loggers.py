@@ -130,6 +130,13 @@ def test_a_clock_whose_rate_changes_is_followed(tmp_path):
     assert entry["clock"]["rate_error_ppm"] > 135
 
 
+def test_a_fast_clock_with_an_offset_keeps_its_first_stamp_on_its_nearest_tick(tmp_path):
+    # 600 ppm carries the offset from 0.4 to 1.0 sample over the first 1000 rows (found by scripts/fuzz_ingest.py)
+    result, entry = ingest(write(tmp_path, drifting_lines(600, rows=3000, offset_samples=0.4, start_s=0.0)))
+    np.testing.assert_array_equal(result.sample, np.arange(3000))
+    assert abs(entry["clock"]["offset_ms"] - 0.4) < 1e-6
+
+
 def test_a_drifting_clock_keeps_checking_the_grid(tmp_path):
     lines = drifting_lines(120)
     lines[5000] = lines[5000].replace(lines[5000].split(",")[0],

@@ -353,6 +353,11 @@ class Validator:
                               f"lines {lines[0]}-{lines[-1]}): beyond "
                               f"the {MAX_CLOCK_RATE_ERROR * 1e6:.0f} ppm a DAQ clock may be off; correct the run card "
                               "or resample the log to the pipeline's rate", line=int(lines[0]), field="t_s")
+        # number the ticks so that the log's first stamp is on its nearest tick (its offset within half a sample):
+        # the fit's own offset there, not the circular mean's, which a rate spreads over the fitted rows (600 ppm
+        # over 1000 rows moves an offset of 0.4 sample to 1.0, and their mean wraps to -0.3: every tick one high)
+        shift = np.round(a + (b - 1.0) * k[0])
+        a -= b * shift
         self.clock[_A], self.clock[_B], self.clock[_FIT_RATE] = a, b, 1.0
 
     def clock_fit(self) -> dict | None:
