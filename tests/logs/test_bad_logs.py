@@ -105,7 +105,7 @@ def test_zero_current_is_kept_for_the_low_current_policy(tmp_path):
 
 
 @pytest.mark.parametrize("content, message", [
-    ("", r"run.csv: empty file \(0 bytes\)"),
+    ("", r"run.csv, line 1: empty file \(0 bytes\)"),
     ("sample,v_adc,i_adc,laser_adc", r"run.csv, line 1: header only: no data rows"),
     ("t_s,v_V,i_mA,laser_mm", r"run.csv, line 1: header only: no data rows"),  # found by scripts/fuzz_ingest.py
 ])
@@ -178,3 +178,41 @@ def test_parquet_with_text_column_names_the_row(tmp_path):
     (path.parent / "run.run.yaml").write_text(yaml.safe_dump(CARD))
     result, _ = ingest(path)
     assert only_quarantined(result) == (2, "non_numeric", "v_adc", "x")
+
+
+def _parquet_log(tmp_path, columns: dict):
+    path = tmp_path / "raw" / "type1" / "run.parquet"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    pq.write_table(pa.table(columns), path)
+    (path.parent / "run.run.yaml").write_text(yaml.safe_dump(CARD))
+    return path
+
+
+def test_parquet_with_a_column_name_not_utf8_fails_naming_the_file(tmp_path):
+    n = 5
+    path = _parquet_log(tmp_path, {c: np.arange(n) for c in ("sample", "v_adc", "i_adc", "laser_adc")})
+    path.write_bytes(path.read_bytes().replace(b"laser_adc", b"laser_\xffdc"))  # a flipped byte in the footer
+    with pytest.raises(IngestError, match="not a readable Parquet file") as info:
+        ingest(path)
+    assert "run.parquet" in str(info.value)
+
+
+def test_parquet_tick_beyond_float_range_quarantines_its_row_only(tmp_path):
+    sample = np.arange(N, dtype=np.int64)
+    sample[20] = 2 ** 60 + 1
+    path = _parquet_log(tmp_path, {"sample": sample, "v_adc": np.arange(10000, 10000 + N),
+                                   "i_adc": np.arange(20000, 20000 + N), "laser_adc": np.arange(13000, 13000 + N)})
+    result, entry = ingest(path)
+    line, reason, field, _ = only_quarantined(result)
+    assert (line, reason, field) == (21, "tick_out_of_range", "sample")
+    assert entry["rows_kept"] == N - 1
+
+
+def test_a_data_row_behind_a_comment_mark_is_quarantined_not_skipped(tmp_path):
+    lines = adc_lines()
+    lines.insert(1, "# logger 2, 10, 20, 30")  # a comment, even with the header's field count
+    lines[21] = "#" + lines[21][1:]  # row 19's first byte damaged into '#'
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_in"] == N
+    line, reason, _, why = only_quarantined(result)
+    assert (line, reason) == (22, "malformed_row") and "behind '#'" in why

@@ -101,11 +101,13 @@ def test_daq_clock_offset_keeps_checking_the_grid(tmp_path):
     assert result.quarantine == [(31, "off_sampling_grid", "t_s", "0.0297")]
 
 
-def drifting_lines(ppm, rows=20_000, decimals=7, offset_samples=0.3, start_s=2.0):
-    """A physical-unit log from a DAQ whose sample step is ``ppm`` off 1 ms, stamped with ``decimals``."""
+def drifting_lines(ppm, rows=20_000, decimals=7, offset_samples=0.3, start_s=2.0, ppm_change=0.0):
+    """A physical-unit log from a DAQ whose sample step is ``ppm`` off 1 ms, stamped with ``decimals``; its rate
+    changes steadily by ``ppm_change`` over the log (a crystal warming)."""
+    curvature = ppm_change * 1e-6 / (2 * rows)
     return ["t_s,v_V,i_mA,laser_mm"] + [
-        f"{(k * (1 + ppm * 1e-6) + offset_samples) / 1000 + start_s:.{decimals}f},5,50,{0.1 * (k % 50):.3f}"
-        for k in range(rows)]
+        f"{(k * (1 + ppm * 1e-6) + curvature * k * k + offset_samples) / 1000 + start_s:.{decimals}f},5,50,"
+        f"{0.1 * (k % 50):.3f}" for k in range(rows)]
 
 
 @pytest.mark.parametrize("ppm,decimals", [(100, 7), (-200, 7), (150, 4), (50, 6)])
@@ -115,7 +117,24 @@ def test_a_drifting_daq_clock_is_followed_not_lost(tmp_path, ppm, decimals):
     assert entry["rows_kept"] == 20_000 and entry["rows_quarantined"] == 0, entry["reasons"]
     np.testing.assert_array_equal(result.sample, np.arange(2000, 22_000))
     assert abs(entry["clock"]["rate_error_ppm"] - ppm) < 1 and entry["clock"]["rate_followed"]
-    warned(entry, f"their step is {ppm:+.1f} ppm off the run card's")
+    warned(entry, "ppm off the run card's")  # the recent rows' rate: within 0.2 ppm from stamps at 0.1 ms
+
+
+def test_a_clock_whose_rate_changes_is_followed(tmp_path):
+    # +50 ppm rising to +170 over 100 s: one line through all rows bends 1 sample away from the late stamps
+    # (a third of the rows lost, a fifth kept with wrong ticks); a fit on the recent rows follows it
+    result, entry = ingest(write(tmp_path, drifting_lines(50, rows=100_000, ppm_change=120)))
+    assert entry["rows_kept"] == 100_000, entry["reasons"]
+    np.testing.assert_array_equal(result.sample, np.arange(2000, 102_000))
+    # the recent rows' rate (170 ppm at the end, 146 weighted over the last 10^4 rows), not the average (110)
+    assert entry["clock"]["rate_error_ppm"] > 135
+
+
+def test_a_fast_clock_with_an_offset_keeps_its_first_stamp_on_its_nearest_tick(tmp_path):
+    # 600 ppm carries the offset from 0.4 to 1.0 sample over the first 1000 rows (found by scripts/fuzz_ingest.py)
+    result, entry = ingest(write(tmp_path, drifting_lines(600, rows=3000, offset_samples=0.4, start_s=0.0)))
+    np.testing.assert_array_equal(result.sample, np.arange(3000))
+    assert abs(entry["clock"]["offset_ms"] - 0.4) < 1e-6
 
 
 def test_a_drifting_clock_keeps_checking_the_grid(tmp_path):
@@ -153,6 +172,16 @@ def test_a_drifting_clock_gives_the_same_result_in_any_blocks(tmp_path, monkeypa
 
 
 # ---------------------------------------------------------------- habits repaired with a warning
+
+def test_crlf_lines_are_read_by_the_plain_scanner():
+    # the commonest CRLF line must not fall to the general scanner (CRLF ingest ran at 0.64 x pandas)
+    slot = np.arange(4, dtype=np.int64)
+    values = np.zeros((1, 4))
+    for buf in (b"7,10000,20000,13000\r\n", b"7,10000,20000,13000\n"):
+        end = reader._plain_line(np.frombuffer(buf, np.uint8), 0, ord(","), slot, values, 0)
+        assert end == len(buf) and values.tolist() == [[7, 10000, 20000, 13000]]
+    assert reader._plain_line(np.frombuffer(b"7,1,2,3\r7", np.uint8), 0, ord(","), slot, values, 0) == -1
+
 
 def test_crlf_line_ends(tmp_path):
     result, entry = ingest(write_bytes(tmp_path, text(adc_lines(), end="\r\n")))
@@ -207,7 +236,7 @@ def test_comment_blank_and_repeated_header_lines_are_not_rows(tmp_path):
     assert entry["rows_in"] == N
     warned(entry, "1 comment line(s) skipped (line 2)")
     warned(entry, "1 blank line(s) skipped (line 11)")
-    warned(entry, "1 repeated header line(s) skipped (line 31)")
+    warned(entry, "1 repeated header (logger restart: a new segment) line(s) skipped (line 31)")
 
 
 # ---------------------------------------------------------------- quarantined row by row
@@ -305,3 +334,23 @@ def test_swapped_rows_do_not_fake_the_time_step_of_a_short_log(tmp_path):  # fou
     lines[1], lines[2] = lines[2], lines[1]
     result, entry = ingest(write(tmp_path, lines))
     assert [r[:2] for r in result.quarantine] == [(3, "tick_out_of_order")] and entry["rows_kept"] == 2
+
+
+@pytest.mark.parametrize("before, after", [(30, 3000), (3000, 2000)])
+def test_logger_restart_with_a_counter_reset_starts_a_new_segment(tmp_path, before, after):
+    # a repeated header, then the counter from 0 again: two recordings, both kept, never one segment
+    lines = adc_lines(before) + adc_lines(after)
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_kept"] == before + after and entry["rows_quarantined"] == 0, entry["reasons"]
+    np.testing.assert_array_equal(result.sample, np.r_[np.arange(before), np.arange(after)])
+    np.testing.assert_array_equal(result.segment, np.r_[np.zeros(before), np.ones(after)])
+    np.testing.assert_array_equal(result.lines[before:], before + 3 + np.arange(after))
+    warned(entry, f"1 repeated header (logger restart: a new segment) line(s) skipped (line {before + 2})")
+
+
+def test_logger_restart_in_a_physical_unit_log_starts_a_new_segment(tmp_path):
+    # the stamps start again from 0 s: the clock is fitted on the first recording, the second is its own segment
+    result, entry = ingest(write(tmp_path, physical_lines(30) + physical_lines(100)))
+    assert entry["rows_kept"] == 130, entry["reasons"]
+    np.testing.assert_array_equal(result.sample, np.r_[np.arange(30), np.arange(100)])
+    np.testing.assert_array_equal(result.segment, np.r_[np.zeros(30), np.ones(100)])

@@ -13,7 +13,7 @@ the scanner accepts, so speed never changes a result (``tests/logs/test_fuzz_ing
 The habits of real loggers and spreadsheet exports, and what happens to each (README "Raw-log format"):
 repaired with a warning: a UTF-8 byte-order mark, CRLF line ends, ``;`` or tab delimiters, a decimal comma
 (``;``/tab files), spaces around fields, quoted fields, a trailing delimiter, blank lines, ``#`` comment
-lines, a repeated header line; quarantined row by row: NaN tokens (``nan``, ``+nan``, ``-nan``, ``NA``, ...)
+lines, a repeated header line (a logger restart: a new segment); quarantined row by row: NaN tokens (``nan``, ``+nan``, ``-nan``, ``NA``, ...)
 as missing values, infinities (out of range), a last line without a line end (it may be cut off);
 rejected as a file: UTF-16/32 text, CR-only line ends, a header without the columns.
 """
@@ -90,10 +90,30 @@ class Chunk:
     state: np.ndarray                 # uint8 (rows, 4): OK, MISSING or NON_NUMERIC
     text: dict[tuple[int, int], str]  # (row, column) -> the field as written, where it is not a number
     malformed: list[tuple[int, str]] = field(default_factory=list)  # (line, description)
+    # row positions where a repeated header (a logger restart) starts a new recording: its counter is judged
+    # afresh, in a new segment
+    restarts: list[int] = field(default_factory=list)
 
     @property
     def rows_in(self) -> int:
         return len(self.lines) + len(self.malformed)
+
+    def split_at_restarts(self) -> list[Chunk]:
+        """The chunk cut at its restarts (the first part may be empty; every later part follows a restart);
+        a malformed line goes with the part whose lines it falls between."""
+        if not self.restarts:
+            return [self]
+        bounds = [0, *self.restarts, len(self.lines)]
+        first_lines = [int(self.lines[b]) if b < len(self.lines) else np.iinfo(np.int64).max
+                       for b in self.restarts]
+        parts = []
+        for p, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:])):
+            line_lo = first_lines[p - 1] if p else np.iinfo(np.int64).min
+            line_hi = first_lines[p] if p < len(first_lines) else np.iinfo(np.int64).max
+            parts.append(Chunk(self.lines[lo:hi], self.values[lo:hi], self.state[lo:hi],
+                               {(r - lo, c): t for (r, c), t in self.text.items() if lo <= r < hi},
+                               [m for m in self.malformed if line_lo <= m[0] < line_hi]))
+        return parts
 
 
 @dataclass
@@ -167,7 +187,7 @@ def format_from_header(path: Path, header: list[str], repairs: list[str], delimi
 def _read_header(path: Path, f) -> LogFormat:
     head = f.read(MAX_LINE_BYTES)
     if not head:
-        raise IngestError(path, "empty file (0 bytes)")
+        raise IngestError(path, "empty file (0 bytes)", line=1)
     repairs: list[str] = []
     for bom, encoding in _BOMS.items():
         if head.startswith(bom):
@@ -283,7 +303,7 @@ def _parse_number(buf, p, e, decimal):
 @njit(cache=True, inline="always")
 def _plain_line(buf, pos, delimiter, slot, values, line):
     """The commonest line, read without any branch for the rarer forms: unsigned integers of at most 15
-    digits (no leading zero) between delimiters, ended by LF. Returns the position after the LF, or -1
+    digits (no leading zero) between delimiters, ended by LF or CRLF. Returns the position after the LF, or -1
     (the line is not in this form: the general scanner decides; what was written to ``values`` is then
     overwritten or never used)."""
     n = len(buf)
@@ -301,7 +321,14 @@ def _plain_line(buf, pos, delimiter, slot, values, line):
         width = q - p
         if width == 0 or width > 15 or q >= n or (width > 1 and buf[p] == 48):
             return -1
-        if buf[q] != (delimiter if col + 1 < ncols else 10):
+        if col + 1 < ncols:
+            if buf[q] != delimiter:
+                return -1
+        elif buf[q] == 13:  # CRLF: the caller sees the CR before the returned position's LF
+            if q + 1 >= n or buf[q + 1] != 10:
+                return -1
+            q += 1
+        elif buf[q] != 10:
             return -1
         values[line, slot[col]] = float(mant)
         p = q + 1
@@ -327,7 +354,11 @@ def _scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines):
         if all_mapped:
             p = _plain_line(buf, pos, delimiter, slot, values, line)
             if p >= 0:
-                flags[line] = 0
+                if buf[p - 2] == 13:  # a CRLF line end (a digit precedes the LF of an LF one)
+                    flags[line] = _CR
+                    flag_lines[1] += 1
+                else:
+                    flags[line] = 0
                 if p >= n:
                     spans[line, 0] = pos
                     spans[line, 1] = n
@@ -425,6 +456,17 @@ def parse_tokens(tokens: list[str], decimal: str = ".") -> tuple[np.ndarray, np.
     return values, state
 
 
+def _is_data_row(text: str, fmt: LogFormat) -> bool:
+    """Whether ``text`` holds as many fields as the header, all numbers (a data row, not a comment)."""
+    try:
+        fields = next(csv.reader([text], delimiter=fmt.delimiter, strict=True, skipinitialspace=True))
+    except (csv.Error, StopIteration):
+        return False
+    if len(fields) != len(fmt.header):
+        return False
+    return bool(np.all(parse_tokens(fields, fmt.decimal)[1] == OK))
+
+
 def _parse_line(raw: bytes, fmt: LogFormat) -> tuple[str, object]:
     """One line the scanner left alone: ('row', fields) | ('malformed', why) | ('blank'|'comment'|'header', None)."""
     text = raw.decode("utf-8", errors="replace")
@@ -434,6 +476,8 @@ def _parse_line(raw: bytes, fmt: LogFormat) -> tuple[str, object]:
     if not stripped:
         return "blank", None
     if stripped.startswith("#"):
+        if _is_data_row(stripped[1:], fmt):  # a row commented out, or a first byte damaged into '#': not lost
+            return "malformed", f"a data row behind '#' (commented out, or a damaged first byte): {text[:80]!r}"
         return "comment", None
     try:
         fields = next(csv.reader([text], delimiter=fmt.delimiter, strict=True, skipinitialspace=True))
@@ -493,6 +537,7 @@ class _ChunkBuilder:
         if len(slow) == 0:
             return Chunk(lines, values, state, text, malformed)
         keep = np.ones(n, dtype=bool)
+        headers: list[int] = []
         for k in slow.tolist():
             raw = block[spans[k, 0]:spans[k, 1]].tobytes().rstrip(b"\n")
             kind, content = _parse_line(raw, self.fmt)
@@ -508,13 +553,16 @@ class _ChunkBuilder:
             if kind == "malformed":
                 malformed.append((int(lines[k]), content))
             else:
-                self.notes.skip({"blank": "blank", "comment": "comment", "header": "repeated header"}[kind],
-                                int(lines[k]))
+                if kind == "header":
+                    headers.append(k)
+                self.notes.skip({"blank": "blank", "comment": "comment",
+                                 "header": "repeated header (logger restart: a new segment)"}[kind], int(lines[k]))
+        restarts = [int(np.count_nonzero(keep[:k])) for k in headers]  # rows kept before each header
         if not keep.all():
             index = np.cumsum(keep) - 1  # row positions after dropping the non-rows
             text = {(int(index[r]), c): t for (r, c), t in text.items()}
             lines, values, state = lines[keep], values[keep], state[keep]
-        return Chunk(lines, values, state, text, malformed)
+        return Chunk(lines, values, state, text, malformed, restarts)
 
 
 class _LineBlocks:
@@ -609,11 +657,14 @@ def iter_parquet(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
+    # what pyarrow raises on a damaged file: its own errors, OSError, and ValueError (a column name that is not
+    # UTF-8 comes out as UnicodeDecodeError)
+    damaged = (pa.ArrowException, OSError, ValueError)
     try:
         pf = pq.ParquetFile(path)
         names = pf.schema_arrow.names
-    except (pa.ArrowException, OSError) as exc:
-        raise IngestError(path, f"not a readable Parquet file: {exc}")
+    except damaged as exc:
+        raise IngestError(path, f"not a readable Parquet file: {type(exc).__name__}: {exc}")
     fmt = format_from_header(path, list(names), [])
     if pf.metadata.num_rows == 0:
         raise IngestError(path, "no data rows")
@@ -629,7 +680,9 @@ def iter_parquet(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
                 for c, name in enumerate(fmt.columns):
                     col = batch.column(name)
                     if pa.types.is_integer(col.type) or pa.types.is_floating(col.type):
-                        v = col.cast(pa.float64()).fill_null(np.nan).to_numpy(zero_copy_only=False)
+                        # unsafe: an int64 beyond 2^53 becomes its nearest float, which the row checks
+                        # quarantine alone (tick_out_of_range), as they would the same number in a CSV
+                        v = col.cast(pa.float64(), safe=False).fill_null(np.nan).to_numpy(zero_copy_only=False)
                         values[:, c] = v
                         state[np.isnan(v), c] = MISSING
                     else:
@@ -640,8 +693,9 @@ def iter_parquet(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
                             text[(r, c)] = tokens[r]
                 yield Chunk(np.arange(line, line + n, dtype=np.int64), values, state, text, [])
                 line += n
-        except (pa.ArrowException, OSError) as exc:
-            raise IngestError(path, f"Parquet file unreadable after row {line - 1}: {exc}", line=line)
+        except damaged as exc:
+            raise IngestError(path, f"Parquet file unreadable after row {line - 1}: {type(exc).__name__}: {exc}",
+                              line=line)
 
     return fmt, ReadNotes(), chunks()
 

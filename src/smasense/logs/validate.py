@@ -41,7 +41,14 @@ REASONS = ("malformed_row", "missing_value", "non_numeric", "non_integer", "tick
 GRID_TOLERANCE_SAMPLES = 0.25   # a time stamp within a quarter sample of the (aligned) grid is that tick
 TICK_LOOKAHEAD_ROWS = 8         # rows after a tick that judge it (bursts of up to 3 wild ticks are caught)
 CLOCK_FIT_ROWS = 1000          # a physical-unit log's step and grid offset come from its first good rows
-CLOCK_REFIT_ROWS = 1000        # a drifting clock's offset and rate are refitted on all rows so far, this often
+CLOCK_REFIT_ROWS = 1000        # a drifting clock's offset and rate are refitted on the recent rows, this often
+# The refit weighs each row by exp(-age / CLOCK_MEMORY_ROWS) (exponential forgetting): a rate that changes
+# (a crystal warming, tens of ppm over minutes) is followed, where one line through all rows so far bends away
+# from the stamps. The fitted line at the newest row then lags a rate changing by r per row by about
+# r * CLOCK_MEMORY_ROWS^2 samples: 10 s of samples keeps that under 0.001 sample for 10 ppm over 30 min (and
+# under the 0.25-sample tolerance up to about 2500 ppm per minute), while averaging 10^4 stamps keeps the rate's
+# own noise negligible (stamps at 0.1 us resolution: under 10^-9 sample per row).
+CLOCK_MEMORY_ROWS = 10000.0
 # A DAQ timebase is a quartz oscillator, accurate to tens of ppm (NI USB-6341: 50 ppm of the sample rate,
 # https://knowledge.ni.com/KnowledgeArticleDetails?id=kA00Z0000019NMWSA2). Twenty times that is still a clock
 # that keeps the pipeline's time: across the network's 0.9 s input window a 1000 ppm clock puts a sample
@@ -136,18 +143,20 @@ def _judge_ticks(ticks, state, lookahead, decide, status, segment):
 _R = {name: k + 1 for k, name in enumerate(REASONS)}  # reason codes of the row kernel (0: none)
 
 # the clock of a physical-unit log, carried across chunks: model stamp x = t_s * rate = a + b * tick
-_A, _B, _FIT_RATE, _N, _MEAN_K, _MEAN_X, _C_KK, _C_KX, _K_PREV, _HAS_PREV = range(10)
+_A, _B, _FIT_RATE, _W, _MEAN_K, _MEAN_X, _C_KK, _C_KX, _K_PREV, _HAS_PREV, _N = range(11)
 
 
 @njit(cache=True)
-def _align_clock(x, reason, clock, off_code, tolerance, refit_rows, ticks):
+def _align_clock(x, reason, clock, off_code, tolerance, refit_rows, memory_rows, ticks):
     """The tick of each good row, ``round((x - a) / b)``; a row more than ``tolerance`` from it is off the grid.
 
     With ``clock[_FIT_RATE]`` set, the model follows a clock whose rate differs from the nominal one: every
-    on-grid row that follows its predecessor by one or two ticks (not a wild stamp) joins a running least-squares
-    fit of x on the tick (Welford's updates, stable over millions of rows), and (a, b) are refitted from all
-    such rows so far every ``refit_rows`` of them. Rows are taken in file order, so the result does not depend
-    on how the log is cut into chunks."""
+    on-grid row that follows its predecessor by one or two ticks (not a wild stamp) joins a running weighted
+    least-squares fit of x on the tick, each earlier row's weight decaying by ``1 - 1/memory_rows`` per row
+    (weighted Welford updates: stable over millions of rows, bounded memory), and (a, b) are refitted from it
+    every ``refit_rows`` such rows. Rows are taken in file order, so the result does not depend on how the log
+    is cut into chunks."""
+    forget = 1.0 - 1.0 / memory_rows
     a, b = clock[_A], clock[_B]
     for j in range(len(x)):
         if reason[j] != 0:
@@ -161,14 +170,15 @@ def _align_clock(x, reason, clock, off_code, tolerance, refit_rows, ticks):
         if clock[_FIT_RATE] == 0.0:
             continue
         if clock[_HAS_PREV] == 1.0 and 0.0 < k - clock[_K_PREV] <= 2.0:
-            n = clock[_N] + 1.0
+            w = clock[_W] * forget + 1.0  # the older rows' weights decay, the new row weighs 1
             dk = k - clock[_MEAN_K]
-            clock[_MEAN_K] += dk / n
-            clock[_MEAN_X] += (x[j] - clock[_MEAN_X]) / n
-            clock[_C_KK] += dk * (k - clock[_MEAN_K])
-            clock[_C_KX] += dk * (x[j] - clock[_MEAN_X])
-            clock[_N] = n
-            if n % refit_rows == 0 and clock[_C_KK] > 0:
+            clock[_MEAN_K] += dk / w
+            clock[_MEAN_X] += (x[j] - clock[_MEAN_X]) / w
+            clock[_C_KK] = clock[_C_KK] * forget + dk * (k - clock[_MEAN_K])
+            clock[_C_KX] = clock[_C_KX] * forget + dk * (x[j] - clock[_MEAN_X])
+            clock[_W] = w
+            clock[_N] += 1.0
+            if clock[_N] % refit_rows == 0 and clock[_C_KK] > 0:
                 b = clock[_C_KX] / clock[_C_KK]
                 a = clock[_MEAN_X] - b * clock[_MEAN_K]
         clock[_K_PREV] = k
@@ -235,7 +245,7 @@ class Validator:
         self.rows_in = 0
         self.warnings: list[str] = []
         self.phase: float | None = None if fmt.variant == "physical" else 0.0
-        self.clock = np.zeros(10)  # see _align_clock: set by _fit_clock
+        self.clock = np.zeros(11)  # see _align_clock: set by _fit_clock
         self.queue: list[dict] = []  # good rows of chunks waiting for the look-ahead of their last ticks
         self.tick_state = np.zeros(6, dtype=np.int64)  # see _judge_ticks
         self.pending: list[tuple[int, str, str, str]] = []
@@ -262,7 +272,7 @@ class Validator:
         v = chunk.values
         if self.fmt.variant == "physical":
             _align_clock(v[:, 0] * self.rate, reason, self.clock, _R["off_sampling_grid"], GRID_TOLERANCE_SAMPLES,
-                         CLOCK_REFIT_ROWS, ticks)  # fld is 0 (t_s) for the rows it puts off the grid
+                         CLOCK_REFIT_ROWS, CLOCK_MEMORY_ROWS, ticks)  # fld is 0 (t_s) for the rows it puts off the grid
         records = [(line, "malformed_row", "", why) for line, why in chunk.malformed]
         bad = np.flatnonzero(reason)
         for k, r, c in zip(bad.tolist(), reason[bad].tolist(), fld[bad].tolist()):
@@ -271,7 +281,7 @@ class Validator:
                             shown if shown is not None else _shown(v[k, c])))
         return records, reason == 0, ticks
 
-    def _fit_clock(self, grid: np.ndarray, t_s: np.ndarray) -> None:
+    def _fit_clock(self, grid: np.ndarray, t_s: np.ndarray, lines: np.ndarray) -> None:
         """The first good time stamps: check the step against the run card; find the grid's offset, and the
         clock's rate where the stamps show one."""
         self.phase = 0.0
@@ -290,8 +300,9 @@ class Validator:
             common = int(np.argmax(counts))
             step = float(np.median(steps[whole == common])) / self.rate
             if common != 1 or not np.any(np.abs(steps[whole == 1] - 1.0) <= 0.01):
-                raise IngestError(self.fmt.path, f"time stamps are {step:.6g} s apart but the run card says "
-                                  f"sample_rate_Hz = {self.rate:g} (a {1 / self.rate:.6g} s step)", field="t_s")
+                raise IngestError(self.fmt.path, f"t_s: time stamps are {step:.6g} s apart but the run card says "
+                                  f"sample_rate_Hz = {self.rate:g} (a {1 / self.rate:.6g} s step; lines "
+                                  f"{lines[0]}-{lines[-1]})", line=int(lines[0]), field="t_s")
         # the offset of each stamp from its nearest tick, averaged on the circle (an offset of 0.5 wraps)
         frac = grid - np.round(grid)
         angle = np.angle(np.mean(np.exp(2j * np.pi * frac)))
@@ -302,7 +313,7 @@ class Validator:
             phase += float(np.median(resid[close]))
         self.phase = phase if abs(phase) > 1e-6 else 0.0
         self.clock[_A] = self.phase
-        self._fit_rate(grid)
+        self._fit_rate(grid, lines)
         if self.phase:
             self.warnings.append(
                 f"time stamps are {self.phase / self.rate * 1e3:+.4g} ms off the {self.rate:g} Hz grid (a DAQ "
@@ -310,7 +321,7 @@ class Validator:
                 f"{'-' if self.phase > 0 else '+'} {abs(self.phase):.4g})); tolerance "
                 f"{GRID_TOLERANCE_SAMPLES:g} sample")
 
-    def _fit_rate(self, grid: np.ndarray) -> None:
+    def _fit_rate(self, grid: np.ndarray, lines: np.ndarray) -> None:
         """A least-squares line of the first stamps on their ticks; the rate it finds is followed (``_align_clock``)
         if it brings the stamps closer to their ticks than the offset alone. Stamps that resolve no drift (a
         stamp rounded to the grid, e.g. in whole ms) are best left to the offset: each is its own tick.
@@ -337,10 +348,16 @@ class Validator:
         if not np.mean(resid_rate ** 2) < np.mean(resid_offset ** 2):
             return
         if abs(b - 1.0) > MAX_CLOCK_RATE_ERROR:
-            raise IngestError(self.fmt.path, f"the time stamps' clock runs {(b - 1.0) * 1e6:+.0f} ppm off the run "
-                              f"card's sample_rate_Hz = {self.rate:g} (fitted on the first {len(grid)} rows): beyond "
+            raise IngestError(self.fmt.path, f"t_s: the time stamps' clock runs {(b - 1.0) * 1e6:+.0f} ppm off the "
+                              f"run card's sample_rate_Hz = {self.rate:g} (fitted on the first {len(grid)} rows, "
+                              f"lines {lines[0]}-{lines[-1]}): beyond "
                               f"the {MAX_CLOCK_RATE_ERROR * 1e6:.0f} ppm a DAQ clock may be off; correct the run card "
-                              "or resample the log to the pipeline's rate", field="t_s")
+                              "or resample the log to the pipeline's rate", line=int(lines[0]), field="t_s")
+        # number the ticks so that the log's first stamp is on its nearest tick (its offset within half a sample):
+        # the fit's own offset there, not the circular mean's, which a rate spreads over the fitted rows (600 ppm
+        # over 1000 rows moves an offset of 0.4 sample to 1.0, and their mean wraps to -0.3: every tick one high)
+        shift = np.round(a + (b - 1.0) * k[0])
+        a -= b * shift
         self.clock[_A], self.clock[_B], self.clock[_FIT_RATE] = a, b, 1.0
 
     def clock_fit(self) -> dict | None:
@@ -351,12 +368,13 @@ class Validator:
                 "rate_error_ppm": float((self.clock[_B] - 1.0) * 1e6), "rate_followed": bool(self.clock[_FIT_RATE])}
 
     def _clock_warning(self) -> None:
-        """The warning of a followed clock rate, with the rate of the last fit (all rows)."""
+        """The warning of a followed clock rate, with the rate of the last fit (the recent rows)."""
         a, b = self.clock[_A], self.clock[_B]
         self.warnings.append(
             f"time stamps drift from the {self.rate:g} Hz grid: their step is {(b - 1.0) * 1e6:+.1f} ppm off the "
             f"run card's (a DAQ with its own clock): aligned with a fitted offset and rate (least squares of t_s "
-            f"on the tick, refitted every {CLOCK_REFIT_ROWS} rows; tick = round((t_s x {self.rate:g} - a) / b), "
+            f"on the tick, refitted every {CLOCK_REFIT_ROWS} rows on the recent ones (weights exp(-age / "
+            f"{CLOCK_MEMORY_ROWS:g} rows)); tick = round((t_s x {self.rate:g} - a) / b), "
             f"a = {a:.6g}, b = {b:.9f}); tolerance {GRID_TOLERANCE_SAMPLES:g} sample")
 
     def _to_physical(self, v: np.ndarray, rows) -> list[np.ndarray]:
@@ -421,8 +439,17 @@ class Validator:
         return concat_kept([head, kept]), head_records + self._flush(records)
 
     def _fit_and_drain(self) -> tuple[dict, list]:
-        t_s = np.concatenate([np.zeros(0)] + [c.values[r == 0, 0] for c, r, _, _ in self.waiting])[:CLOCK_FIT_ROWS]
-        self._fit_clock(t_s * self.rate, t_s)
+        first_run, first_lines = [], []  # the good stamps of the first recording (a restart's start again)
+        for c, r, _, _ in self.waiting:
+            end = c.restarts[0] if c.restarts else len(r)
+            good = r[:end] == 0
+            first_run.append(c.values[:end][good, 0])
+            first_lines.append(c.lines[:end][good])
+            if c.restarts:
+                break
+        t_s = np.concatenate([np.zeros(0)] + first_run)[:CLOCK_FIT_ROWS]
+        lines = np.concatenate([np.zeros(0, np.int64)] + first_lines)[:CLOCK_FIT_ROWS]
+        self._fit_clock(t_s * self.rate, t_s, lines)
         parts, records = [], []
         for chunk, reason, fld, ticks in self.waiting:
             kept, flushed = self._process(chunk, reason, fld, ticks)
@@ -432,6 +459,33 @@ class Validator:
         return concat_kept(parts), records
 
     def _process(self, chunk: Chunk, reason: np.ndarray, fld: np.ndarray, ticks: np.ndarray) -> tuple[dict, list]:
+        if not chunk.restarts:
+            return self._process_part(chunk, reason, fld, ticks)
+        kept, records, lo = [], [], 0
+        for p, part in enumerate(chunk.split_at_restarts()):
+            if p:
+                k, r = self._restart()
+                kept.append(k)
+                records.extend(r)
+            hi = lo + len(part.lines)
+            k, r = self._process_part(part, reason[lo:hi], fld[lo:hi], ticks[lo:hi])
+            kept.append(k)
+            records.extend(r)
+            lo = hi
+        return concat_kept(kept), records
+
+    def _restart(self) -> tuple[dict, list]:
+        """A repeated header: the logger restarted. The rows so far are judged without look-ahead past it; the
+        new recording's counter is judged afresh (it may start again from 0), in a new segment."""
+        kept, records = self._judge(final=True)
+        if self.tick_state[1]:
+            self.tick_state[1] = 0
+            self.tick_state[2] += 1
+        self.clock[_HAS_PREV] = 0.0
+        return kept, self._flush(records)
+
+    def _process_part(self, chunk: Chunk, reason: np.ndarray, fld: np.ndarray,
+                      ticks: np.ndarray) -> tuple[dict, list]:
         records, good, ticks = self._row_checks(chunk, reason, fld, ticks)
         rows = slice(None) if good.all() else np.flatnonzero(good)
         new = {"lines": chunk.lines[rows], "ticks": ticks[rows], "raw": chunk.values[rows, 0]}
