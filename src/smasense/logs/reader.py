@@ -335,6 +335,65 @@ def _plain_line(buf, pos, delimiter, slot, values, line):
     return p
 
 
+@njit(cache=True, inline="always")
+def _decimal_line(buf, pos, delimiter, decimal, slot, values, line):
+    """The next commonest lines, a DAQ's physical units: plain decimal numbers (``[-]digits[<decimal>digits]``,
+    at most 15 digits in all, leading zeros counted) between delimiters, ended by LF or CRLF. Returns the
+    position after the LF, or -1 (the general scanner decides), as ``_plain_line`` does; a function of its own
+    so that the integer lines of ADC logs keep their shorter loop (the two in one ran ADC logs 30 % slower).
+
+    Exact as Python's ``float``: the digits make an integer m < 10**15 < 2**53 and the point a power of ten
+    10**k with k <= 15 <= 22, both exact in float64, so the one correctly rounded division m / 10**k is the
+    correctly rounded value of the text (Clinger's exact case); "-0.0" gives -0.0, as ``float`` does."""
+    n = len(buf)
+    ncols = len(slot)
+    p = pos
+    for col in range(ncols):
+        neg = p < n and buf[p] == 45
+        q = p + 1 if neg else p
+        start = q
+        mant = 0
+        while q < n:
+            digit = np.int64(buf[q]) - 48
+            if digit < 0 or digit > 9:
+                break
+            mant = mant * 10 + digit
+            q += 1
+        if q == start or q >= n:
+            return -1
+        width = q - start
+        if buf[q] == decimal:  # the fraction digits continue the integer; the point is a power of ten
+            q += 1
+            f = q
+            while q < n:
+                digit = np.int64(buf[q]) - 48
+                if digit < 0 or digit > 9:
+                    break
+                mant = mant * 10 + digit
+                q += 1
+            frac = q - f
+            if frac == 0 or q >= n:  # "5." is left to the general scanner
+                return -1
+            width += frac
+            v = float(mant) / _POW10[frac] if width <= 15 else 0.0
+        else:
+            v = float(mant)
+        if width > 15:
+            return -1
+        if col + 1 < ncols:
+            if buf[q] != delimiter:
+                return -1
+        elif buf[q] == 13:  # CRLF: the caller sees the CR before the returned position's LF
+            if q + 1 >= n or buf[q + 1] != 10:
+                return -1
+            q += 1
+        elif buf[q] != 10:
+            return -1
+        values[line, slot[col]] = -v if neg else v
+        p = q + 1
+    return p
+
+
 @njit(cache=True)
 def _scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines):
     """Split ``buf[pos:]`` (whole lines) into lines in one pass; parse those in the strict form into ``values``.
@@ -353,6 +412,8 @@ def _scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines):
     while pos < n and line < capacity:
         if all_mapped:
             p = _plain_line(buf, pos, delimiter, slot, values, line)
+            if p < 0:
+                p = _decimal_line(buf, pos, delimiter, decimal, slot, values, line)
             if p >= 0:
                 if buf[p - 2] == 13:  # a CRLF line end (a digit precedes the LF of an LF one)
                     flags[line] = _CR
