@@ -47,7 +47,22 @@ PLAIN_TEXT = st.one_of(
     st.builds(lambda m, end: f"{m}{end}", st.integers(0, 10 ** 6), st.sampled_from(["x", " ", ".", "\r", '"', "e1"])),
     st.builds(lambda z, m: "0" * z + str(m), st.integers(1, 3), st.integers(0, 999)),
 )
-ROWS = st.one_of(st.lists(FIELD_TEXT, min_size=3, max_size=5), st.lists(PLAIN_TEXT, min_size=4, max_size=4))
+# rows for the decimal path (physical units): [-]digits.digits around its limit of 15 digits (16 and 17 are
+# the general path's), leading zeros, -0.0, numbers near a rounding tie, and the forms it leaves alone
+DIGITS = st.text(alphabet="0123456789", min_size=1, max_size=9)
+DECIMAL_TEXT = st.one_of(
+    st.builds(lambda sign, i, f: f"{sign}{i}.{f}", st.sampled_from(["", "-"]), DIGITS,
+              st.text(alphabet="0123456789", min_size=1, max_size=16)),
+    st.builds(lambda m, k: f"{str(m)[:-k]}.{str(m)[-k:]}", st.integers(10 ** 13, 10 ** 17 - 1), st.integers(1, 13)),
+    st.builds(lambda x, k: f"{x:.{k}f}", st.floats(-1e6, 1e6), st.integers(0, 16)),
+    st.builds(lambda sign, z, k: f"{sign}0.{'0' * z}{k}", st.sampled_from(["", "-"]), st.integers(0, 14),
+              st.integers(0, 10 ** 6)),
+    st.builds(lambda m, end: f"{m}{end}", st.integers(-10 ** 6, 10 ** 6).map(lambda m: f"{m / 1000:.3f}"),
+              st.sampled_from(["", "", "", ".", "e1", "e-22", " ", "x", "\r"])),
+    st.sampled_from(["-0", "-0.0", "-00.000", "0.0", "00.5", ".5", "5.", "+1.5", "-", "-.5", "--1.0", "1..5"]),
+)
+ROWS = st.one_of(st.lists(FIELD_TEXT, min_size=3, max_size=5), st.lists(PLAIN_TEXT, min_size=4, max_size=4),
+                 st.lists(DECIMAL_TEXT, min_size=4, max_size=4))
 
 
 @settings(max_examples=300, deadline=None, derandomize=True)

@@ -183,6 +183,20 @@ def test_crlf_lines_are_read_by_the_plain_scanner():
     assert reader._plain_line(np.frombuffer(b"7,1,2,3\r7", np.uint8), 0, ord(","), slot, values, 0) == -1
 
 
+def test_physical_unit_lines_are_read_by_the_decimal_scanner():
+    # a DAQ's decimals must not fall to the general scanner (physical-unit ingest ran at 0.68 x pandas); the
+    # forms beyond its exact case (16 digits, exponents, "5.", ".5", "+") are left to the general one
+    slot = np.arange(4, dtype=np.int64)
+    values = np.zeros((1, 4))
+    for buf in (b"0.001,-0.0,123456789012.345,00.5\r\n", b"0.001,-0.0,123456789012.345,00.5\n"):
+        end = reader._decimal_line(np.frombuffer(buf, np.uint8), 0, ord(","), ord("."), slot, values, 0)
+        assert end == len(buf) and values.tolist() == [[0.001, -0.0, 123456789012.345, 0.5]]
+        assert np.signbit(values[0, 1])
+    for odd in (b"123456789012345.6", b"1.5e3", b"5.", b".5", b"+1.5", b"-"):
+        buf = b"1.0,2.0,3.0," + odd + b"\n"
+        assert reader._decimal_line(np.frombuffer(buf, np.uint8), 0, ord(","), ord("."), slot, values, 0) == -1, odd
+
+
 def test_crlf_line_ends(tmp_path):
     result, entry = ingest(write_bytes(tmp_path, text(adc_lines(), end="\r\n")))
     same_rows(result, clean(tmp_path))
