@@ -108,3 +108,17 @@ def test_the_nn_inverse_trained_to_convergence_beats_its_linear_baseline():
     net = train_inverse_model(train["i_mA"], train["d_mm"], max_samples=10_000, max_steps=500)
     s = score_fitted({("nn_inverse", (4, 5)): net}, train, val, B)["sliding_mode_nn"]
     assert s["verdict"]["passed"], s
+
+
+def test_a_model_that_cannot_be_scored_is_flagged_not_reported_and_stops_only_where_required():
+    # a short log whose held-out part never enters the tracked band (the smoke profile's shape)
+    train, val = _signals(20_000, 0), {"d_mm": np.zeros(2_000), "i_mA": np.full(2_000, 40.0)}
+    s = score_one("feedforward", CUBIC, train, val, "val", 0.2, (0.1, 1.2))
+    assert "unscored" in s and not s["verdict"]["passed"] and "val_rmse_mA" not in s
+    scores = {"type1": {"pi_feedforward": s}}
+    (name, msg), = failed_fits(scores)
+    assert name == "pi_feedforward_inverse" and "too few to score it" in msg
+    assert "**NOT SCORED**" in markdown(scores, failed_fits(scores))
+    check(scores, B, "closed_loop.md")  # not required: a warning only
+    with pytest.raises(FailedFitError, match="too few to score it"):
+        check(scores, OmegaConf.merge(B, {"required": ["pi_feedforward_inverse"]}), "closed_loop.md")

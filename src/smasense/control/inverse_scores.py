@@ -84,8 +84,12 @@ def score_one(kind: str, model, train: Mapping[str, np.ndarray], held_out: Mappi
     x_tr, x = _inputs(kind, d_tr), _inputs(kind, d)  # direction tags from the whole sequences
     in_tr, in_band = (d_tr >= band_mm[0]) & (d_tr <= band_mm[1]), (d >= band_mm[0]) & (d <= band_mm[1])
     if in_tr.sum() < 10 or in_band.sum() < 10:
-        raise bl.FailedFitError(f"{controller}'s inverse model: {in_tr.sum()} training and {in_band.sum()} {split} samples "
-                         f"in the tracked band {band_mm[0]:.2f}-{band_mm[1]:.2f} mm, too few to score it")
+        # not a score: flagged like a failed fit (an error where the model is required), never a plain number
+        return {"controller": controller, "model": what, "judged_on": split, "samples": int(in_band.sum()),
+                "band_mm": [float(band_mm[0]), float(band_mm[1])],
+                "unscored": f"{in_tr.sum()} training and {in_band.sum()} {split} samples in the tracked band "
+                            f"{band_mm[0]:.2f}-{band_mm[1]:.2f} mm, too few to score it",
+                "verdict": {"passed": False}}
     fitted = {"constant": bl.ConstantBaseline.fit(x_tr[in_tr], i_tr[in_tr]),
               "linear": bl.LinearBaseline.fit(x_tr[in_tr], i_tr[in_tr])}
     base = {name: _rmse_mA(b.predict(x[in_band]), i[in_band]) for name, b in fitted.items()}
@@ -115,7 +119,9 @@ def failed_fits(scores: Mapping[str, Mapping[str, dict]]) -> list[tuple[str, str
     out = []
     for wire, by_controller in scores.items():
         for controller, s in by_controller.items():
-            if not s["verdict"]["passed"]:
+            if "unscored" in s:
+                out.append((f"{controller}_inverse", f"{controller}'s {s['model']} on {wire}: {s['unscored']}"))
+            elif not s["verdict"]["passed"]:
                 split = s["judged_on"]
                 out.append((f"{controller}_inverse", (
                     f"{controller}'s {s['model']} on {wire}: {split} RMSE {s[f'{split}_rmse_mA']:.2f} mA does not beat "
@@ -140,6 +146,10 @@ def markdown(scores: Mapping[str, Mapping[str, dict]], failed: list[tuple[str, s
     for wire, by_controller in scores.items():
         for controller, s in by_controller.items():
             split = s["judged_on"]
+            if "unscored" in s:
+                lines.append(f"| {wire} | {controller} | {s['model']} | {split} | not scored: {s['unscored']} "
+                             f"| - | - | - | **NOT SCORED** | {s['band_mm'][0]:.2f}-{s['band_mm'][1]:.2f} |")
+                continue
             lines.append(f"| {wire} | {controller} | {s['model']} | {split} | {s[f'{split}_rmse_mA']:.2f} | "
                          f"{s['baselines_rmse_mA']['constant']:.2f} | {s['baselines_rmse_mA']['linear']:.2f} | "
                          f"{s['verdict']['vs_linear']:.2f} | {bl.warn_mark(s['verdict']['passed'])} | "
