@@ -1010,6 +1010,21 @@ closedloop:
     debounce_s: 0.005
     holdoff_s: 0.05
     fallback: feedforward
+  tracking_gap:
+    controller: pi_feedforward
+    scenario: paper_multisine
+    variants:
+      tuned_gains:
+        description: gains tuned for this plant (tune stage)
+        gains: tuned
+      no_sensor_noise:
+        description: ADC, front-end, laser and current-source noise off
+        scenario:
+          noise_factor: 0.0
+      half_speed_target:
+        description: the same target at half its speed
+        scenario:
+          time_stretch: 2.0
 aggregate:
   wire: type1
   model: nn10

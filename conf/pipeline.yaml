@@ -193,6 +193,13 @@ closedloop:
     holdoff_s: 0.05                            # the fallback lasts this long after a flag
     fallback: feedforward                      # feedforward | second_estimate | none (none: a diagnostic);
                                                # second_estimate measured worse (the loop on it goes unstable)
+  tracking_gap:                                # why laser tracking differs from the paper's: one change per
+    controller: pi_feedforward                 # explanation, laser feedback (control/tracking_gap.py)
+    scenario: paper_multisine
+    variants:
+      tuned_gains: {description: "gains tuned for this plant (tune stage)", gains: tuned}
+      no_sensor_noise: {description: "ADC, front-end, laser and current-source noise off", scenario: {noise_factor: 0.0}}
+      half_speed_target: {description: "the same target at half its speed", scenario: {time_stretch: 2.0}}
 
 # aggregate: closed-loop data aggregation (control/aggregate.py): laser-feedback runs of every controller over
 # training-only targets, ingested as training logs; NN10 retrained, exported and evaluated each round

@@ -116,6 +116,12 @@ def results_table(reports: Path, tolerance_mm: dict) -> str:
         lines.append(f"| PI + feedforward, paper's target, {wire}: laser / self-sensing RMSE | {laser:.4f} / {selfs:.4f} mm "
                      f"(ratio {selfs / laser:.2f}) | {paper_l} / {paper_s} mm ({paper_s / paper_l:.2f}; target ≤ "
                      f"{targets.SELF_SENSING_OVER_LASER_MAX}) |")
+    gap = loop.get("tracking_gap")
+    if gap:
+        ref = gap["variants"]["reference"]["rmse_mm"]
+        closing = [f"{n} {r['rmse_mm']:.4f} mm" for n, r in gap["variants"].items() if r["closes_gap"]]
+        lines.append(f"| why laser tracking differs from the paper's (one change each, `reports/closed_loop.md`) | "
+                     f"seed gains {ref:.4f} mm; reach the paper: {', '.join(closing) or 'none'} | {paper_l} mm |")
     if compiled:
         lines.append(f"| closed loop with self-sensing in the loop (compiled PI + feedforward path) | "
                      f"{min(compiled):.0f}–{max(compiled):.0f}x real time | ≥ {targets.CLOSED_LOOP_MIN_REALTIME:.0f}x |")

@@ -84,6 +84,11 @@ def test_outputs_agree_with_each_other(pipeline):
     spec = json.loads((root / "data" / "processed" / "type1" / "spec.json").read_text())
     assert card["data_sha256"]["train.parquet"] == spec["sha256"]["train.parquet"]
     assert "Table 2" in (root / "reports" / "REPORT.md").read_text()
+    closed = json.loads((root / "reports" / "closed_loop.json").read_text())
+    gap = closed["tracking_gap"]  # its reference is the closed loop's own seed-gain laser run, rerun
+    assert gap["variants"]["reference"]["rmse_mm"] == pytest.approx(
+        closed["rmse_mm"][f"{gap['wire']}.{gap['scenario']}.{gap['controller']}.laser"], rel=1e-9)
+    assert gap["variants"]["half_speed_target"]["rmse_mm"] != gap["variants"]["reference"]["rmse_mm"]
 
 
 def test_metrics_in_reports_equal_metrics_in_mlflow(pipeline):

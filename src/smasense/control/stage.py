@@ -27,7 +27,7 @@ from smasense.control.metrics import static_error_after_holds, step_metrics, tra
 from smasense.control.preisach import PreisachMRAC, identify_inverse
 from smasense.control.monitor import (PlausibilityMonitor, calibrate, detector_counts, detector_rates,
                                       detector_summary)
-from smasense.control import inverse_scores
+from smasense.control import inverse_scores, tracking_gap
 from smasense.control.runner import run_closed_loop
 from smasense.errors import ConfigError, SmasenseError
 from smasense.export.c_build import HostModel, compile_shared
@@ -96,7 +96,7 @@ def scenario_rig(wire, rig, scenario: DictConfig, seed: int):
     r = rig
     if scenario.get("ambient_C") is not None:
         r = dataclasses.replace(r, ambient_C=float(scenario.ambient_C))
-    if scenario.get("noise_factor"):
+    if scenario.get("noise_factor") is not None:  # 0 switches the noise off (control/tracking_gap.py)
         f = float(scenario.noise_factor)
         r = dataclasses.replace(r, adc_noise_rms_counts=r.adc_noise_rms_counts * f,
                                 voltage_noise_rms_V=r.voltage_noise_rms_V * f,
@@ -115,7 +115,11 @@ def scenario_target(scenario: DictConfig, stroke_mm: float, rate: float, seed: i
     for k, v in OmegaConf.to_container(scenario.get("levels_fraction_of_stroke") or {}).items():
         kw[k] = [x * stroke_mm for x in v] if isinstance(v, list) else v * stroke_mm
     generator = instantiate(scenario.target)
-    return generator(float(scenario.duration_s) * duration_scale, rate, np.random.default_rng(seed), **kw)
+    target = generator(float(scenario.duration_s) * duration_scale, rate, np.random.default_rng(seed), **kw)
+    stretch = float(scenario.get("time_stretch", 1.0))  # the same target played slower (control/tracking_gap.py)
+    if stretch != 1.0:
+        target = np.interp(np.arange(int(round(len(target) * stretch))) / stretch, np.arange(len(target)), target)
+    return target
 
 
 @dataclass
@@ -360,6 +364,8 @@ def run_stage(cfg: DictConfig) -> dict:
                 key = run_key(job.wire, job.scenario, job.controller, job.feedback, job.gains)
                 mlf.log_metrics({f"{key}.{k}": v for k, v in row.items() if isinstance(v, float) and np.isfinite(v)})
         result = summarize(rows)
+        if c.get("tracking_gap") and c.main_wire in contexts:
+            result["tracking_gap"] = tracking_gap.explain(cfg, contexts[c.main_wire], rig0, tuned)
         result["monitor_calibration"] = {w: ctx.monitor_calibration for w, ctx in contexts.items()}
         result["estimator_source"] = {w: estimator_source(cfg, w) for w in contexts}
         result["inverse_models"] = {w: inverse_scores.score_fitted(  # beside trivial baselines, held-out data
@@ -368,7 +374,8 @@ def run_stage(cfg: DictConfig) -> dict:
             for w, ctx in contexts.items()}
         atomic_write_bytes(reports / "closed_loop.json", json.dumps(result, indent=2).encode())
         atomic_write_bytes(reports / "closed_loop.md", (figures.markdown(result, c.main_wire) + "\n" + inverse_scores.markdown(
-            result["inverse_models"], inverse_scores.failed_fits(result["inverse_models"]))).encode())
+            result["inverse_models"], inverse_scores.failed_fits(result["inverse_models"]))
+            + ("\n" + tracking_gap.markdown(result["tracking_gap"]) if "tracking_gap" in result else "")).encode())
         if mlf:
             mlf.log_artifact(str(reports / "closed_loop.md"))
             for p in plots:
