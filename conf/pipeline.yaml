@@ -285,6 +285,8 @@ calibrate:
     lr: 0.02
     prior: 1.0e-4                       # pull towards the zero-shot constants (identity)
     max_windows: ${profile.calibrate.few_shot_max_windows}   # evenly subsampled (neighbours are nearly identical)
+    ridge_strengths: [1.0e-4, 1.0e-3, 1.0e-2, 1.0e-1, 1.0]   # then the output neuron in closed form (ridge
+    ridge_folds: 5                      # towards the shared weights), its strength by blocked CV ([]: none)
   targets:                              # issue 16
     few_shot_seconds: 60
     few_shot_max_ratio: 1.5             # few-shot RMSE / per-wire NN10 (full data) on every wire

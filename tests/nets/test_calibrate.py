@@ -159,7 +159,7 @@ def test_calibrated_c_takes_the_wire_constants(smoke_models, tmp_path):
     outs = []
     for R_cold, gain in ((111.0, 1.0), (90.0, 1.3)):
         constants = WireConstants(R_cold, 0.3, 1.0)
-        calib = Calibration(2, net.spec.h1_units)
+        calib = Calibration.identity(net.spec)
         with torch.no_grad():
             calib.input_gain.fill_(gain)
         host = WireHostModel(lib, 10, 2, c_wire_constants(net, norm, constants, calib))
@@ -233,13 +233,13 @@ def test_wire_constants_c_matches_the_calibrated_reference(name, tmp_path):
     lib = compile_shared(tmp_path / f"{PREFIX}.c", tmp_path / "shared.so")
     norm = Normalization.from_dict(norm_dict)
     constants = WireConstants(95.0, 0.35, 12.0)
-    calib = Calibration(2, spec.h1_units)
+    calib = Calibration.identity(spec)
     g = torch.Generator().manual_seed(1)
     with torch.no_grad():
         for p in calib.parameters():
             p.add_(0.3 * torch.randn(p.shape, generator=g))
     fields = c_wire_constants(net, norm, constants, calib)
-    (tmp_path / "wire.c").write_text(c_wire_source("w", fields, constants, 2))
+    (tmp_path / "wire.c").write_text(c_wire_source("w", fields, constants, 2, spec.h1_units))
     compile_shared(tmp_path / "wire.c", tmp_path / "wire.so")
     rng = np.random.default_rng(2)
     windows = np.stack([rng.normal([100.0, 0.3], [4.0, 0.2], (10, 2)) for _ in range(200)]).astype(np.float32)

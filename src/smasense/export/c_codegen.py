@@ -16,7 +16,7 @@ function (max error 2.8e-7) whose offset and scale live in the weights that read
 
 ``generate_c(..., wire_constants=True)``: the shared multi-wire model (smasense.nets.shared), one binary for
 every calibrated wire: the caller passes a ``<prefix>_wire_t`` of per-wire constants (input gain and offset,
-H1's bias, the output map; smasense.export.calibrated writes them) to ``<prefix>_stream_init`` and
+H1's bias, the output neuron's weights and bias; smasense.export.calibrated writes them) to ``<prefix>_stream_init`` and
 ``<prefix>_net``.
 """
 
@@ -123,11 +123,25 @@ def _weights(net: SelfSensingNet, mean: np.ndarray, std: np.ndarray, sigmoid_enc
             elif encoding[0]:
                 out.append(_array(f"{name}_bU", b + encoding[0] * U.sum(axis=1)))
         encoding_in = encoding
-    w_out = net.out.weight.detach().double().numpy()[0]
-    b_out = float(net.out.bias.detach().double()[0]) + encoding_in[0] * float(w_out.sum())
-    out.append(_array("out_W", w_out * encoding_in[1]))
-    out.append(f"static const float out_b = {float(np.float32(b_out))!r}f;\n")
+    if not wire_constants:   # with a wire, the output neuron is the wire's (output_folded)
+        w_out, b_out = _output_encoded(net.out.weight.detach().double().numpy()[0],
+                                       float(net.out.bias.detach().double()[0]), encoding_in)
+        out.append(_array("out_W", w_out))
+        out.append(f"static const float out_b = {float(np.float32(b_out))!r}f;\n")
     return "".join(out)
+
+
+def _output_encoded(w_out: np.ndarray, b_out: float, encoding_in: tuple[float, float]) -> tuple[np.ndarray, float]:
+    """The output neuron's weights and bias on the encoded last layer (see _weights)."""
+    return w_out * encoding_in[1], b_out + encoding_in[0] * float(w_out.sum())
+
+
+def output_folded(net: SelfSensingNet, w_out: np.ndarray, b_out: float, sigmoid: str = "rational") -> tuple[np.ndarray, float]:
+    """An output neuron ``relu(w_out h + b_out)`` on ``net``'s last hidden layer as the C stores it (the
+    sigmoid encoding of that layer folded in): what a wire's ``out_W_mm`` and ``out_b_mm`` are."""
+    last = net.h2 if net.h2 is not None else net.h1
+    encoding = SIGMOIDS[sigmoid][1] if last.activation == "sigmoid" else (0.0, 1.0)
+    return _output_encoded(np.asarray(w_out, np.float64), float(b_out), encoding)
 
 
 def _indent(code: str, spaces: int = 4) -> str:
@@ -183,10 +197,11 @@ def _network_body(net: SelfSensingNet, sigmoid_offset: float, wire_constants: bo
             code.append(_elman_code("h2", net.h2, H1, W, "h1_seq", None,
                                     bool(sigmoid_offset) and net.h2.activation == "sigmoid"))
         last, last_n = "h2", H2
-    code.append(f"""    float y = out_b;
+    w, b = ("wire->out_W_mm", "wire->out_b_mm") if wire_constants else ("out_W", "out_b")
+    code.append(f"""    float y = {b};
     SMA_UNROLL({last_n})
-    for (int k = 0; k < {last_n}; ++k) y = SMA_FMA(out_W[k], {last}[k], y);
-    return sma_relu({"SMA_FMA(wire->output_gain_mm, y, wire->output_offset_mm)" if wire_constants else "y"});
+    for (int k = 0; k < {last_n}; ++k) y = SMA_FMA({w}[k], {last}[k], y);
+    return sma_relu(y);
 """)
     return "".join(code)
 
@@ -255,15 +270,15 @@ SMA_INLINE float sma_sigmoid(float x) {{
 SIGMOIDS = {"rational": (_rational_sigmoid_code(), (0.5, RATIONAL_SIGMOID_P[3])), "expf": (_EXPF_SIGMOID, (0.0, 1.0))}
 
 
-def _wire_type(prefix: str, n_inputs: int, h1_units: int) -> str:
+def _wire_type(prefix: str, n_inputs: int, h1_units: int, last_units: int) -> str:
     """``<prefix>_wire_t``: the per-wire constants of the shared model (smasense.export.calibrated)."""
     return f"""/* Per-wire constants (smasense.export.calibrated writes them for each calibrated wire). */
 typedef struct {{
     float input_gain[{n_inputs}];                  /* network input f = gain * filtered signal + offset */
     float input_offset[{n_inputs}];
     float h1_bias[{h1_units}];                    /* H1 bias, input normalization folded in */
-    float output_gain_mm;                  /* D = relu(gain * y + offset) [mm] */
-    float output_offset_mm;
+    float out_W_mm[{last_units}];                   /* the output neuron: D = relu(out_W h + out_b) [mm] */
+    float out_b_mm;
 }} {prefix}_wire_t;
 
 """
@@ -278,7 +293,7 @@ def _header(net: SelfSensingNet, card: dict, prefix: str, wire_constants: bool =
     n_taps = int(card["filter"]["window_samples"])
     P = prefix.upper()
     wire_arg = f"const {prefix}_wire_t *wire, " if wire_constants else ""   # the extra first argument
-    wire_type = _wire_type(prefix, F, spec.h1_units) if wire_constants else ""
+    wire_type = _wire_type(prefix, F, spec.h1_units, spec.last_hidden_units) if wire_constants else ""
     wire_note = " (with a wire: the inputs gain * value + offset, as the stream feeds them)" if wire_constants else ""
     wire_copy = f"\n    {prefix}_wire_t wire;                    /* a copy: the caller's may go away */" if wire_constants else ""
     init_wire = f", const {prefix}_wire_t *wire" if wire_constants else ""
@@ -471,7 +486,8 @@ def generate_c(net: SelfSensingNet, card: dict, prefix: str, sigmoid: str = "rat
     ``wire_constants``: the shared multi-wire model (smasense.nets.shared). The caller passes a
     ``<prefix>_wire_t`` of per-wire constants to ``<prefix>_stream_init`` (and ``<prefix>_net``): each
     filtered input becomes gain * value + offset (1/R_cold, 1/P_scale and the calibration folded in), H1's
-    bias and the output map (D_scale in mm) are the wire's; one binary serves every calibrated wire."""
+    bias and the output neuron (D_scale in mm folded in) are the wire's; one binary serves every calibrated
+    wire."""
     if card["low_current"]["policy"] != "hold":
         raise ValueError("the C streaming front end implements the 'hold' low-current policy only")
     P = prefix.upper()

@@ -28,19 +28,19 @@ from torch import nn
 
 from smasense.errors import SmasenseError
 from smasense.export.c_build import HostModel, compile_shared
-from smasense.export.c_codegen import _floats, generate_c, h1_bias_folded
+from smasense.export.c_codegen import _floats, generate_c, h1_bias_folded, output_folded
 from smasense.export.onnx_export import onnx_session
 from smasense.features.normalization import Normalization
 from smasense.features.preprocess import FeatureSettings
 from smasense.features.wire_normalization import WireConstants
 from smasense.logs.writer import atomic_write_bytes
 from smasense.nets.architectures import SelfSensingNet
-from smasense.nets.shared import Calibration, PhysicalCalibratedNet, calibrated_forward
+from smasense.nets.shared import Calibration, PhysicalCalibratedNet, calibrated_forward, output_layer
 
 PREFIX = "sma_shared"
 # The ONNX ``wire`` input: the physical constants, then the calibration (its parameters in order).
 WIRE_VECTOR = ("R_cold_ohm", "P_scale_W", "D_scale_mm", "input_gain", "input_offset", "h1_bias",
-               "output_gain", "output_offset")
+               "output_weight", "output_gain", "output_offset")
 
 
 def wire_vector(constants: WireConstants, calib: Calibration) -> np.ndarray:
@@ -55,24 +55,22 @@ class WireInputNet(nn.Module):
     def __init__(self, net: SelfSensingNet, norm: Normalization):
         super().__init__()
         self.net = net
-        self.F, self.H1 = net.spec.n_inputs, net.spec.h1_units
+        self.F, self.H1, self.L = net.spec.n_inputs, net.spec.h1_units, net.spec.last_hidden_units
         self.register_buffer("mean", torch.tensor(norm.mean, dtype=torch.float32))
         self.register_buffer("std", torch.tensor(norm.std, dtype=torch.float32))
 
     def forward(self, window: torch.Tensor, wire: torch.Tensor) -> torch.Tensor:
-        F, H1 = self.F, self.H1
         scale, D_scale = wire[0:2], wire[2]
-        calib = _CalibrationView(wire[3:3 + F], wire[3 + F:3 + 2 * F], wire[3 + 2 * F:3 + 2 * F + H1],
-                                 wire[3 + 2 * F + H1], wire[4 + 2 * F + H1])
+        calib = _CalibrationView(*torch.split(wire[3:], [self.F, self.F, self.H1, self.L, 1, 1]))
         return calibrated_forward(self.net, calib, (window / scale - self.mean) / self.std) * D_scale
 
 
 class _CalibrationView:
     """A :class:`Calibration`'s fields as tensors sliced from the ``wire`` input."""
 
-    def __init__(self, input_gain, input_offset, h1_bias, output_gain, output_offset):
+    def __init__(self, input_gain, input_offset, h1_bias, output_weight, output_gain, output_offset):
         self.input_gain, self.input_offset, self.h1_bias = input_gain, input_offset, h1_bias
-        self.output_gain, self.output_offset = output_gain, output_offset
+        self.output_weight, self.output_gain, self.output_offset = output_weight, output_gain[0], output_offset[0]
 
 
 def c_wire_constants(net: SelfSensingNet, norm: Normalization, constants: WireConstants,
@@ -80,26 +78,28 @@ def c_wire_constants(net: SelfSensingNet, norm: Normalization, constants: WireCo
     """The ``sma_shared_wire_t`` fields (all floats, in order) for one wire.
 
     The C network sees u = gain * filtered + offset with the standardization folded into H1; matching
-    (u - mean) / std = g (s / K - mean) / std + c gives gain = g / K and offset = mean (1 - g) + std c."""
+    (u - mean) / std = g (s / K - mean) / std + c gives gain = g / K and offset = mean (1 - g) + std c; the
+    output neuron is the calibrated one (:func:`output_layer`) times D_scale, as the C stores it."""
     mean, std = np.asarray(norm.mean, np.float64), np.asarray(norm.std, np.float64)
     c = {k: np.asarray(v, np.float64) for k, v in calib.to_dict().items()}
     K = np.array([constants.R_cold_ohm, constants.P_scale_W])
     gain = c["input_gain"] / K
     offset = mean * (1.0 - c["input_gain"]) + std * c["input_offset"]
     h1_bias = h1_bias_folded(net, mean, std) + c["h1_bias"]
-    return np.concatenate([gain, offset, h1_bias, [constants.D_scale_mm * float(c["output_gain"]),
-                                                   constants.D_scale_mm * float(c["output_offset"])]]).astype(np.float32)
+    w_out, b_out = output_layer(net, calib)
+    out_W_mm, out_b_mm = output_folded(net, constants.D_scale_mm * w_out, constants.D_scale_mm * b_out)
+    return np.concatenate([gain, offset, h1_bias, out_W_mm, [out_b_mm]]).astype(np.float32)
 
 
-def c_wire_source(wire: str, fields: np.ndarray, constants: WireConstants, n_inputs: int) -> str:
+def c_wire_source(wire: str, fields: np.ndarray, constants: WireConstants, n_inputs: int, h1_units: int) -> str:
     """``const sma_shared_wire_t sma_shared_wire_<wire>``, the fields of :func:`c_wire_constants`."""
-    F = n_inputs
-    parts = [fields[:F], fields[F:2 * F], fields[2 * F:-2]]
+    F, H1 = n_inputs, h1_units
+    parts = [fields[:F], fields[F:2 * F], fields[2 * F:2 * F + H1], fields[2 * F + H1:-1]]
     body = ",\n    ".join("{ " + _floats(p).replace("\n    ", "\n      ") + " }" for p in parts)
     return (f"/* {wire}: constants of the shared model's streaming API (generated by smasense).\n"
             f" * R_cold = {constants.R_cold_ohm:.6g} ohm, P_scale = {constants.P_scale_W:.6g} W, "
             f"D_scale = {constants.D_scale_mm:.6g} mm */\n#include \"{PREFIX}.h\"\n\n"
-            f"const {PREFIX}_wire_t {PREFIX}_wire_{wire} = {{\n    {body},\n    {_floats(fields[-2:])}\n}};\n")
+            f"const {PREFIX}_wire_t {PREFIX}_wire_{wire} = {{\n    {body},\n    {_floats(fields[-1:])}\n}};\n")
 
 
 _F32P = np.ctypeslib.ndpointer(np.float32, flags="C_CONTIGUOUS")
@@ -175,7 +175,8 @@ def export_calibrated(net: SelfSensingNet, shared_card: dict, wire: str, constan
     for name, text in generate_c(net, {**shared_card, "wire": "any (shared)"}, PREFIX, wire_constants=True).items():
         atomic_write_bytes(c_dir / name, text.encode())
     fields = c_wire_constants(net, norm, constants, calib)
-    atomic_write_bytes(c_dir / f"{PREFIX}_wire_{wire}.c", c_wire_source(wire, fields, constants, F).encode())
+    atomic_write_bytes(c_dir / f"{PREFIX}_wire_{wire}.c",
+                       c_wire_source(wire, fields, constants, F, net.spec.h1_units).encode())
     settings = FeatureSettings.from_config(OmegaConf.create({
         "sample_rate_Hz": shared_card["sample_rate_Hz"], "window": shared_card["window"],
         "filter": {k: shared_card["filter"][k] for k in ("window_samples", "sigma_samples")},

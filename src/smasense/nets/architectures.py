@@ -57,6 +57,11 @@ class ArchSpec:
     def n_inputs(self) -> int:
         return len(self.inputs)
 
+    @property
+    def last_hidden_units(self) -> int:
+        """The width of the layer the output neuron reads (H2 if there is one, else H1)."""
+        return self.h2_units or self.h1_units
+
     def describe(self) -> dict:
         return {"inputs": list(self.inputs), "h1": f"{self.h1_units} ({self.h1_kind})",
                 "h2": f"{self.h2_units} ({self.h2_kind})" if self.h2_units else "-"}
@@ -81,6 +86,10 @@ class SelfSensingNet(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """``(batch, window, inputs)`` -> ``(batch,)`` displacement in mm."""
+        return torch.relu(self.out(self.hidden(x))).squeeze(-1)
+
+    def hidden(self, x: torch.Tensor) -> torch.Tensor:
+        """``(batch, window, inputs)`` -> the last hidden layer's output ``(batch, units)``: what ``out`` reads."""
         kind = self.spec.h1_kind
         if kind == "flat":
             h = self.h1(x.reshape(x.shape[0], -1))
@@ -90,7 +99,7 @@ class SelfSensingNet(nn.Module):
             h = self.h1(x, sequence=self.h2 is not None and self.spec.h2_kind == "recurrent")
         if self.h2 is not None:
             h = self.h2(h, sequence=False) if self.spec.h2_kind == "recurrent" else self.h2(h)
-        return torch.relu(self.out(h)).squeeze(-1)
+        return h
 
 
 def count_parameters(model: nn.Module) -> int:

@@ -48,34 +48,45 @@ from smasense.nets.train import load_net, rmse
 log = logging.getLogger(__name__)
 
 
+# After the major loop (which ends at the floor) the excitation repeats these targets: "upper" a level in the
+# upper half of the current range, "lower" one in the lower half, "floor" the sensing floor (``low``).
+EXCITATION_CYCLE = ("lower", "upper", "lower", "upper", "floor")
+
+
 def calibration_current(duration_s: float, sample_rate_Hz: float, rng: np.random.Generator, low: float, high: float,
                         frequency_min_Hz: float, frequency_max_Hz: float) -> np.ndarray:
-    """The excitation to record for a calibration: one major loop, then half-cosine transitions that
-    alternate between the upper and the lower half of the current range, at random levels and rates.
+    """The excitation to record for a calibration: one major loop, then half-cosine transitions to the targets
+    of :data:`EXCITATION_CYCLE`, at random levels and rates.
 
     Why: the major loop (``low`` -> ``high`` -> ``low`` at the band's middle rate, geometric mean) covers the
     whole stroke within the first minute (the first 60 s of the random characterization signal may never leave
-    the cold state, and fast transitions never reach the hot end: scripts/few_shot_diagnosis.py); afterwards
-    every transition crosses the middle of the range, so each few seconds hold a heating or a cooling through
-    the transformation, the random levels inside each half give partial loops and the rates span the band
-    (give the wire's characterization band: the rates the model is used at). It starts at ``low``: the
+    the cold state, and fast transitions never reach the hot end: scripts/few_shot_diagnosis.py). Each floor
+    -> lower heats the cold wire to a level below the transformation: its resistance rises with its
+    temperature while the strain stays zero, which a cooling to the same current (still partly transformed:
+    hysteresis) does not show; without it a calibration moves the cold state's estimate (flexinol_100um:
+    0.25 mm at p = 0.5 on its test log, scripts/few_shot_adaptation.py), so it comes right after the major
+    loop, inside the first minute of the slowest wires. lower -> upper -> lower -> upper heats and cools
+    through the transformation with partial loops (the random levels inside each half) at rates across the
+    band (give the wire's characterization band: the rates the model is used at). It starts at ``low``: the
     cold-resistance reading comes first."""
     n = int(round(duration_s * sample_rate_Hz))
-    out, level, k, upper = np.empty(n), low, 0, True
+    out, level, k, step = np.empty(n), low, 0, 0
     log_f = np.log([frequency_min_Hz, frequency_max_Hz])
     mid = 0.5 * (low + high)
     major_loop = [(high, np.mean(log_f)), (low, np.mean(log_f))]
+    draw = {"upper": lambda: rng.uniform(mid, high), "lower": lambda: rng.uniform(low, mid), "floor": lambda: low}
     while k < n:
         if major_loop:
             target, log_rate = major_loop.pop(0)
         else:
-            target = rng.uniform(mid, high) if upper else rng.uniform(low, mid)
+            target = draw[EXCITATION_CYCLE[step % len(EXCITATION_CYCLE)]]()
             log_rate = rng.uniform(*log_f)
+            step += 1
         m = max(1, int(round(sample_rate_Hz / (2.0 * np.exp(log_rate)))))
         segment = level + (target - level) * 0.5 * (1.0 - np.cos(np.pi * np.arange(1, m + 1) / m))
         take = min(m, n - k)
         out[k:k + take] = segment[:take]
-        k, level, upper = k + take, target, not upper
+        k, level = k + take, target
     return out
 
 
@@ -280,7 +291,8 @@ def calibrate_on(net, norm: Normalization, rec: WireSplit, c: DictConfig) -> Cal
     stride = max(1, len(rec.ends) // int(f.max_windows))
     sub = WireSplit(rec.wire, rec.x, rec.strain, rec.d_mm, rec.ends[::stride], rec.window, rec.constants,
                     rec.D_scale_mm)
-    return fit_calibration(net, pooled_dataset([sub], norm), int(f.steps), float(f.lr), float(f.prior))
+    return fit_calibration(net, pooled_dataset([sub], norm), int(f.steps), float(f.lr), float(f.prior),
+                           [float(r) for r in f.ridge_strengths], int(f.ridge_folds))
 
 
 def scratch_rmse_mm(cfg: DictConfig, part: WireSplit, val: WireSplit, test: WireSplit) -> float:
@@ -371,7 +383,7 @@ def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_
         constants = rec.constants[0]
         mode = f"few-shot {seconds:g} s"
     elif seconds == 0:
-        calib = Calibration(net.spec.n_inputs, net.spec.h1_units)
+        calib = Calibration.identity(net.spec)
         constants = None
         mode = "zero-shot"
     else:

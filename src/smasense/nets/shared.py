@@ -4,13 +4,16 @@
   target strain in %), with the per-run constants measured without the laser;
 - :func:`train_shared`: NN10's architecture on the pooled training wires (never a held-out one);
 - :class:`Calibration`: the per-wire constants a calibration may adjust besides R_cold, P_scale and D_scale:
-  an affine map of each standardized input, a shift of every H1 bias and an affine map of the output
-  (before its ReLU). Zero-shot is the identity; few-shot fits them on seconds of laser data with the
+  an affine map of each standardized input, a shift of every H1 bias and the output neuron's own weights
+  and bias (on the last hidden layer). Zero-shot is the identity; few-shot (:func:`fit_calibration`) fits
+  the input and H1 constants by gradient descent, then the output layer in closed form (ridge regression on
+  the frozen hidden features, its strength by blocked cross-validation on the calibration data), with the
   shared weights frozen, so one network (one binary) serves every calibrated wire.
 """
 
 from __future__ import annotations
 
+import copy
 import json
 import logging
 from dataclasses import dataclass
@@ -33,6 +36,7 @@ from smasense.nets.architectures import ArchSpec, SelfSensingNet
 
 log = logging.getLogger(__name__)
 SHARED_CARD = "shared_card.json"
+RIDGE_ACTIVE_SET_ITERATIONS = 10   # the ReLU's active set settles in 2-4 in practice
 
 
 @dataclass
@@ -116,27 +120,36 @@ def check_held_out(training_wires: list[str], held_out: list[str]) -> None:
 
 
 class Calibration(nn.Module):
-    """The per-wire constants of the shared network besides R_cold, P_scale and D_scale."""
+    """The per-wire constants of the shared network besides R_cold, P_scale and D_scale.
 
-    def __init__(self, n_inputs: int, h1_units: int):
+    The output neuron of a calibrated wire is relu(g ((W + dW) h + b) + c): ``output_weight`` (dW) is the
+    wire's change of the shared output weights, ``output_gain`` (g) and ``output_offset`` (c) its affine map."""
+
+    def __init__(self, n_inputs: int, h1_units: int, last_units: int):
         super().__init__()
         self.input_gain = nn.Parameter(torch.ones(n_inputs))
         self.input_offset = nn.Parameter(torch.zeros(n_inputs))
         self.h1_bias = nn.Parameter(torch.zeros(h1_units))
+        self.output_weight = nn.Parameter(torch.zeros(last_units))
         self.output_gain = nn.Parameter(torch.ones(()))
         self.output_offset = nn.Parameter(torch.zeros(()))
+
+    @classmethod
+    def identity(cls, spec: ArchSpec) -> "Calibration":
+        """Zero-shot: the shared network unchanged."""
+        return cls(spec.n_inputs, spec.h1_units, spec.last_hidden_units)
 
     def deviation(self) -> torch.Tensor:
         """Squared distance from the identity (zero-shot): the prior of a few-shot fit."""
         return ((self.input_gain - 1) ** 2).sum() + (self.input_offset ** 2).sum() + (self.h1_bias ** 2).sum() \
-            + (self.output_gain - 1) ** 2 + self.output_offset ** 2
+            + (self.output_weight ** 2).sum() + (self.output_gain - 1) ** 2 + self.output_offset ** 2
 
     def to_dict(self) -> dict:
         return {k: v.detach().double().numpy().tolist() for k, v in self.named_parameters()}
 
     @classmethod
     def from_dict(cls, d: dict) -> "Calibration":
-        c = cls(len(d["input_gain"]), len(d["h1_bias"]))
+        c = cls(len(d["input_gain"]), len(d["h1_bias"]), len(d["output_weight"]))
         with torch.no_grad():
             for k, v in c.named_parameters():
                 v.copy_(torch.tensor(d[k], dtype=torch.float32))
@@ -155,9 +168,24 @@ def calibrated_forward(net: SelfSensingNet, calib: Calibration, x: torch.Tensor)
     params = dict(net.named_parameters())
     bias = h1_bias_name(net)
     params[bias] = params[bias] + calib.h1_bias
-    params["out.weight"] = params["out.weight"] * calib.output_gain
+    params["out.weight"] = (params["out.weight"] + calib.output_weight) * calib.output_gain
     params["out.bias"] = params["out.bias"] * calib.output_gain + calib.output_offset
     return functional_call(net, params, (x * calib.input_gain + calib.input_offset,))
+
+
+@torch.no_grad()
+def calibrated_hidden(net: SelfSensingNet, calib: Calibration, x: torch.Tensor) -> torch.Tensor:
+    """The last hidden layer's output of the calibrated network (what its output neuron reads)."""
+    shifted = copy.deepcopy(net)
+    dict(shifted.named_parameters())[h1_bias_name(net)].add_(calib.h1_bias)
+    return shifted.hidden(x * calib.input_gain + calib.input_offset)
+
+
+def output_layer(net: SelfSensingNet, calib: Calibration) -> tuple[np.ndarray, float]:
+    """The calibrated output neuron's weights and bias, folded: y = relu(w h + b)."""
+    g = float(calib.output_gain.detach())
+    w = (net.out.weight.detach().double().numpy()[0] + calib.output_weight.detach().double().numpy()) * g
+    return w, float(net.out.bias.detach().double()[0]) * g + float(calib.output_offset.detach())
 
 
 class PhysicalCalibratedNet(nn.Module):
@@ -176,27 +204,83 @@ class PhysicalCalibratedNet(nn.Module):
 
 
 def fit_calibration(net: SelfSensingNet, ds: WindowDataset, steps: int, lr: float, prior: float,
-                    stride: int = 5, seed: int = 0) -> Calibration:
-    """Few-shot: the calibration constants fitted on ``ds`` (full batch, Adam), the shared weights frozen."""
+                    ridge_strengths: list[float] = (), ridge_folds: int = 5, stride: int = 5,
+                    seed: int = 0) -> Calibration:
+    """Few-shot: the calibration constants fitted on ``ds`` with the shared weights frozen: the input affine
+    map, H1's bias shift and the output's affine map by full-batch Adam, then (``ridge_strengths``) the output
+    neuron's weights and bias in closed form on the hidden features (:func:`fit_output_ridge`)."""
     torch.manual_seed(seed)
     net = net.eval()
     for p in net.parameters():
         p.requires_grad_(False)
-    calib = Calibration(net.spec.n_inputs, net.spec.h1_units)
+    calib = Calibration.identity(net.spec)
+    calib.output_weight.requires_grad_(False)   # the closed-form step's: a gradient fit of it overfits
     x, y = ds[torch.arange(0, len(ds), stride)]   # neighbouring windows are nearly identical
-    opt = torch.optim.Adam(calib.parameters(), lr=lr)
+    opt = torch.optim.Adam([p for p in calib.parameters() if p.requires_grad], lr=lr)
     for _ in range(steps):
         opt.zero_grad()
         loss = torch.mean((calibrated_forward(net, calib, x) - y) ** 2) + prior * calib.deviation()
         loss.backward()
         opt.step()
+    if len(ridge_strengths):
+        fit_output_ridge(net, calib, x, y, ridge_strengths, ridge_folds)
     return calib
+
+
+def fit_output_ridge(net: SelfSensingNet, calib: Calibration, x: torch.Tensor, y: torch.Tensor,
+                     strengths: list[float], folds: int) -> dict:
+    """The output neuron refitted in closed form on the calibrated hidden features ``h`` (frozen):
+    min sum (w h + b - y)^2 + lam |w - w0|^2, ridge towards the current output weights w0 (the shared ones
+    after the gradient step), with lam = strength * mean(h^2) * n. The strength is chosen by blocked
+    cross-validation over ``folds`` contiguous stretches of the recording (neighbouring windows are nearly
+    identical: a random split would leak); keeping w0 is one of the candidates, so the refit is only taken
+    where it predicts held-back seconds better. Updates ``calib`` in place; returns the CV errors."""
+    h = calibrated_hidden(net, calib, x).double().numpy()
+    target = y.double().numpy()
+    w0, b0 = output_layer(net, calib)
+    A = np.c_[h, np.ones(len(h))]
+    theta0 = np.r_[w0, b0]
+    penalty = np.diag(np.r_[np.ones(len(w0)), 0.0])   # the bias is free: one constant is always identifiable
+    scale = float(np.mean(h ** 2)) or 1.0
+
+    def solve(rows: np.ndarray, strength: float | None) -> np.ndarray:
+        """The ridge solution of the output's ReLU loss: least squares on the windows the ReLU passes
+        (a clipped window, target at or below its zero, costs nothing and must not pull the line), repeated
+        until that set settles (the loss is quadratic for a fixed set)."""
+        theta = theta0
+        if strength is None:
+            return theta
+        active = None
+        for _ in range(RIDGE_ACTIVE_SET_ITERATIONS):
+            now = rows[A[rows] @ theta > 0.0]
+            if active is not None and np.array_equal(now, active):
+                break
+            active = now
+            Ar = A[active]
+            lhs = Ar.T @ Ar + strength * scale * len(rows) * penalty
+            theta = theta0 + np.linalg.lstsq(lhs, Ar.T @ (target[active] - Ar @ theta0), rcond=None)[0]
+        return theta
+
+    rows = np.arange(len(A))
+    blocks = np.array_split(rows, folds)
+    cv = {}
+    for strength in [None, *map(float, strengths)]:
+        sq = [np.sum((np.maximum(A[blk] @ solve(np.setdiff1d(rows, blk), strength), 0.0) - target[blk]) ** 2)
+              for blk in blocks]
+        cv[strength] = float(np.sum(sq) / len(rows))
+    best = min(cv, key=cv.get)
+    theta = solve(rows, best)
+    with torch.no_grad():
+        calib.output_gain.fill_(1.0)
+        calib.output_weight.copy_(torch.from_numpy(theta[:-1] - net.out.weight.detach().double().numpy()[0]))
+        calib.output_offset.fill_(float(theta[-1] - float(net.out.bias.detach().double()[0])))
+    return {"strength": best, "cv_mse": {str(k): v for k, v in cv.items()}}
 
 
 @torch.inference_mode()
 def predict_mm(net: SelfSensingNet, calib: Calibration | None, split: WireSplit, norm: Normalization) -> np.ndarray:
     """The shared network's estimate [mm] at every window end of ``split``."""
-    calib = calib or Calibration(net.spec.n_inputs, net.spec.h1_units)
+    calib = calib or Calibration.identity(net.spec)
     ds = pooled_dataset([split], norm)
     out = [calibrated_forward(net, calib, x) for x, _ in
            torch.utils.data.DataLoader(ds, batch_size=None, sampler=torch.utils.data.BatchSampler(
