@@ -19,7 +19,7 @@ profile:
     windows_per_epoch: 100000
     max_epochs: 60
     patience: 6
-    few_shot_steps: 300
+    compared_few_shot_steps: 300
     few_shot_max_windows: 4000
     scratch_max_epochs: 40
   closedloop:
@@ -1159,10 +1159,21 @@ calibrate:
     frequency_max_Hz: null
     seed: 20240917
   few_shot:
-    steps: 300
+    ridge_strengths:
+    - 0.0001
+    - 0.001
+    - 0.01
+    - 0.1
+    - 1.0
+    ridge_folds: 5
+    steps: 0
     lr: 0.02
     prior: 0.0001
     max_windows: 4000
+  compared_few_shot:
+    label: gradient constants
+    steps: 300
+    ridge_strengths: []
   targets:
     few_shot_seconds: 60
     few_shot_max_ratio: 1.5

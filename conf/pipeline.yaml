@@ -281,12 +281,20 @@ calibrate:
     frequency_max_Hz: null              # faster-only transitions never reach the hot end (0.1-0.2 Hz: 1.7 of 3 % strain)
     seed: 20240917
   few_shot:                             # the per-wire constants fitted with the shared weights frozen
-    steps: ${profile.calibrate.few_shot_steps}   # full-batch Adam
+    # The output neuron in closed form: ridge towards the shared weights, its strength by blocked CV over
+    # ridge_folds stretches of the recording ([]: none). Before it, `steps` of full-batch Adam on the input
+    # affine map, H1's bias shift and the output's affine map (0: none): on 60 s that fit raised the test
+    # error on 4 of 6 wires (scripts/few_shot_adaptation.py), so the closed form alone is the default.
+    ridge_strengths: [1.0e-4, 1.0e-3, 1.0e-2, 1.0e-1, 1.0]
+    ridge_folds: 5
+    steps: 0
     lr: 0.02
     prior: 1.0e-4                       # pull towards the zero-shot constants (identity)
     max_windows: ${profile.calibrate.few_shot_max_windows}   # evenly subsampled (neighbours are nearly identical)
-    ridge_strengths: [1.0e-4, 1.0e-3, 1.0e-2, 1.0e-1, 1.0]   # then the output neuron in closed form (ridge
-    ridge_folds: 5                      # towards the shared weights), its strength by blocked CV ([]: none)
+  compared_few_shot:                    # beside it in the learning curve, on the same recording: the former method
+    label: gradient constants           # (Adam on the input/H1/output-affine constants, no closed-form output)
+    steps: ${profile.calibrate.compared_few_shot_steps}
+    ridge_strengths: []
   targets:                              # issue 16
     few_shot_seconds: 60
     few_shot_max_ratio: 1.5             # few-shot RMSE / per-wire NN10 (full data) on every wire

@@ -21,7 +21,7 @@ calibrate:
   windows_per_epoch: 100000
   max_epochs: 60
   patience: 6
-  few_shot_steps: 300
+  compared_few_shot_steps: 300
   few_shot_max_windows: 4000
   scratch_max_epochs: 40
 closedloop:

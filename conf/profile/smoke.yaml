@@ -18,7 +18,7 @@ calibrate:
   windows_per_epoch: 2048
   max_epochs: 2
   patience: 1
-  few_shot_steps: 20
+  compared_few_shot_steps: 20
   few_shot_max_windows: 500
   scratch_max_epochs: 2
 closedloop:

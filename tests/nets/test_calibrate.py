@@ -194,8 +194,9 @@ def test_calibrate_errors(smoke_models):
 
 def test_calibration_excitation_crosses_the_transformation_every_few_seconds():
     """It starts with a major loop (the whole stroke: floor -> top of the range -> floor at the band's middle
-    rate), then each transition goes from one half of the current range to the other: at 0.1-0.2 Hz a crossing
-    of the middle at least every 10 s, starting from the sensing floor (the cold-resistance reading)."""
+    rate), then sub-threshold heatings from the floor between transitions through the middle of the current
+    range: at 0.1-0.2 Hz a crossing of the middle at least every 10 s, starting from the sensing floor (the
+    cold-resistance reading)."""
     from smasense.nets.calibrate import calibration_current
 
     i = calibration_current(120.0, 1000.0, np.random.default_rng(3), low=5.0, high=90.0,
@@ -206,6 +207,14 @@ def test_calibration_excitation_crosses_the_transformation_every_few_seconds():
     half_s = 1.0 / (2.0 * np.sqrt(0.1 * 0.2))   # the major loop's transitions: 3.5 s each
     top, back = int(round(half_s * 1000)), 2 * int(round(half_s * 1000))
     assert i[top - 1] == pytest.approx(90.0) and i[back - 1] == pytest.approx(5.0)
+    # then a heating from the floor that stays below the middle (the cold wire's R rises, its strain does not):
+    # before the next crossing of the middle the current comes to rest (a transition ends) below it ...
+    nxt = crossings[crossings > back][0]
+    slope = np.abs(np.diff(i))
+    rest = back + 500 + np.argmin(slope[back + 500:nxt])
+    assert slope[rest] < 0.01 * slope[nxt] and 5.0 < i[rest] < 47.5
+    # ... and the wire is cooled to the floor again and again
+    assert len(np.flatnonzero(np.diff((i[back:] <= 5.0 + 1e-9).astype(int)) == 1)) >= 3
 
 
 @pytest.mark.parametrize("name", ["nn06", "nn08", "nn10", "nn11", "nn_ff"])
@@ -248,3 +257,35 @@ def test_wire_constants_c_matches_the_calibrated_reference(name, tmp_path):
         ref = PhysicalCalibratedNet(net, norm, constants, calib)(torch.from_numpy(windows)).numpy()
     assert np.mean(ref > 0) > 0.1   # not all clipped by the ReLU: the comparison sees the network
     np.testing.assert_allclose(c_out, ref, atol=1e-4 * constants.D_scale_mm)
+
+
+def test_output_ridge_refits_the_output_neuron_and_ignores_clipped_windows():
+    """The closed-form refit recovers a wire's output neuron from the frozen hidden features, although most
+    windows are clipped by the output ReLU (a plain least-squares line through them would be pulled off)."""
+    from omegaconf import OmegaConf
+
+    from smasense.nets.architectures import ArchSpec, SelfSensingNet
+    from smasense.nets.shared import Calibration, calibrated_forward, fit_output_ridge, output_layer
+    from smasense.paths import conf_dir
+
+    spec = ArchSpec.from_config(OmegaConf.load(conf_dir() / "model" / "nn10.yaml"))
+    torch.manual_seed(0)
+    net = SelfSensingNet(spec).eval()
+    x = torch.randn(3000, 10, 2)
+    with torch.no_grad():
+        h = net.hidden(x).double().numpy()
+    w_true = net.out.weight.detach().double().numpy()[0] + np.random.default_rng(0).normal(0, 0.5, h.shape[1])
+    pre = h @ w_true
+    b_true = -float(np.quantile(pre, 0.6))    # 60 % of the windows clipped to zero
+    y = torch.from_numpy(np.maximum(pre + b_true, 0.0)).float()
+    calib = Calibration.identity(spec)
+    info = fit_output_ridge(net, calib, x, y, [1e-8], folds=5)
+    assert info["strength"] == 1e-8    # the refit predicts held-back stretches better than the shared neuron
+    w, b = output_layer(net, calib)
+    live = h.std(axis=0) > 1e-6    # a ReLU unit dead on every window: its weight is not identifiable ...
+    assert live.sum() >= 4
+    np.testing.assert_allclose(w[live], w_true[live], atol=2e-3)
+    np.testing.assert_allclose(w[~live], net.out.weight.detach().double().numpy()[0][~live], atol=1e-9)  # ... kept
+    assert b == pytest.approx(b_true, abs=2e-3)
+    with torch.no_grad():
+        np.testing.assert_allclose(calibrated_forward(net, calib, x).numpy(), y.numpy(), atol=2e-3)

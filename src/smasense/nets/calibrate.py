@@ -9,7 +9,8 @@
 3. per wire, a learning curve: test RMSE of zero-shot (run card + cold-resistance reading only) and of
    few-shot calibrations on 15/30/60/120 s of laser data, for two recordings: the calibration excitation
    (:func:`calibration_current`) and the first seconds of a random characterization log; beside the
-   training-mean and linear least-squares baselines fitted on the same seconds and the reference;
+   training-mean and linear least-squares baselines fitted on the same seconds, the other few-shot method
+   (``calibrate.compared_few_shot``) on the same recording, and the reference;
 4. what each normalization buys (leave-one-wire-out nearest-neighbour error for each variant) and the
    normalized loops of every wire in one figure;
 5. the calibrated export of every wire (``models/calibrate/exports/<wire>/``) with parity, and the shared
@@ -326,6 +327,7 @@ def learning_curve(cfg: DictConfig, wire: str, net, norm: Normalization, card: W
     recording = record_calibration(cfg, wire, longest, spec, card)
     stroke = float(np.max(test.d_mm[test.ends]))
     val = scoring_subset(load_wire_split(d, card, "val", str(c.normalization)), int(c.score_stride))
+    compared = OmegaConf.merge(c, {"few_shot": c.compared_few_shot})   # the other method, same recording
     rows = []
     for seconds in [float(s) for s in c.curve_seconds]:
         row = {"seconds": seconds}
@@ -338,9 +340,12 @@ def learning_curve(cfg: DictConfig, wire: str, net, norm: Normalization, card: W
             row[f"{name}_strain_range_pct"] = float(np.ptp(strain)) if len(strain) else 0.0
             row[f"{name}_rmse_mm"] = score(net, calibrate_on(net, norm, part, c), test, norm)
             row[f"{name}_baselines_rmse_mm"] = baseline_rmse_mm(part, test)
+        row["compared_method_rmse_mm"] = score(net, calibrate_on(net, norm, recording.first_seconds(
+            seconds, spec["sample_rate_Hz"]), compared), test, norm)
         rows.append(row)
-        log.info("%s, %g s: few-shot %.4f mm (calibration excitation), %.4f mm (random log)", wire, seconds,
-                 row["calibration_excitation_rmse_mm"], row["random_log_rmse_mm"])
+        log.info("%s, %g s: few-shot %.4f mm (calibration excitation), %.4f mm (random log), %.4f mm (%s)", wire,
+                 seconds, row["calibration_excitation_rmse_mm"], row["random_log_rmse_mm"],
+                 row["compared_method_rmse_mm"], c.compared_few_shot.label)
     zero = score(net, None, test, norm)
     return {"wire": wire, "held_out": wire in c.held_out, "stroke_mm": stroke, "zero_shot_rmse_mm": zero,
             "zero_shot_pct_of_stroke": 100.0 * zero / stroke, "reference_rmse_mm": reference_mm,
@@ -438,6 +443,7 @@ def run_stage(cfg: DictConfig) -> dict:
     result: dict = {"shared_wires": shared, "held_out": held, "model": str(c.model),
                     "normalization": str(c.normalization), "shared_training": shared_card["training"],
                     "curve_seconds": [float(s) for s in c.curve_seconds], "export_seconds": float(c.export_seconds),
+                    "compared_method": str(c.compared_few_shot.label),
                     "wires": {}}
     timer = time.perf_counter()
     jobs = Parallel(n_jobs=int(c.n_jobs))(delayed(_wire_job)(cfg, w, cards[w], str(refs[w])) for w in wires)

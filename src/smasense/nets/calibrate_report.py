@@ -51,6 +51,8 @@ def learning_curve_figure(result: dict, path: Path) -> Path:
         s = [row["seconds"] for row in r["curve"]]
         ax.plot(s, [row["calibration_excitation_rmse_mm"] for row in r["curve"]], "o-", label="few-shot, calibration excitation")
         ax.plot(s, [row["random_log_rmse_mm"] for row in r["curve"]], "s--", label="few-shot, random log")
+        ax.plot(s, [row["compared_method_rmse_mm"] for row in r["curve"]], "x-", color="C6",
+                label=f"{result['compared_method']}, calibration excitation")
         ax.plot(s, [row["calibration_excitation_baselines_rmse_mm"]["linear"] for row in r["curve"]], "^:",
                 label="linear least squares")
         ax.plot(s, [row["calibration_excitation_baselines_rmse_mm"]["training_mean"] for row in r["curve"]], "v:",
@@ -135,6 +137,8 @@ def targets(result: dict, t: DictConfig) -> dict:
     for w, r in result["wires"].items():
         row = next((x for x in r["curve"] if x["seconds"] == seconds), None)
         few[w] = None if row is None else row["calibration_excitation_rmse_mm"] / r["reference_rmse_mm"]
+    compared = {w: next((x["compared_method_rmse_mm"] / r["reference_rmse_mm"] for x in r["curve"]
+                         if x["seconds"] == seconds), None) for w, r in result["wires"].items()}
     linear = {}   # a model that does not beat the linear fit on the same data is a failed fit (DESIGN 10)
     for w, r in result["wires"].items():
         row = next((x for x in r["curve"] if x["seconds"] == seconds), None)
@@ -156,6 +160,7 @@ def targets(result: dict, t: DictConfig) -> dict:
         "few_shot_seconds": seconds,
         "few_shot_ratio_to_reference": few, "few_shot_max_ratio": float(t.few_shot_max_ratio),
         "few_shot_met": all(v is not None and v <= float(t.few_shot_max_ratio) for v in few.values()),
+        "compared_method_ratio_to_reference": compared,
         "few_shot_ratio_to_linear": linear, "scratch_same_seconds": scratch,
         "few_shot_beats_linear": all(v is not None and v < 1.0 for v in linear.values()),
         "zero_shot_held_out_pct_of_stroke": zero, "zero_shot_max_pct": float(t.zero_shot_max_pct_of_stroke),
@@ -172,17 +177,20 @@ def markdown(result: dict) -> str:
              f"({VARIANT_LABELS[result['normalization']]}); held out (never in its training): "
              f"{', '.join(result['held_out'])}.", "",
              "## Learning curves: test RMSE [mm] against seconds of laser data", "",
-             "Few-shot fits the per-wire constants (input affine, H1 bias shift, output affine) with the shared weights "
-             "frozen; *calib.*: the calibration excitation (a major loop, then alternating upper/lower half of the "
-             "current range at the wire's characterization rates), "
+             "Few-shot fits the per-wire constants with the shared weights frozen (the output neuron's weights and "
+             "bias in closed form: ridge regression on the hidden features, its strength by blocked cross-validation "
+             "on the recording); *calib.*: on the calibration excitation (a major loop, sub-threshold heatings from "
+             "the floor, heatings and coolings through the transformation at the wire's characterization rates), "
+             f"*{result['compared_method']}*: the other method on the same recording, "
              "*random*: the first seconds of the random characterization log; baselines fitted on the same seconds "
              "of the calibration excitation.", ""]
     secs = result["curve_seconds"]
     lines += ["| wire | held out | stroke [mm] | per-wire NN10 | zero-shot | zero-shot [% stroke] | "
-              + " | ".join(f"{s:g} s calib. / random / linear / mean" for s in secs) + " |",
+              + " | ".join(f"{s:g} s calib. / {result['compared_method']} / random / linear / mean" for s in secs) + " |",
               "|---|---|---:|---:|---:|---:|" + "---:|" * len(secs)]
     for w, r in result["wires"].items():
-        cells = [f"{row['calibration_excitation_rmse_mm']:.4f} / {row['random_log_rmse_mm']:.4f} / "
+        cells = [f"{row['calibration_excitation_rmse_mm']:.4f} / {row['compared_method_rmse_mm']:.4f} / "
+                 f"{row['random_log_rmse_mm']:.4f} / "
                  f"{row['calibration_excitation_baselines_rmse_mm']['linear']:.3f} / "
                  f"{row['calibration_excitation_baselines_rmse_mm']['training_mean']:.3f}" for row in r["curve"]]
         lines.append(f"| {w} | {'yes' if r['held_out'] else 'no'} | {r['stroke_mm']:.2f} | {r['reference_rmse_mm']:.4f} | "
@@ -219,6 +227,8 @@ def markdown(result: dict) -> str:
     few = ", ".join(f"{w} {v:.2f}" for w, v in t["few_shot_ratio_to_reference"].items() if v is not None)
     lines.append(f"- few-shot ({result['export_seconds']:g} s) / per-wire NN10 <= {t['few_shot_max_ratio']:g}: "
                  f"{'met' if t['few_shot_met'] else 'NOT met'} ({few})")
+    cmp_ = ", ".join(f"{w} {v:.2f}" for w, v in t["compared_method_ratio_to_reference"].items() if v is not None)
+    lines.append(f"  - the same with {result['compared_method']} on the same recording: {cmp_}")
     lin = ", ".join(f"{w} {v:.2f}" for w, v in t["few_shot_ratio_to_linear"].items() if v is not None)
     lines.append(f"- few-shot ({result['export_seconds']:g} s) / linear least squares on the same data < 1: "
                  f"{'yes' if t['few_shot_beats_linear'] else 'NO, not on every wire'} ({lin})")
