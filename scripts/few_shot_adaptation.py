@@ -6,7 +6,7 @@ the test RMSE of
 - *gradient + ridge*: both, the closed form after the gradient step;
 
 divided by the per-wire NN10's test RMSE (from ``reports/calibrate.json``'s ``reference_rmse_mm``), beside
-zero-shot. Needs the stage's shared model (models/calibrate/shared/<model>), data/processed and data/interim.
+zero-shot, and each variant's fit time per calibration (same run, same core). Needs the stage's shared model (models/calibrate/shared/<model>), data/processed and data/interim.
 
     python scripts/few_shot_adaptation.py [WIRES] [KEY=VALUE ...]
     python scripts/few_shot_adaptation.py flexinol_100um,flexinol_50um_300mm calibrate.few_shot.ridge_folds=3
@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 from pathlib import Path
 
 import torch
@@ -65,9 +66,14 @@ def main(argv: list[str]) -> None:
         print(f"{w:22s} zero-shot {score(net, None, test, norm) / unit:6.3f}")
         for name in VARIANTS:
             vc = variant_config(c, name)
-            row = [score(net, calibrate_on(net, norm, recording.first_seconds(s, spec["sample_rate_Hz"]), vc), test,
-                         norm) / unit for s in seconds]
-            print(f"{'':22s} {name:17s} " + " ".join(f"{r:6.3f}" for r in row), flush=True)
+            row, fit_s = [], 0.0
+            for s in seconds:
+                start = time.perf_counter()
+                calib = calibrate_on(net, norm, recording.first_seconds(s, spec["sample_rate_Hz"]), vc)
+                fit_s += time.perf_counter() - start
+                row.append(score(net, calib, test, norm) / unit)
+            print(f"{'':22s} {name:17s} " + " ".join(f"{r:6.3f}" for r in row)
+                  + f"   (fit {fit_s / len(seconds):.2f} s per calibration)", flush=True)
 
 
 if __name__ == "__main__":
