@@ -1172,8 +1172,9 @@ calibrate:
     max_windows: 4000
   compared_few_shot:
     label: gradient constants
-    steps: 300
-    ridge_strengths: []
+    few_shot:
+      steps: 300
+      ridge_strengths: []
   targets:
     few_shot_seconds: 60
     few_shot_max_ratio: 1.5

@@ -293,8 +293,9 @@ calibrate:
     max_windows: ${profile.calibrate.few_shot_max_windows}   # evenly subsampled (neighbours are nearly identical)
   compared_few_shot:                    # beside it in the learning curve, on the same recording: the former method
     label: gradient constants           # (Adam on the input/H1/output-affine constants, no closed-form output)
-    steps: ${profile.calibrate.compared_few_shot_steps}
-    ridge_strengths: []
+    few_shot:                           # over calibrate.few_shot
+      steps: ${profile.calibrate.compared_few_shot_steps}
+      ridge_strengths: []
   targets:                              # issue 16
     few_shot_seconds: 60
     few_shot_max_ratio: 1.5             # few-shot RMSE / per-wire NN10 (full data) on every wire

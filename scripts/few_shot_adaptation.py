@@ -36,7 +36,7 @@ def variant_config(c, name: str):
     """The calibrate section with the few-shot settings of one variant."""
     if name == "ridge":
         return c
-    gradient = OmegaConf.merge(c.few_shot, {"steps": c.compared_few_shot.steps})
+    gradient = OmegaConf.merge(c.few_shot, {"steps": c.compared_few_shot.few_shot.steps})
     if name == "gradient":
         gradient.ridge_strengths = []
     return OmegaConf.merge(c, {"few_shot": gradient})

@@ -327,7 +327,7 @@ def learning_curve(cfg: DictConfig, wire: str, net, norm: Normalization, card: W
     recording = record_calibration(cfg, wire, longest, spec, card)
     stroke = float(np.max(test.d_mm[test.ends]))
     val = scoring_subset(load_wire_split(d, card, "val", str(c.normalization)), int(c.score_stride))
-    compared = OmegaConf.merge(c, {"few_shot": c.compared_few_shot})   # the other method, same recording
+    compared = OmegaConf.merge(c, {"few_shot": c.compared_few_shot.few_shot})   # the other method, same recording
     rows = []
     for seconds in [float(s) for s in c.curve_seconds]:
         row = {"seconds": seconds}
