@@ -64,9 +64,10 @@ def calibration_current(duration_s: float, sample_rate_Hz: float, rng: np.random
     the cold state, and fast transitions never reach the hot end: scripts/few_shot_diagnosis.py). Each floor
     -> lower heats the cold wire to a level below the transformation: its resistance rises with its
     temperature while the strain stays zero, which a cooling to the same current (still partly transformed:
-    hysteresis) does not show; without it a calibration moves the cold state's estimate (flexinol_100um:
-    0.25 mm at p = 0.5 on its test log, scripts/few_shot_adaptation.py), so it comes right after the major
-    loop, inside the first minute of the slowest wires. lower -> upper -> lower -> upper heats and cools
+    hysteresis) does not show; without it a calibration moves the cold state's estimate (flexinol_100um, 60 s
+    of the former excitation: 0.25 mm where the laser reads 0, at p = 0.5 on its test log; 60 s few-shot /
+    per-wire NN10 3.05 -> 2.00 with this order, same method: scripts/few_shot_adaptation.py, "gradient"), so
+    it comes right after the major loop, inside the first minute of the slowest wires. lower -> upper -> lower -> upper heats and cools
     through the transformation with partial loops (the random levels inside each half) at rates across the
     band (give the wire's characterization band: the rates the model is used at). It starts at ``low``: the
     cold-resistance reading comes first."""
