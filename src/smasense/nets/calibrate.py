@@ -9,7 +9,8 @@
 3. per wire, a learning curve: test RMSE of zero-shot (run card + cold-resistance reading only) and of
    few-shot calibrations on 15/30/60/120 s of laser data, for two recordings: the calibration excitation
    (:func:`calibration_current`) and the first seconds of a random characterization log; beside the
-   training-mean and linear least-squares baselines fitted on the same seconds and the reference;
+   training-mean and linear least-squares baselines fitted on the same seconds, the other few-shot method
+   (``calibrate.compared_few_shot``) on the same recording, and the reference;
 4. what each normalization buys (leave-one-wire-out nearest-neighbour error for each variant) and the
    normalized loops of every wire in one figure;
 5. the calibrated export of every wire (``models/calibrate/exports/<wire>/``) with parity, and the shared
@@ -48,34 +49,46 @@ from smasense.nets.train import load_net, rmse
 log = logging.getLogger(__name__)
 
 
+# After the major loop (which ends at the floor) the excitation repeats these targets: "upper" a level in the
+# upper half of the current range, "lower" one in the lower half, "floor" the sensing floor (``low``).
+EXCITATION_CYCLE = ("lower", "upper", "lower", "upper", "floor")
+
+
 def calibration_current(duration_s: float, sample_rate_Hz: float, rng: np.random.Generator, low: float, high: float,
                         frequency_min_Hz: float, frequency_max_Hz: float) -> np.ndarray:
-    """The excitation to record for a calibration: one major loop, then half-cosine transitions that
-    alternate between the upper and the lower half of the current range, at random levels and rates.
+    """The excitation to record for a calibration: one major loop, then half-cosine transitions to the targets
+    of :data:`EXCITATION_CYCLE`, at random levels and rates.
 
     Why: the major loop (``low`` -> ``high`` -> ``low`` at the band's middle rate, geometric mean) covers the
     whole stroke within the first minute (the first 60 s of the random characterization signal may never leave
-    the cold state, and fast transitions never reach the hot end: scripts/few_shot_diagnosis.py); afterwards
-    every transition crosses the middle of the range, so each few seconds hold a heating or a cooling through
-    the transformation, the random levels inside each half give partial loops and the rates span the band
-    (give the wire's characterization band: the rates the model is used at). It starts at ``low``: the
+    the cold state, and fast transitions never reach the hot end: scripts/few_shot_diagnosis.py). Each floor
+    -> lower heats the cold wire to a level below the transformation: its resistance rises with its
+    temperature while the strain stays zero, which a cooling to the same current (still partly transformed:
+    hysteresis) does not show; without it a calibration moves the cold state's estimate (flexinol_100um, 60 s
+    of the former excitation: 0.25 mm where the laser reads 0, at p = 0.5 on its test log; 60 s few-shot /
+    per-wire NN10 3.05 -> 2.00 with this order, same method: scripts/few_shot_adaptation.py, "gradient"), so
+    it comes right after the major loop, inside the first minute of the slowest wires. lower -> upper -> lower -> upper heats and cools
+    through the transformation with partial loops (the random levels inside each half) at rates across the
+    band (give the wire's characterization band: the rates the model is used at). It starts at ``low``: the
     cold-resistance reading comes first."""
     n = int(round(duration_s * sample_rate_Hz))
-    out, level, k, upper = np.empty(n), low, 0, True
+    out, level, k, step = np.empty(n), low, 0, 0
     log_f = np.log([frequency_min_Hz, frequency_max_Hz])
     mid = 0.5 * (low + high)
     major_loop = [(high, np.mean(log_f)), (low, np.mean(log_f))]
+    draw = {"upper": lambda: rng.uniform(mid, high), "lower": lambda: rng.uniform(low, mid), "floor": lambda: low}
     while k < n:
         if major_loop:
             target, log_rate = major_loop.pop(0)
         else:
-            target = rng.uniform(mid, high) if upper else rng.uniform(low, mid)
+            target = draw[EXCITATION_CYCLE[step % len(EXCITATION_CYCLE)]]()
             log_rate = rng.uniform(*log_f)
+            step += 1
         m = max(1, int(round(sample_rate_Hz / (2.0 * np.exp(log_rate)))))
         segment = level + (target - level) * 0.5 * (1.0 - np.cos(np.pi * np.arange(1, m + 1) / m))
         take = min(m, n - k)
         out[k:k + take] = segment[:take]
-        k, level, upper = k + take, target, not upper
+        k, level = k + take, target
     return out
 
 
@@ -280,7 +293,8 @@ def calibrate_on(net, norm: Normalization, rec: WireSplit, c: DictConfig) -> Cal
     stride = max(1, len(rec.ends) // int(f.max_windows))
     sub = WireSplit(rec.wire, rec.x, rec.strain, rec.d_mm, rec.ends[::stride], rec.window, rec.constants,
                     rec.D_scale_mm)
-    return fit_calibration(net, pooled_dataset([sub], norm), int(f.steps), float(f.lr), float(f.prior))
+    return fit_calibration(net, pooled_dataset([sub], norm), int(f.steps), float(f.lr), float(f.prior),
+                           [float(r) for r in f.ridge_strengths], int(f.ridge_folds))
 
 
 def scratch_rmse_mm(cfg: DictConfig, part: WireSplit, val: WireSplit, test: WireSplit) -> float:
@@ -314,6 +328,7 @@ def learning_curve(cfg: DictConfig, wire: str, net, norm: Normalization, card: W
     recording = record_calibration(cfg, wire, longest, spec, card)
     stroke = float(np.max(test.d_mm[test.ends]))
     val = scoring_subset(load_wire_split(d, card, "val", str(c.normalization)), int(c.score_stride))
+    compared = OmegaConf.merge(c, {"few_shot": c.compared_few_shot.few_shot})   # the other method, same recording
     rows = []
     for seconds in [float(s) for s in c.curve_seconds]:
         row = {"seconds": seconds}
@@ -326,9 +341,12 @@ def learning_curve(cfg: DictConfig, wire: str, net, norm: Normalization, card: W
             row[f"{name}_strain_range_pct"] = float(np.ptp(strain)) if len(strain) else 0.0
             row[f"{name}_rmse_mm"] = score(net, calibrate_on(net, norm, part, c), test, norm)
             row[f"{name}_baselines_rmse_mm"] = baseline_rmse_mm(part, test)
+        row["compared_method_rmse_mm"] = score(net, calibrate_on(net, norm, recording.first_seconds(
+            seconds, spec["sample_rate_Hz"]), compared), test, norm)
         rows.append(row)
-        log.info("%s, %g s: few-shot %.4f mm (calibration excitation), %.4f mm (random log)", wire, seconds,
-                 row["calibration_excitation_rmse_mm"], row["random_log_rmse_mm"])
+        log.info("%s, %g s: few-shot %.4f mm (calibration excitation), %.4f mm (random log), %.4f mm (%s)", wire,
+                 seconds, row["calibration_excitation_rmse_mm"], row["random_log_rmse_mm"],
+                 row["compared_method_rmse_mm"], c.compared_few_shot.label)
     zero = score(net, None, test, norm)
     return {"wire": wire, "held_out": wire in c.held_out, "stroke_mm": stroke, "zero_shot_rmse_mm": zero,
             "zero_shot_pct_of_stroke": 100.0 * zero / stroke, "reference_rmse_mm": reference_mm,
@@ -371,7 +389,7 @@ def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_
         constants = rec.constants[0]
         mode = f"few-shot {seconds:g} s"
     elif seconds == 0:
-        calib = Calibration(net.spec.n_inputs, net.spec.h1_units)
+        calib = Calibration.identity(net.spec)
         constants = None
         mode = "zero-shot"
     else:
@@ -426,6 +444,7 @@ def run_stage(cfg: DictConfig) -> dict:
     result: dict = {"shared_wires": shared, "held_out": held, "model": str(c.model),
                     "normalization": str(c.normalization), "shared_training": shared_card["training"],
                     "curve_seconds": [float(s) for s in c.curve_seconds], "export_seconds": float(c.export_seconds),
+                    "compared_method": str(c.compared_few_shot.label),
                     "wires": {}}
     timer = time.perf_counter()
     jobs = Parallel(n_jobs=int(c.n_jobs))(delayed(_wire_job)(cfg, w, cards[w], str(refs[w])) for w in wires)
