@@ -10,6 +10,12 @@ os.environ.setdefault("MLFLOW_DISABLE_TELEMETRY", "true")
 os.environ.setdefault("DVC_NO_ANALYTICS", "1")
 
 
+def pytest_collection_modifyitems(config, items):
+    """The end-to-end pipeline (the longest file by far) first: pytest-xdist hands out files in this order, so it
+    runs on one worker beside all the others instead of after them."""
+    items.sort(key=lambda item: not item.nodeid.startswith("tests/e2e/"))  # stable: the rest keep their order
+
+
 @pytest.fixture(autouse=True)
 def _isolated_mlflow(tmp_path, monkeypatch):
     """No test writes to the project's mlflow.db."""
