@@ -187,6 +187,10 @@ closedloop:
     calibration_quantile: 0.999                # margins/tolerance hold this share of the validation samples
     filter_tau_s: 0.02                         # first-order filter of the monitor's R and P
     slow_filter_tau_s: 0.3                     # the second estimate's slow R and P (the wire's thermal lag)
+    hysteresis_intervals: 25                   # the second estimate's Preisach plane on the thermally filtered
+                                               # power (0: R, P terms alone; control/monitor.py)
+    tolerance_quantile: 0.999                  # the disagreement tolerance: this quantile of the second
+                                               # estimate's validation error
     max_stale_s: 0.2                           # an estimate held (current below the sensing threshold) this long
     max_rate_mm_per_s: 50.0                    # faster than the actuator can move
     debounce_s: 0.005                          # R, P range and disagreement checks must fail this long to flag
@@ -216,6 +220,8 @@ aggregate:
 tune:
   wire: type1
   scenario: tune_multisine
+  feedback: self_sensing            # the trials' loop: self_sensing (the closed loop's C estimator and monitor,
+                                    # gains the estimate can follow) or laser (control/tuning.py)
   controllers: [pi_feedforward, sliding_mode_nn, nn_direct_online, preisach_mrac]
   n_trials: ${profile.tune.n_trials}
   duration_scale: ${profile.closedloop.duration_scale}

@@ -7,8 +7,14 @@ Per tick it checks what the estimator can be trusted with (DESIGN section 10):
 - an estimate held stale (current below the sensing threshold: the C front end holds the last R) for longer
   than ``max_stale_s``: the wire moves while the estimate does not;
 - the estimate does not jump faster than the actuator can move;
-- the estimate agrees, within a tolerance, with a second estimate: a least-squares fit of D on the fast- and
-  slow-filtered R and P (a wrong estimator with in-range inputs disagrees with it).
+- the estimate agrees, within a tolerance, with a second estimate (a wrong estimator with in-range inputs
+  disagrees with it): a least-squares fit of D on the fast- and slow-filtered R and P and on the states of a
+  Preisach model (seed 004's relay hysterons) driven by the electrical power filtered with the wire's thermal
+  time constant (a first-order thermal observer: the power's history is the wire's temperature history, the
+  hysterons its transformation history). The hysteresis terms are what resolve 0.1 mm: R and P alone cannot
+  tell heating from cooling at the same temperature (validation RMSE 0.079 mm linear, 0.02-0.03 mm with them,
+  type 1 at profile full); the model is linear in its weights, identified in one least-squares solve, and has
+  none of the network's failure modes (no window of R, no extrapolating hidden units).
 
 The first three and the jump flag at once; the R, P range and the disagreement flag when they last
 ``debounce_s`` (one noisy R sample is not a wrong estimate). Ranges and the second estimate come from the
@@ -39,20 +45,44 @@ FALLBACK_NONE, FALLBACK_FEEDFORWARD, FALLBACK_SECOND = range(3)
 
 # parameter vector layout (monitor_tick reads it by index)
 (M_R_LO, M_R_HI, M_P_LO, M_P_HI, M_D_LO, M_D_HI, M_MAX_STEP, M_I_SENSE, M_MAX_STALE, M_HOLDOFF, M_ALPHA,
- M_ALPHA_SLOW, M_LIN0, M_LINR, M_LINP, M_LINRS, M_LINPS, M_LIN_TOL, M_DEBOUNCE, N_MONITOR_PARAMS) = range(20)
-# state vector layout; S_N_* count the ticks each check failed on (the evidence of which check fires)
+ M_ALPHA_SLOW, M_LIN0, M_LINR, M_LINP, M_LINRS, M_LINPS, M_LIN_TOL, M_DEBOUNCE, M_ALPHA_THERMAL, M_N_HYST,
+ N_MONITOR_PARAMS) = range(22)
+# ... followed by the hysterons' switch-on thresholds (W), switch-off thresholds (W) and weights (mm), M_N_HYST each
+# state vector layout; S_N_* count the ticks each check failed on (the evidence of which check fires);
+# S_U: the power filtered with the thermal time constant (the hysterons' input); then the hysterons' states
 (S_PREV, S_HOLD, S_STALE, S_R, S_P, S_RS, S_PS, S_BAD_RUN, S_FLAGS, S_N_RANGE_D, S_N_RANGE_RP, S_N_STALE,
- S_N_LINEAR, S_N_STEP, N_MONITOR_STATE) = range(15)
+ S_N_LINEAR, S_N_STEP, S_U, N_MONITOR_STATE) = range(16)
 CHECK_COUNTS = {"estimate_range": S_N_RANGE_D, "R_P_range": S_N_RANGE_RP, "stale": S_N_STALE,
                 "linear_disagreement": S_N_LINEAR, "step": S_N_STEP}
 
 
 @njit(cache=True)
 def linear_estimate(p, s):
-    """The independent second estimate (mm): least squares on the fast- and slow-filtered R and P; NaN before
-    the first sample above the sensing current."""
-    return (p[M_LIN0] + p[M_LINR] * s[S_R] + p[M_LINP] * s[S_P] + p[M_LINRS] * s[S_RS]
-            + p[M_LINPS] * s[S_PS])
+    """The independent second estimate (mm), linear in its weights: the fast- and slow-filtered R and P and the
+    hysterons' states; NaN before the first sample above the sensing current."""
+    d = (p[M_LIN0] + p[M_LINR] * s[S_R] + p[M_LINP] * s[S_P] + p[M_LINRS] * s[S_RS]
+         + p[M_LINPS] * s[S_PS])
+    n = int(p[M_N_HYST])
+    w0 = N_MONITOR_PARAMS + 2 * n
+    for j in range(n):
+        d += p[w0 + j] * s[N_MONITOR_STATE + j]
+    return d
+
+
+@njit(cache=True)
+def _thermal_hysteresis(p, s, P_W):
+    """The Preisach model's input (the power through the thermal filter) and its relays, one tick."""
+    if np.isnan(s[S_U]):
+        s[S_U] = P_W
+    else:
+        s[S_U] += p[M_ALPHA_THERMAL] * (P_W - s[S_U])
+    u = s[S_U]
+    n = int(p[M_N_HYST])
+    for j in range(n):
+        if u >= p[N_MONITOR_PARAMS + j]:
+            s[N_MONITOR_STATE + j] = 1.0
+        elif u <= p[N_MONITOR_PARAMS + n + j]:
+            s[N_MONITOR_STATE + j] = 0.0
 
 
 @njit(cache=True)
@@ -64,6 +94,8 @@ def monitor_tick(p, s, est, v_V, i_mA):
     row to flag (one noisy sample of R is not a wrong estimate)."""
     bad_now = not np.isfinite(est) or est < p[M_D_LO] or est > p[M_D_HI]
     s[S_N_RANGE_D] += bad_now
+    if np.isfinite(v_V) and np.isfinite(i_mA):  # the power is measured at any current (R is not)
+        _thermal_hysteresis(p, s, v_V * i_mA * 1e-3)
     if np.isfinite(v_V) and np.isfinite(i_mA) and i_mA >= p[M_I_SENSE]:
         R = v_V / (i_mA * 1e-3)
         P = v_V * i_mA * 1e-3
@@ -104,9 +136,9 @@ def monitor_tick(p, s, est, v_V, i_mA):
     return False, True
 
 
-def fresh_state() -> np.ndarray:
-    s = np.zeros(N_MONITOR_STATE)
-    s[[S_PREV, S_R, S_P, S_RS, S_PS]] = np.nan
+def fresh_state(n_hysterons: int = 0) -> np.ndarray:
+    s = np.zeros(N_MONITOR_STATE + n_hysterons)
+    s[[S_PREV, S_R, S_P, S_RS, S_PS, S_U]] = np.nan
     return s
 
 
@@ -128,6 +160,9 @@ class PlausibilityMonitor:
     # the second estimate: D ~ c0 + cR R + cP P + cRs Rs + cPs Ps (mm, mm/ohm, mm/W; s: the slow filter)
     linear: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0)
     linear_tolerance_mm: float = np.inf
+    # the second estimate's hysteresis (``calibrate``'s "hysteresis"): {"thermal_tau_s", "alpha_W", "beta_W",
+    # "weights_mm"}; None: R and P terms alone
+    hysteresis: dict | None = None
     debounce_s: float = 0.0                 # the R, P range and disagreement checks must fail this long to flag
     fallback_feedforward: tuple[float, ...] = ()         # cubic i(D), highest power first; () = fallback_mA
     fallback_max_mA: float = np.inf
@@ -138,10 +173,15 @@ class PlausibilityMonitor:
         if self.fallback not in FALLBACKS:
             raise ValueError(f"unknown monitor fallback {self.fallback!r}; choices: {', '.join(FALLBACKS)}")
         self.params = self.to_array()
-        self.state = fresh_state()
+        self.state = fresh_state(self.n_hysterons)
+
+    @property
+    def n_hysterons(self) -> int:
+        return len(self.hysteresis["weights_mm"]) if self.hysteresis else 0
 
     def to_array(self) -> np.ndarray:
-        p = np.empty(N_MONITOR_PARAMS)
+        n = self.n_hysterons
+        p = np.empty(N_MONITOR_PARAMS + 3 * n)
         p[[M_R_LO, M_R_HI]] = self.R_range_ohm
         p[[M_P_LO, M_P_HI]] = self.P_range_W
         p[[M_D_LO, M_D_HI]] = self.d_range_mm
@@ -155,10 +195,15 @@ class PlausibilityMonitor:
         p[[M_LIN0, M_LINR, M_LINP, M_LINRS, M_LINPS]] = lin
         p[M_LIN_TOL] = self.linear_tolerance_mm
         p[M_DEBOUNCE] = int(round(self.debounce_s / self.dt_s))
+        p[M_N_HYST] = n
+        p[M_ALPHA_THERMAL] = self.dt_s / (self.hysteresis["thermal_tau_s"] + self.dt_s) if self.hysteresis else 0.0
+        if n:
+            h = self.hysteresis
+            p[N_MONITOR_PARAMS:] = np.r_[h["alpha_W"], h["beta_W"], h["weights_mm"]]
         return p
 
     def reset(self) -> None:
-        self.state = fresh_state()
+        self.state = fresh_state(self.n_hysterons)
         self.flags = 0
 
     def check(self, estimate_mm: float, v_V: float, i_mA: float) -> bool:
@@ -198,33 +243,53 @@ class PlausibilityMonitor:
 
 # ---- calibration from the training and validation splits -----------------------------------------------------
 
+def calibration_params(dt_s: float, tau_s: float, i_sense_mA: float, slow_tau_s: float = 0.3,
+                       hysteresis: dict | None = None) -> np.ndarray:
+    """A monitor's parameter vector with every check open: for running its filters over a recorded run."""
+    monitor = PlausibilityMonitor((-np.inf, np.inf), (-np.inf, np.inf), np.inf, 0.0, 0.0, dt_s,
+                                  min_current_mA=i_sense_mA, filter_tau_s=tau_s, slow_filter_tau_s=slow_tau_s,
+                                  hysteresis=hysteresis)
+    return monitor.params
+
+
 def filtered_R_P(v_V: np.ndarray, i_mA: np.ndarray, dt_s: float, tau_s: float, i_sense_mA: float,
                  segment: np.ndarray | None = None, slow_tau_s: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
     """The monitor's filtered R, P, slow R, slow P over a recorded run (the same recursion as
     ``monitor_tick``) as an (n, 4) array, and a mask that is True where the current was above the sensing
     threshold (R defined, not held)."""
-    s = fresh_state()
-    p = np.zeros(N_MONITOR_PARAMS)
-    p[M_ALPHA] = dt_s / (tau_s + dt_s)
-    p[M_ALPHA_SLOW] = dt_s / (slow_tau_s + dt_s)
-    p[[M_D_LO, M_R_LO, M_P_LO]] = -np.inf
-    p[[M_D_HI, M_R_HI, M_P_HI, M_MAX_STEP, M_MAX_STALE, M_LIN_TOL]] = np.inf
-    p[M_I_SENSE] = i_sense_mA
-    return _filter_run(p, s, np.asarray(v_V, float), np.asarray(i_mA, float),
-                       np.zeros(len(v_V), np.int64) if segment is None else np.asarray(segment, np.int64))
+    run = run_filters(calibration_params(dt_s, tau_s, i_sense_mA, slow_tau_s), v_V, i_mA, segment)
+    return run[0][:, :4], run[1]
+
+
+def run_filters(p: np.ndarray, v_V: np.ndarray, i_mA: np.ndarray, segment: np.ndarray | None = None,
+                stride: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``monitor_tick``'s recursion over a recorded run: (filtered R, P, slow R, slow P and the thermally
+    filtered power, the hysterons' input (n, 5); the mask of
+    ticks with R defined and not held; the second estimate of ``p`` per tick; the hysterons' states every
+    ``stride``-th tick (none with 0))."""
+    n_hyst = int(p[M_N_HYST])
+    seg = np.zeros(len(v_V), np.int64) if segment is None else np.asarray(segment, np.int64)
+    return _filter_run(p, fresh_state(n_hyst), np.asarray(v_V, float), np.asarray(i_mA, float), seg, int(stride))
 
 
 @njit(cache=True)
-def _filter_run(p, s, v, i, segment):
+def _filter_run(p, s, v, i, segment, stride):
     n = v.shape[0]
-    features, ok = np.empty((n, 4)), np.zeros(n, np.bool_)
+    n_hyst = int(p[M_N_HYST])
+    features, ok, second = np.empty((n, 5)), np.zeros(n, np.bool_), np.empty(n)
+    states = np.empty(((n + stride - 1) // stride if stride else 0, n_hyst))
     for k in range(n):
-        if k > 0 and segment[k] != segment[k - 1]:  # a new recording: its filters start afresh
-            s[S_R] = s[S_P] = s[S_RS] = s[S_PS] = np.nan
+        if k > 0 and segment[k] != segment[k - 1]:  # a new recording: its filters and relays start afresh
+            s[S_R] = s[S_P] = s[S_RS] = s[S_PS] = s[S_U] = np.nan
+            s[N_MONITOR_STATE:] = 0.0
         monitor_tick(p, s, 0.0, v[k], i[k])
-        features[k, 0], features[k, 1], features[k, 2], features[k, 3] = s[S_R], s[S_P], s[S_RS], s[S_PS]
+        for c, index in enumerate((S_R, S_P, S_RS, S_PS, S_U)):
+            features[k, c] = s[index]
         ok[k] = s[S_STALE] == 0.0 and not np.isnan(s[S_R])
-    return features, ok
+        second[k] = linear_estimate(p, s)
+        if stride and k % stride == 0:
+            states[k // stride] = s[N_MONITOR_STATE:]
+    return features, ok, second, states
 
 
 def _margin(lo: float, hi: float, x: np.ndarray, quantile: float) -> float:
@@ -234,28 +299,50 @@ def _margin(lo: float, hi: float, x: np.ndarray, quantile: float) -> float:
 
 
 def calibrate(train: dict[str, np.ndarray], val: dict[str, np.ndarray], dt_s: float, tau_s: float,
-              i_sense_mA: float, quantile: float, slow_tau_s: float = 0.3) -> dict:
+              i_sense_mA: float, quantile: float, slow_tau_s: float = 0.3, thermal_tau_s: float | None = None,
+              hysteresis_intervals: int = 0, tolerance_quantile: float | None = None, fit_stride: int = 20) -> dict:
     """Ranges and the second estimate from ``train``, margins and its tolerance from ``val``.
 
     ``train`` and ``val``: arrays ``v_V``, ``i_mA``, ``d_mm`` (the true displacement), ``segment``.
-    The second estimate is smasense.nets.baselines' least-squares fit on (R, P, slow R, slow P); its tolerance
-    is the ``quantile`` of its absolute error on ``val``.
+    The second estimate is a least-squares fit on (R, P, slow R, slow P) and, with ``hysteresis_intervals`` > 0,
+    the states of a Preisach plane of that many intervals over the training range of the power filtered with
+    ``thermal_tau_s`` (the wire's thermal time constant), every ``fit_stride``-th training tick; its tolerance is
+    the ``tolerance_quantile`` (default ``quantile``) of its absolute error on ``val``, computed by the
+    monitor's own recursion.
     """
-    from smasense.nets.baselines import LinearBaseline
+    from smasense.control.preisach import Preisach
 
-    def feats(split):
-        x, ok = filtered_R_P(split["v_V"], split["i_mA"], dt_s, tau_s, i_sense_mA, split.get("segment"), slow_tau_s)
-        return x[ok], np.asarray(split["d_mm"], float)[ok]
-
-    xt, Dt = feats(train)
-    xv, Dv = feats(val)
-    if len(xt) < 100 or len(xv) < 100:
+    hysteresis = None
+    if hysteresis_intervals:
+        if not thermal_tau_s or thermal_tau_s <= 0:
+            raise ValueError("the monitor's hysteresis needs the wire's thermal time constant (thermal_tau_s > 0)")
+        thermal = {"thermal_tau_s": float(thermal_tau_s), "alpha_W": [], "beta_W": [], "weights_mm": []}
+        u = run_filters(calibration_params(dt_s, tau_s, i_sense_mA, slow_tau_s, thermal), train["v_V"],
+                        train["i_mA"], train.get("segment"))[0][:, 4]
+        plane = Preisach(float(np.nanpercentile(u, 0.1)), float(np.nanpercentile(u, 99.9)), int(hysteresis_intervals))
+        hysteresis = {"thermal_tau_s": float(thermal_tau_s), "alpha_W": plane.alpha.tolist(),
+                      "beta_W": plane.beta.tolist(), "weights_mm": [0.0] * plane.n_hysterons}
+    p = calibration_params(dt_s, tau_s, i_sense_mA, slow_tau_s, hysteresis)
+    xt, okt, _, states = run_filters(p, train["v_V"], train["i_mA"], train.get("segment"), fit_stride)
+    rows = np.flatnonzero(okt[::fit_stride]) * fit_stride
+    if okt.sum() < 100 or len(rows) < 100:
         raise ValueError("the monitor needs training and validation data above the sensing current")
-    fit = LinearBaseline.fit(xt, Dt)
-    residual_val = np.abs(Dv - fit.predict(xv))
-    out = {"linear": [fit.intercept, *fit.coef], "linear_tolerance_mm": float(np.quantile(residual_val, quantile)),
+    X = np.c_[np.ones(len(rows)), xt[rows, :4], states[rows // fit_stride]]
+    coef = np.linalg.lstsq(X, np.asarray(train["d_mm"], float)[rows], rcond=None)[0]
+    if hysteresis:
+        hysteresis["weights_mm"] = coef[5:].tolist()
+    p = calibration_params(dt_s, tau_s, i_sense_mA, slow_tau_s, hysteresis)
+    p[[M_LIN0, M_LINR, M_LINP, M_LINRS, M_LINPS]] = coef[:5]
+    xv, okv, second_v, _ = run_filters(p, val["v_V"], val["i_mA"], val.get("segment"))
+    if okv.sum() < 100:
+        raise ValueError("the monitor needs training and validation data above the sensing current")
+    residual_val = np.abs(np.asarray(val["d_mm"], float)[okv] - second_v[okv])
+    tol_q = quantile if tolerance_quantile is None else tolerance_quantile
+    out = {"linear": coef[:5].tolist(), "hysteresis": hysteresis,
+           "linear_tolerance_mm": float(np.quantile(residual_val, tol_q)),
            "linear_val_rmse_mm": float(np.sqrt(np.mean(residual_val ** 2)))}
-    for name, (t, v) in {"R_range_ohm": (xt[:, 0], xv[:, 0]), "P_range_W": (xt[:, 1], xv[:, 1]),
+    Dt, Dv = np.asarray(train["d_mm"], float)[okt], np.asarray(val["d_mm"], float)[okv]
+    for name, (t, v) in {"R_range_ohm": (xt[okt, 0], xv[okv, 0]), "P_range_W": (xt[okt, 1], xv[okv, 1]),
                          "d_range_mm": (Dt, Dv)}.items():
         lo, hi = float(t.min()), float(t.max())
         m = _margin(lo, hi, v, quantile)

@@ -164,10 +164,21 @@ def monitor_calibration(cfg: DictConfig, wire_name: str, rig0, spec: dict) -> di
         raise SmasenseError(f"{data}: no training data of the estimator (run the aggregate stage first, "
                             "or closedloop.estimator_source=sweep)")
     threshold_mA = float(spec["low_current"]["threshold_mA"])
+    # the second estimate's thermal filter: the wire's own time constant (heat capacity / convective conductance)
+    wire = wire_from_config(cfg.wires[wire_name], ambient_C=rig0.ambient_C)
     calibration = calibrate(split_signals(data, "train"), split_signals(data, "val"), rig0.dt_s,
                             float(m.filter_tau_s), threshold_mA, float(m.calibration_quantile),
-                            float(m.slow_filter_tau_s))
+                            float(m.slow_filter_tau_s), thermal_tau_s=wire.thermal_time_constant_s,
+                            hysteresis_intervals=int(m.hysteresis_intervals),
+                            tolerance_quantile=float(m.tolerance_quantile))
     return {**calibration, "sensing_threshold_mA": threshold_mA, "data": str(data)}
+
+
+def calibration_summary(calibration: dict) -> dict:
+    """The monitor's calibration for the report: the hysterons' thresholds and weights as their count."""
+    h = calibration.get("hysteresis")
+    return {**calibration, "hysteresis": None if not h else
+            {"thermal_tau_s": h["thermal_tau_s"], "hysterons": len(h["weights_mm"])}}
 
 
 def load_wire(cfg: DictConfig, wire_name: str, rig0, build_dir: Path | None) -> WireContext:
@@ -204,7 +215,7 @@ def build_monitor(m: DictConfig, ctx: WireContext, wire, dt_s: float, sensing_mA
                                d_range_mm=tuple(cal["d_range_mm"]), max_stale_s=float(m.max_stale_s),
                                filter_tau_s=float(m.filter_tau_s), slow_filter_tau_s=float(m.slow_filter_tau_s),
                                linear=tuple(cal["linear"]), linear_tolerance_mm=cal["linear_tolerance_mm"],
-                               debounce_s=float(m.debounce_s),
+                               hysteresis=cal.get("hysteresis"), debounce_s=float(m.debounce_s),
                                fallback_feedforward=tuple(float(x) for x in ctx.fitted["feedforward"]),
                                fallback_max_mA=wire.current_max_mA, fallback=str(m.fallback))
 
@@ -360,7 +371,7 @@ def run_stage(cfg: DictConfig) -> dict:
                 key = run_key(job.wire, job.scenario, job.controller, job.feedback, job.gains)
                 mlf.log_metrics({f"{key}.{k}": v for k, v in row.items() if isinstance(v, float) and np.isfinite(v)})
         result = summarize(rows)
-        result["monitor_calibration"] = {w: ctx.monitor_calibration for w, ctx in contexts.items()}
+        result["monitor_calibration"] = {w: calibration_summary(ctx.monitor_calibration) for w, ctx in contexts.items()}
         result["estimator_source"] = {w: estimator_source(cfg, w) for w in contexts}
         result["inverse_models"] = {w: inverse_scores.score_fitted(  # beside trivial baselines, held-out data
             ctx.fitted, split_signals(Path(cfg.paths.processed) / w, "train"),
