@@ -157,6 +157,43 @@ def test_range_and_disagreement_checks_are_debounced_and_counted_per_check():
     assert not m.check(np.nan, 5.0, 50.0) and m.check_counts()["estimate_range"] == 1
 
 
+def test_the_second_estimate_tells_heating_from_cooling_by_its_hysteresis():
+    # R carries nothing (100 ohm throughout): D is a hysteresis of the thermally filtered power, a loop that the
+    # same P crosses going up and coming down. R and P terms alone cannot follow it; with the Preisach plane
+    # the second estimate does, and the monitor's own tick recursion gives what the calibration fitted.
+    from smasense.control.monitor import linear_estimate, run_filters
+
+    t = np.arange(0.0, 120.0, 1e-3)
+    i_mA = 50.0 + 40.0 * np.sin(2 * np.pi * t / (7.0 + 3.0 * np.sin(2 * np.pi * t / 53.0)))
+    v_V = i_mA * 1e-3 * 100.0
+    u, tau = np.empty_like(t), 0.4  # the thermal filter of the power, as the monitor's (tau: the wire's)
+    P = v_V * i_mA * 1e-3
+    u[0] = P[0]
+    for k in range(1, len(t)):
+        u[k] = u[k - 1] + 1e-3 / (tau + 1e-3) * (P[k] - u[k - 1])
+    plant = Preisach(float(u.min()), float(u.max()), 8)
+    plant.weights = np.r_[np.linspace(0.05, 0.4, plant.n_hysterons), 0.0]
+    d_mm = np.array([plant(x) for x in u])
+    half = len(t) // 2
+    train = {"v_V": v_V[:half], "i_mA": i_mA[:half], "d_mm": d_mm[:half]}
+    val = {"v_V": v_V[half:], "i_mA": i_mA[half:], "d_mm": d_mm[half:]}
+    args = (1e-3, 0.02, 2.0, 0.999, 0.3)
+    linear = calibrate(train, val, *args)
+    hyst = calibrate(train, val, *args, thermal_tau_s=tau, hysteresis_intervals=8)
+    assert linear["hysteresis"] is None and len(hyst["hysteresis"]["weights_mm"]) == 36
+    assert hyst["linear_val_rmse_mm"] < 0.25 * linear["linear_val_rmse_mm"]
+    assert hyst["linear_tolerance_mm"] < 0.25 * linear["linear_tolerance_mm"]
+    m = PlausibilityMonitor((-np.inf, np.inf), (-np.inf, np.inf), np.inf, 0.0, 0.0, 1e-3, linear=tuple(hyst["linear"]),
+                            hysteresis=hyst["hysteresis"])
+    second = np.empty(half)
+    for k in range(half):
+        m.check(0.0, val["v_V"][k], val["i_mA"][k])
+        second[k] = linear_estimate(m.params, m.state)
+    offline = run_filters(m.params, val["v_V"], val["i_mA"])[2]
+    np.testing.assert_allclose(second, offline, rtol=0, atol=1e-12)
+    assert np.sqrt(np.mean((second - val["d_mm"]) ** 2)) == pytest.approx(hyst["linear_val_rmse_mm"], rel=1e-6)
+
+
 def test_the_fallback_modes_decide_the_feedback_and_the_current():
     kw = dict(holdoff_s=0.0, dt_s=1e-3, filter_tau_s=0.0, linear=(0.7,), linear_tolerance_mm=0.1,
               fallback_feedforward=(10.0, 20.0), fallback_max_mA=60.0)  # feedforward i = 10 D + 20 mA
@@ -226,6 +263,15 @@ def test_closed_loop_stage_with_the_exported_estimator(smoke_models):
                                                    for s in ("paper_multisine", "step"))
     md = (root / "reports" / "closed_loop.md").read_text()
     assert "Table 2" in md and "Self-sensing / laser RMSE" in md and "as a detector" in md
+    # the tune stage's trials run this same self-sensing loop (estimator and monitor) and report the laser beside
+    from smasense.control.tuning import run_stage as tune
+
+    tuned = tune(compose_config("tune", [*common, "profile=smoke", "closedloop.estimator_source=sweep",
+                                         "tune.controllers=[pi_feedforward]", "tune.n_trials=2",
+                                         "tune.duration_scale=0.05"]))["pi_feedforward"]
+    assert tuned["feedback"] == "self_sensing" and tuned["n_trials"] == 2
+    assert 0.0 < tuned["tuning_estimate_rmse_mm"] < 1.0 and 0.0 < tuned["laser_tuning_rmse_mm"] < 1.0
+    assert tuned["tuning_rmse_mm"] <= tuned["seed_tuning_rmse_mm"]
 
 
 def test_sensing_current_policy_holds_in_every_controller(setup):

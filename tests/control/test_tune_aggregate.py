@@ -32,7 +32,7 @@ def test_tuning_reads_only_the_tuning_scenario_and_starts_from_the_seed_gains(wi
     trace, _ = simulate_run(wire, rig_params, random_amplitude_frequency, RunSpec("type1", "train", 120.0), 3)
     char = trace.i_true_mA, trace.d_true_mm
     ctx = stage.WireContext(wire, char, None, 2.5, {"feedforward": fit_cubic_feedforward(*char)}, {})
-    cfg = compose_config("tune", ["tune.duration_scale=0.1"])
+    cfg = compose_config("tune", ["tune.duration_scale=0.1", "tune.feedback=laser"])  # no estimator here
     view = tuning_view(cfg)
     seen = []
     real = stage.scenario_target

@@ -7,8 +7,8 @@ on the tuning wire, with the feedback ``tune.feedback``:
   on the exported C estimator with the plausibility monitor and its fallback, so the gains are scored by what
   the wire really does when the loop follows the estimate. Gains tuned on the laser alone were measured to
   drive the wire where the estimate is poor (high gains feed the estimate's error and noise back into the
-  current, a spectrum the estimator was not trained on: reports/tune.json before this change, estimate RMSE
-  0.05-0.14 mm under tuned gains against 0.01-0.03 under the seeds'). Tuning in the loop chooses gains the
+  current, a spectrum the estimator was not trained on: in the closed loop's report of 786a83e, estimate RMSE
+  0.05-0.14 mm under laser-tuned gains against 0.01-0.03 mm under the seeds'). Tuning in the loop chooses gains the
   estimate can follow; their laser-feedback RMSE on the tuning scenario is reported beside
   (``laser_tuning_rmse_mm``).
 - ``laser``: laser feedback only (no estimator needed), the former objective.
