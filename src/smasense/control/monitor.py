@@ -298,9 +298,19 @@ def _margin(lo: float, hi: float, x: np.ndarray, quantile: float) -> float:
     return float(np.quantile(exceed, quantile)) if len(x) else 0.0
 
 
+def _least_squares(X: np.ndarray, y: np.ndarray, ridge: float = 1e-6) -> np.ndarray:
+    """(intercept, coefficients) of y ~ X: normal equations on standardized columns with a tiny ridge (hysterons
+    that never switch in the training data are constant columns; an SVD of the whole matrix costs 10x more)."""
+    mean, scale = X.mean(axis=0), X.std(axis=0)
+    scale[scale == 0] = 1.0
+    Z = (X - mean) / scale
+    w = np.linalg.solve(Z.T @ Z + ridge * len(y) * np.eye(Z.shape[1]), Z.T @ (y - y.mean())) / scale
+    return np.r_[y.mean() - mean @ w, w]
+
+
 def calibrate(train: dict[str, np.ndarray], val: dict[str, np.ndarray], dt_s: float, tau_s: float,
               i_sense_mA: float, quantile: float, slow_tau_s: float = 0.3, thermal_tau_s: float | None = None,
-              hysteresis_intervals: int = 0, tolerance_quantile: float | None = None, fit_stride: int = 20) -> dict:
+              hysteresis_intervals: int = 0, tolerance_quantile: float | None = None, fit_stride: int = 25) -> dict:
     """Ranges and the second estimate from ``train``, margins and its tolerance from ``val``.
 
     ``train`` and ``val``: arrays ``v_V``, ``i_mA``, ``d_mm`` (the true displacement), ``segment``.
@@ -327,8 +337,7 @@ def calibrate(train: dict[str, np.ndarray], val: dict[str, np.ndarray], dt_s: fl
     rows = np.flatnonzero(okt[::fit_stride]) * fit_stride
     if okt.sum() < 100 or len(rows) < 100:
         raise ValueError("the monitor needs training and validation data above the sensing current")
-    X = np.c_[np.ones(len(rows)), xt[rows, :4], states[rows // fit_stride]]
-    coef = np.linalg.lstsq(X, np.asarray(train["d_mm"], float)[rows], rcond=None)[0]
+    coef = _least_squares(np.c_[xt[rows, :4], states[rows // fit_stride]], np.asarray(train["d_mm"], float)[rows])
     if hysteresis:
         hysteresis["weights_mm"] = coef[5:].tolist()
     p = calibration_params(dt_s, tau_s, i_sense_mA, slow_tau_s, hysteresis)
