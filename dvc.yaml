@@ -281,6 +281,8 @@ stages:
       - src/smasense/rig
       - conf/tune.yaml
       - data/processed/type1
+      - models/exports/type1   # the trials' self-sensing loop runs the closed loop's estimator (tune.feedback):
+      - models/aggregate       # the sweep's export or the aggregate's (closedloop.estimator_source)
     params:
       - tune
       - closedloop

@@ -1005,6 +1005,8 @@ closedloop:
     calibration_quantile: 0.999
     filter_tau_s: 0.02
     slow_filter_tau_s: 0.3
+    hysteresis_intervals: 25
+    tolerance_quantile: 0.999
     max_stale_s: 0.2
     max_rate_mm_per_s: 50.0
     debounce_s: 0.005
@@ -1037,6 +1039,7 @@ aggregate:
 tune:
   wire: type1
   scenario: tune_multisine
+  feedback: self_sensing
   controllers:
   - pi_feedforward
   - sliding_mode_nn
