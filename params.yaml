@@ -1005,7 +1005,7 @@ closedloop:
     calibration_quantile: 0.999
     filter_tau_s: 0.02
     slow_filter_tau_s: 0.3
-    hysteresis_intervals: 25
+    hysteresis_intervals: 0
     tolerance_quantile: 0.999
     max_stale_s: 0.2
     max_rate_mm_per_s: 50.0

@@ -187,8 +187,9 @@ closedloop:
     calibration_quantile: 0.999                # margins/tolerance hold this share of the validation samples
     filter_tau_s: 0.02                         # first-order filter of the monitor's R and P
     slow_filter_tau_s: 0.3                     # the second estimate's slow R and P (the wire's thermal lag)
-    hysteresis_intervals: 25                   # the second estimate's Preisach plane on the thermally filtered
-                                               # power (0: R, P terms alone; control/monitor.py)
+    hysteresis_intervals: 0                    # > 0: the second estimate adds a Preisach plane of this many
+                                               # intervals on the thermally filtered power; 25 measured worse in
+                                               # the loop (false alarms), 0: R, P terms alone (control/monitor.py)
     tolerance_quantile: 0.999                  # the disagreement tolerance: this quantile of the second
                                                # estimate's validation error
     max_stale_s: 0.2                           # an estimate held (current below the sensing threshold) this long

@@ -8,13 +8,16 @@ Per tick it checks what the estimator can be trusted with (DESIGN section 10):
   than ``max_stale_s``: the wire moves while the estimate does not;
 - the estimate does not jump faster than the actuator can move;
 - the estimate agrees, within a tolerance, with a second estimate (a wrong estimator with in-range inputs
-  disagrees with it): a least-squares fit of D on the fast- and slow-filtered R and P and on the states of a
-  Preisach model (seed 004's relay hysterons) driven by the electrical power filtered with the wire's thermal
-  time constant (a first-order thermal observer: the power's history is the wire's temperature history, the
-  hysterons its transformation history). The hysteresis terms are what resolve 0.1 mm: R and P alone cannot
-  tell heating from cooling at the same temperature (validation RMSE 0.079 mm linear, 0.02-0.03 mm with them,
-  type 1 at profile full); the model is linear in its weights, identified in one least-squares solve, and has
-  none of the network's failure modes (no window of R, no extrapolating hidden units).
+  disagrees with it): a least-squares fit of D on the fast- and slow-filtered R and P and, optionally
+  (``hysteresis_intervals`` > 0 in ``calibrate``), on the states of a Preisach model (seed 004's relay
+  hysterons) driven by the electrical power filtered with the wire's thermal time constant (a first-order
+  thermal observer: the power's history is the wire's temperature history, the hysterons its transformation
+  history). The hysteresis terms tell heating from cooling at the same R and P: on the characterization
+  validation split (type 1, profile full) they cut the second estimate's RMSE from 0.068 to 0.021 mm. In the
+  closed loop they did not hold: the loop's minor loops, another ambient or preload bias the Preisach model
+  (+0.05 to +0.09 mm mean error under PI + feedforward with the laser), and the monitor's false alarms rose
+  (pooled 15.8 % to 18.8 % of ticks on 36 reduced runs with the sweep's NN10), so the pipeline's default
+  keeps them off (closedloop.monitor.hysteresis_intervals: 0).
 
 The first three and the jump flag at once; the R, P range and the disagreement flag when they last
 ``debounce_s`` (one noisy R sample is not a wrong estimate). Ranges and the second estimate come from the
