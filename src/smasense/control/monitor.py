@@ -16,8 +16,11 @@ Per tick it checks what the estimator can be trusted with (DESIGN section 10):
   validation split (type 1, profile full) they cut the second estimate's RMSE from 0.068 to 0.021 mm. In the
   closed loop they did not hold: the loop's minor loops, another ambient or preload bias the Preisach model
   (+0.05 to +0.09 mm mean error under PI + feedforward with the laser), and the monitor's false alarms rose
-  (pooled 15.8 % to 18.8 % of ticks on 36 reduced runs with the sweep's NN10), so the pipeline's default
-  keeps them off (closedloop.monitor.hysteresis_intervals: 0).
+  (pooled 15.8 % to 18.8 % of ticks on 36 reduced runs with the sweep's NN10). With closed-loop runs in the
+  calibration data (as the aggregate stage's hold) the bias goes (paper_multisine: 0.065 -> 0.031 mm RMSE) and
+  the monitor moves along its trade-off, recall 0.07 -> 0.33 but false alarms 0.9 % -> 7.7 % of ticks
+  (reports/tune2_reduced/monitor_*), neither at the targets; the pipeline's default keeps them off
+  (closedloop.monitor.hysteresis_intervals: 0), the false alarms within 1 %.
 
 The first three and the jump flag at once; the R, P range and the disagreement flag when they last
 ``debounce_s`` (one noisy R sample is not a wrong estimate). Ranges and the second estimate come from the
