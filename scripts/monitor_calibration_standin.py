@@ -1,5 +1,6 @@
 # Usage (repository root, PYTHONPATH=src): python scripts/monitor_calibration_standin.py; then the closed loop with
 # closedloop.estimator_source=aggregate calibrates its monitor on these data (reports/tune2_reduced/monitor_*).
+# It OVERWRITES models/aggregate (the aggregate stage's DVC output): run it in a scratch checkout only.
 # A stand-in for the aggregate stage's training data (its run is not available here): the characterization train
 # split plus laser closed-loop runs of every controller (seed gains) on the tuning scenario, a training-only
 # target; val: the characterization val split. The estimator: the sweep's export.
