@@ -1,42 +1,41 @@
-"""The closed-loop effect of the NN inverse's fit: laser-feedback paper_multisine on type 1 (profile full) for
-PI + feedforward and the sliding-mode controller, with the old fit (300 fixed Adam steps on all samples) and the
-current one (early stopping, D >= 0.1 mm), side by side in one run. The cubic feedforward's fit is unchanged.
+"""The closed-loop effect of the inverse models: laser-feedback tracking RMSE [mm] (against the true displacement)
+of PI + feedforward and the sliding-mode NN-inverse controller on one wire's scenario, with the models this code
+fits. Run it once per code version to compare (the same seed, gains and target in both):
 
-Usage: PYTHONPATH=src python scripts/closed_loop_inverse_effect.py [processed_dir] [seed|tuned] [Hydra overrides]
-(tuned: the committed tuned gains, closedloop.tuned_gains_file, which were tuned with the old fit)
+  PYTHONPATH=src python scripts/closed_loop_inverse_effect.py [processed_dir] [scale] [wire] [scenario]
+  git archive <before> src | tar -x -C /tmp/before && PYTHONPATH=/tmp/before/src python scripts/closed_loop_inverse_effect.py ...
+
+``scale``: closedloop.duration_scale (1.0: the full profile's); the seeds' gains (conf/controller/).
 """
 
 from __future__ import annotations
 
 import sys
+import time
 
-import numpy as np
-
+import smasense
 from smasense.config import compose_config
 from smasense.control import stage
-from smasense.control.controllers import train_inverse_model
 from smasense.rig.params import rig_from_config
 
 
 def main() -> None:
     processed = sys.argv[1] if len(sys.argv) > 1 else "/work/main/data/processed"
-    gains = sys.argv[2] if len(sys.argv) > 2 else "seed"
-    cfg = compose_config("closedloop", ["profile=full", f"paths.processed={processed}", *sys.argv[3:]])
-    tuned = stage.load_tuned_gains(cfg) if gains == "tuned" else None
+    scale = sys.argv[2] if len(sys.argv) > 2 else "1.0"
+    wire = sys.argv[3] if len(sys.argv) > 3 else "type1"
+    scenario = sys.argv[4] if len(sys.argv) > 4 else "paper_multisine"
+    cfg = compose_config("closedloop", ["profile=full", f"paths.processed={processed}",
+                                        f"closedloop.duration_scale={scale}"])
     rig0 = rig_from_config(cfg.rig)
-    ctx = stage.load_wire(cfg, "type1", rig0, None)  # laser only: no C estimator
-    i_char, d_char = ctx.characterization
-    hidden = tuple(cfg.controllers.sliding_mode_nn.hidden)
-    fits = {"old NN inverse (300 steps, all D)": train_inverse_model(i_char, d_char, hidden, max_steps=300,
-                                                                     patience=10**9, d_min_mm=-np.inf),
-            "new NN inverse (early stop, D>=0.1)": train_inverse_model(i_char, d_char, hidden)}
-    for name, net in fits.items():
-        ctx.fitted[("nn_inverse", hidden)] = net
-        for controller in ("pi_feedforward", "sliding_mode_nn"):
-            job = stage.Job("type1", "paper_multisine", controller, "laser", gains)
-            out, setting = stage.simulate_job(cfg, ctx, rig0, job, tuned)
-            row = stage.score_run(job, out, setting, float(cfg.closedloop.warmup_s))
-            print(f"{name:38s} {controller:16s} {gains} gains, laser paper_multisine RMSE {row['rmse_mm']:.4f} mm")
+    ctx = stage.load_wire(cfg, wire, rig0, None)  # laser only: no C estimator
+    print(f"code {smasense.__file__}; {wire} {scenario}, duration_scale {scale}, seed gains, laser feedback")
+    for controller in ("pi_feedforward", "sliding_mode_nn"):
+        t0 = time.perf_counter()
+        job = stage.Job(wire, scenario, controller, "laser", "seed")
+        out, setting = stage.simulate_job(cfg, ctx, rig0, job, None)
+        row = stage.score_run(job, out, setting, float(cfg.closedloop.warmup_s))
+        print(f"  {controller:16s} RMSE {row['rmse_mm']:.4f} mm  MAE {row['mae_mm']:.4f} mm  "
+              f"static error {row['static_error_mm']:.4f} mm  ({time.perf_counter() - t0:.0f} s with the fits)", flush=True)
 
 
 if __name__ == "__main__":

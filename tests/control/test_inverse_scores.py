@@ -35,18 +35,18 @@ def test_a_model_that_learned_the_law_passes_and_a_constant_one_fails():
     assert msg_name == "pi_feedforward_inverse" and "on type1: val RMSE" in msg and "a failed fit" in msg
     assert "**FAILED FIT**" in markdown(scores, failed_fits(scores))
     check(scores, B, "closed_loop.md")  # not required: a warning only
-    with pytest.raises(FailedFitError, match="pi_feedforward's cubic feedforward"):
+    with pytest.raises(FailedFitError, match="pi_feedforward's cubic"):
         check(scores, OmegaConf.merge(B, {"required": ["pi_feedforward_inverse"]}), "closed_loop.md")
 
 
 def test_every_offline_fitted_inverse_model_is_scored():
     """The stage's fitted models (feedforward, NN inverse, Preisach inverse) each get a row; the NN-direct
     controller fits nothing offline."""
-    from smasense.control.controllers import fit_cubic_feedforward, train_inverse_model
+    from smasense.control.controllers import fit_hysteretic_feedforward, train_inverse_model
     from smasense.control.preisach import identify_inverse
 
     train, val = _signals(20_000, 0), _signals(5_000, 1)
-    fitted = {"feedforward": fit_cubic_feedforward(train["i_mA"], train["d_mm"]),
+    fitted = {"feedforward": fit_hysteretic_feedforward(train["i_mA"], train["d_mm"]),
               ("nn_inverse", (4, 5)): train_inverse_model(train["i_mA"], train["d_mm"], max_steps=50),
               ("preisach", 20): identify_inverse(train["i_mA"], train["d_mm"], 20)}
     scores = score_fitted(fitted, train, val, B)
@@ -68,9 +68,22 @@ def _resting_wire(n: int, seed: int) -> dict[str, np.ndarray]:
     return {"d_mm": d + rng.normal(0, 1e-4, n), "i_mA": i}
 
 
-def _resting_wire_law(x: np.ndarray) -> np.ndarray:
-    """``_resting_wire``'s current as a function of (D, direction tag): exact wherever the wire moves."""
-    return 40.0 + 45.0 * (np.clip(x[:, 0], 0.0, None) / 3.0) ** 2 + 4.0 * x[:, 1]
+class _Law:
+    """A known law of (D, direction tag, velocity) as an inverse model (the NN inverse's interface)."""
+
+    def __init__(self, law, deadband_mm: float = 0.03):
+        self.law, self.deadband_mm = law, deadband_mm
+
+    def features(self, d_mm):
+        from smasense.control.inverse_features import motion_features
+        return motion_features(d_mm, self.deadband_mm, 1e-3)
+
+    def predict(self, d_mm):
+        return self.law(self.features(d_mm))
+
+
+# ``_resting_wire``'s current as a function of (D, direction tag): exact wherever the wire moves
+_resting_wire_law = _Law(lambda x: 40.0 + 45.0 * (np.clip(x[:, 0], 0.0, None) / 3.0) ** 2 + 4.0 * x[:, 1])
 
 
 def test_scored_in_the_tracked_band_only_where_the_controller_uses_the_model():
@@ -99,12 +112,29 @@ def test_every_scenario_targets_inside_the_scored_band():
         assert all(lo <= v + 1e-9 and v <= hi + 1e-9 for v in values), f"{f.name}: levels {values} outside [{lo}, {hi}]"
 
 
-def test_the_nn_inverse_trained_to_convergence_beats_its_linear_baseline():
-    """The old fit (300 fixed Adam steps, trained on the rest region too) lost to a linear fit on the rig data;
-    here it scores 2.4 x the linear fit. Fitted where the wire moves (D >= 0.1 mm) the network wins (500 steps
-    keep the test in seconds; the rig data's fit runs to early stopping)."""
+def _rate_dependent_wire(seconds: float, seed: int) -> dict[str, np.ndarray]:
+    """A wire whose current depends on the direction and, saturating, on the rate of its motion (what the rig's
+    latent heat and thermal lag do), driven by the seed's random-amplitude, random-frequency signal; it rests at
+    0 mm, at any current, while the drive is below 0."""
+    from smasense.control.inverse_features import motion_features
+    from smasense.rig.excitation import random_amplitude_frequency
+
+    rng = np.random.default_rng(seed)
+    drive = random_amplitude_frequency(seconds, 1000.0, rng, low=-1.0, high=3.0, frequency_min_Hz=0.1,
+                                       frequency_max_Hz=1.0)
+    _, tag, v = motion_features(drive, 0.03, 1e-3).T
+    i = 40.0 + 10.0 * drive + 4.0 * tag + 12.0 * np.tanh(v / 2.0) + rng.normal(0, 0.5, len(drive))
+    return {"d_mm": np.clip(drive, 0.0, None) + rng.normal(0, 3e-4, len(drive)), "i_mA": i}
+
+
+def test_the_nn_inverse_learns_the_rate_and_beats_its_linear_baseline():
+    """The rig's current in the tracked band is nearly linear in D and its direction tag (scripts/
+    diagnose_inverse_models.py: no f(D, tag) beats the linear fit by 20 %) but not in the rate: fitted on D, the
+    dead-band tag and the velocity where the wire moves (D >= 0.1 mm), to convergence, the network beats the
+    linear fit on the same inputs. (Without the velocity, or on the old 300 fixed steps, it does not; 500 steps
+    keep the test in seconds, the rig data's fit runs to early stopping.)"""
     from smasense.control.controllers import train_inverse_model
-    train, val = _resting_wire(40_000, 0), _resting_wire(10_000, 1)
+    train, val = _rate_dependent_wire(80.0, 0), _rate_dependent_wire(20.0, 1)
     net = train_inverse_model(train["i_mA"], train["d_mm"], max_samples=10_000, max_steps=500)
     s = score_fitted({("nn_inverse", (4, 5)): net}, train, val, B)["sliding_mode_nn"]
     assert s["verdict"]["passed"], s

@@ -4,9 +4,10 @@ Every controller is stepped once per 1 kHz tick by the closed-loop runner and sa
 the wire's current range ``[i_min_mA, i_max_mA]``.
 
 - :class:`PIFeedforward` (main seed, eqs. 7-9): ``i = sat(i_PI + i_ff)``, forward-Euler PI with
-  anti-windup, cubic feedforward fitted to the characterization data.
+  anti-windup, feedforward fitted to the characterization data: the seed's cubic plus play operators
+  (:class:`HystereticFeedforward`: the cubic alone does no better than a straight line).
 - :class:`SlidingModeNNInverse` (seed 001, eqs. 1-4): neural-network inverse feedforward with a
-  direction tag, PD on the sliding variable ``r = de/dt + lambda e``, smooth robust term
+  direction tag (and the velocity), PD on the sliding variable ``r = de/dt + lambda e``, smooth robust term
   ``-rho tanh(a r)`` and the first-order feedforward ``k_f (T dy_d/dt + y_d)``.
 - :class:`NNDirectOnline` (seed 003): three error inputs, four sigmoid hidden neurons, a sigmoid output,
   back-propagation online with the sign of the plant Jacobian, no pre-training.
@@ -19,6 +20,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from smasense.control.inverse_features import (TAG_DEADBAND_FRACTION_OF_STROKE, MotionFeatures, motion_features,
+                                               play_operator)
+
 
 # Below ~0.1 mm the wire has not started to transform: any current from the sensing level to the start of the
 # transformation leaves D at its rest value, so i(D) is not a function there and no inverse model is fitted to it
@@ -29,7 +33,11 @@ INVERSE_D_MIN_MM = 0.1
 def fit_cubic_feedforward(current_mA: np.ndarray, displacement_mm: np.ndarray, d_min_mm: float = INVERSE_D_MIN_MM,
                           bins: int = 40) -> np.ndarray:
     """Cubic ``i(D)`` through the average of the heating and cooling branches of characterization data
-    (the seed's eq. 8 is such a fit). Returns polynomial coefficients, highest power first."""
+    (the seed's eq. 8 is such a fit). Returns polynomial coefficients, highest power first.
+
+    A steady-state map: in the tracked band it does no better than a straight line (no function of D does:
+    :mod:`smasense.control.inverse_features`), so the PI controller's feedforward is
+    :func:`fit_hysteretic_feedforward`, whose branch-centred curve this is the seed's version of."""
     d = np.asarray(displacement_mm, dtype=float)
     i = np.asarray(current_mA, dtype=float)
     rising = np.gradient(d) > 0
@@ -46,6 +54,55 @@ def fit_cubic_feedforward(current_mA: np.ndarray, displacement_mm: np.ndarray, d
     return np.polyfit(centres, means, 3)
 
 
+# The hysteretic feedforward's play radii as fractions of the stroke: log-spaced from the smallest inner loop
+# the scenarios command to the major loop (the fit's weights decide how much of each; 4 radii from 0.02 to 0.2
+# score within 2 % of these 6 on type 1, scripts/diagnose_inverse_models.py).
+PLAY_RADII_FRACTION_OF_STROKE = (0.01, 0.02, 0.04, 0.08, 0.16, 0.32)
+
+
+@dataclass(frozen=True)
+class HystereticFeedforward:
+    """``i(D) = cubic(D) + sum_k w_k play_{r_k}(D)``: a cubic and a Prandtl-Ishlinskii sum of play operators
+    (:mod:`smasense.control.inverse_features`), whose states remember where the motion last reversed. Without
+    radii it is the seed's cubic feedforward."""
+
+    coefficients: tuple[float, ...]            # cubic in D [mm] -> mA, highest power first
+    radii_mm: tuple[float, ...] = ()
+    weights_mA_per_mm: tuple[float, ...] = ()
+
+    def static_coefficients(self) -> np.ndarray:
+        """The branch-centred curve (every play centred on D, midway between heating and cooling) as a cubic:
+        the steady-state map for an open-loop current (warm-up, the monitor's fallback)."""
+        c = np.array(self.coefficients, float)
+        c[-2] += float(np.sum(self.weights_mA_per_mm))
+        return c
+
+    def predict(self, d_mm: np.ndarray) -> np.ndarray:
+        """The feedforward current [mA] along a displacement sequence (the plays start centred on its first value)."""
+        d = np.ascontiguousarray(d_mm, float)
+        out = np.polyval(np.array(self.coefficients, float), d)
+        for r, w in zip(self.radii_mm, self.weights_mA_per_mm):
+            out += w * play_operator(d, r)
+        return out
+
+
+def fit_hysteretic_feedforward(current_mA: np.ndarray, displacement_mm: np.ndarray,
+                               d_min_mm: float = INVERSE_D_MIN_MM,
+                               radii_fraction_of_stroke=PLAY_RADII_FRACTION_OF_STROKE) -> HystereticFeedforward:
+    """Least squares over the characterization samples where the wire moves (``d_min_mm`` to the stroke, the
+    99.9th percentile of D); the plays run over the whole sequence first (their memory needs its history)."""
+    d = np.ascontiguousarray(displacement_mm, float)
+    i = np.asarray(current_mA, float)
+    stroke_mm = float(np.nanpercentile(d, 99.9))
+    radii = tuple(float(f) * stroke_mm for f in radii_fraction_of_stroke)
+    moving = (d >= d_min_mm) & (d <= stroke_mm)
+    if moving.sum() < 100:
+        raise ValueError(f"only {moving.sum()} samples at D >= {d_min_mm} mm: not enough to fit the feedforward")
+    X = np.column_stack([d ** 3, d ** 2, d, np.ones_like(d)] + [play_operator(d, r) for r in radii])[moving]
+    c = np.linalg.lstsq(X, i[moving], rcond=None)[0]
+    return HystereticFeedforward(tuple(float(x) for x in c[:4]), radii, tuple(float(x) for x in c[4:]))
+
+
 @dataclass
 class PIFeedforward:
     """Seed eqs. (7)-(9), gains in mA/mm, mA/(mm s) and 1/s."""
@@ -53,23 +110,34 @@ class PIFeedforward:
     kp: float
     ki: float
     ka: float
-    feedforward: np.ndarray  # cubic coefficients, mA of mm
+    feedforward: HystereticFeedforward | np.ndarray  # or a cubic's coefficients (mA of mm), the seed's
     i_min_mA: float
     i_max_mA: float
     dt_s: float
     integral: float = 0.0
 
     def __post_init__(self):
-        self._ff = tuple(float(c) for c in self.feedforward)
+        ff = self.feedforward
+        if not isinstance(ff, HystereticFeedforward):
+            ff = HystereticFeedforward(tuple(float(c) for c in ff))
+        self._ff, self._radii, self._weights = ff.coefficients, ff.radii_mm, ff.weights_mA_per_mm
+        self._plays: list[float] | None = None
 
     def reset(self) -> None:
         self.integral = 0.0
+        self._plays = None
 
     def step(self, target_mm: float, feedback_mm: float) -> float:
         e = target_mm - feedback_mm
         i_ff = 0.0
         for c in self._ff:  # Horner, highest power first
             i_ff = i_ff * target_mm + c
+        if self._radii:  # the plays of the target, centred on the first one (fast_loop: the same arithmetic)
+            if self._plays is None:
+                self._plays = [target_mm] * len(self._radii)
+            for k, (r, w) in enumerate(zip(self._radii, self._weights)):
+                self._plays[k] = max(target_mm - r, min(target_mm + r, self._plays[k]))
+                i_ff += w * self._plays[k]
         i_pi = self.kp * e + self.integral
         u = i_pi + i_ff
         i = min(max(u, self.i_min_mA), self.i_max_mA)
@@ -79,7 +147,7 @@ class PIFeedforward:
 
 
 class TinyMLP:
-    """A tansig MLP (numpy forward) for the inverse model of seed 001: inputs (D, tag) -> current."""
+    """A tansig MLP (numpy forward) for the inverse model of seed 001: a feature matrix -> current."""
 
     def __init__(self, weights: list[tuple[np.ndarray, np.ndarray]], x_mean, x_std, y_mean, y_std):
         self.weights, self.x_mean, self.x_std, self.y_mean, self.y_std = weights, x_mean, x_std, y_mean, y_std
@@ -93,18 +161,35 @@ class TinyMLP:
         return h[:, 0] * self.y_std + self.y_mean
 
 
-def direction_tag(displacement_mm: np.ndarray) -> np.ndarray:
-    """Seed 001's direction input: +1 while the displacement rises (or holds), -1 while it falls."""
-    return np.where(np.gradient(np.asarray(displacement_mm, float)) >= 0, 1.0, -1.0)
+@dataclass(frozen=True)
+class NNInverse:
+    """Seed 001's inverse network on the motion features of :mod:`smasense.control.inverse_features`:
+    displacement, direction tag (dead band ``deadband_mm``) and velocity, the inputs it is fitted and scored on."""
+
+    net: TinyMLP
+    deadband_mm: float
+    dt_s: float
+
+    def features(self, d_mm: np.ndarray) -> np.ndarray:
+        return motion_features(d_mm, self.deadband_mm, self.dt_s)
+
+    def predict(self, d_mm: np.ndarray) -> np.ndarray:
+        """The current [mA] along a displacement sequence (features from its whole history)."""
+        return self.net(self.features(d_mm))
+
+    def online(self) -> MotionFeatures:
+        """The features one tick at a time, for a controller that evaluates the network at its target."""
+        return MotionFeatures(self.deadband_mm, self.dt_s)
 
 
 def train_inverse_model(current_mA: np.ndarray, displacement_mm: np.ndarray, hidden=(4, 5), max_steps: int = 3000,
                         seed: int = 0, max_samples: int = 200_000, d_min_mm: float = INVERSE_D_MIN_MM,
                         val_fraction: float = 0.2, eval_every: int = 100, patience: int = 8,
-                        min_improvement: float = 1e-3) -> TinyMLP:
-    """Seed 001's inverse network: two tansig hidden layers of 4 and 5 neurons, inputs displacement and the
-    direction tag (+1 rising, -1 falling), output current; trained on characterization data where the wire moves
-    (D >= ``d_min_mm``: below it i(D) is not a function).
+                        min_improvement: float = 1e-3, dt_s: float = 1e-3) -> NNInverse:
+    """Seed 001's inverse network: two tansig hidden layers of 4 and 5 neurons, output current; inputs the
+    displacement, the direction tag (+1 rising, -1 falling) and, beyond the seed, the velocity (the rate the wire
+    transforms at decides how much current it takes: ``inverse_features``); trained on characterization data
+    sampled every ``dt_s`` where the wire moves (D >= ``d_min_mm``: below it i(D) is not a function).
 
     Adam on mini-batches with early stopping: the last ``val_fraction`` of the (time-ordered) data is held out,
     its loss checked every ``eval_every`` steps, and the best weights kept once it has not improved by
@@ -113,7 +198,8 @@ def train_inverse_model(current_mA: np.ndarray, displacement_mm: np.ndarray, hid
     import torch
 
     d = np.asarray(displacement_mm, float)
-    x = np.stack([d, direction_tag(d)], axis=1)  # the tag from the whole sequence, before any selection
+    deadband_mm = TAG_DEADBAND_FRACTION_OF_STROKE * float(np.nanpercentile(d, 99.9))
+    x = motion_features(d, deadband_mm, dt_s)  # from the whole sequence, before any selection
     y = np.asarray(current_mA, float)
     moving = d >= d_min_mm
     if moving.sum() < 100:
@@ -125,7 +211,7 @@ def train_inverse_model(current_mA: np.ndarray, displacement_mm: np.ndarray, hid
     xm, xs = x[:n_fit].mean(0), x[:n_fit].std(0) + 1e-9
     ym, ys = y[:n_fit].mean(), y[:n_fit].std() + 1e-9
     torch.manual_seed(seed)
-    layers, n_in = [], 2
+    layers, n_in = [], x.shape[1]
     for h in hidden:
         layers += [torch.nn.Linear(n_in, h), torch.nn.Tanh()]
         n_in = h
@@ -135,6 +221,7 @@ def train_inverse_model(current_mA: np.ndarray, displacement_mm: np.ndarray, hid
     Y = torch.tensor((y - ym) / ys, dtype=torch.float32)[:, None]
     X_fit, Y_fit, X_val, Y_val = X[:n_fit], Y[:n_fit], X[n_fit:], Y[n_fit:]
     opt = torch.optim.Adam(net.parameters(), lr=1e-2)
+    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(opt, max_steps)
     gen = torch.Generator().manual_seed(seed)
     best, best_state, stale = float("inf"), None, 0
     for k in range(1, max_steps + 1):
@@ -143,6 +230,7 @@ def train_inverse_model(current_mA: np.ndarray, displacement_mm: np.ndarray, hid
         loss = torch.mean((net(X_fit[idx]) - Y_fit[idx]) ** 2)
         loss.backward()
         opt.step()
+        schedule.step()
         if k % eval_every == 0 or k == max_steps:
             with torch.no_grad():
                 val = float(torch.mean((net(X_val) - Y_val) ** 2)) if len(X_val) else float(loss)
@@ -156,7 +244,7 @@ def train_inverse_model(current_mA: np.ndarray, displacement_mm: np.ndarray, hid
     net.load_state_dict(best_state)
     weights = [(m.weight.detach().double().numpy(), m.bias.detach().double().numpy())
                for m in net if isinstance(m, torch.nn.Linear)]
-    return TinyMLP(weights, xm, xs, ym, ys)
+    return NNInverse(TinyMLP(weights, xm, xs, ym, ys), deadband_mm, float(dt_s))
 
 
 @dataclass
@@ -164,7 +252,7 @@ class SlidingModeNNInverse:
     """Seed 001 eq. (3): ``i = i_NN + i_f - k_D r - rho tanh(a r)`` with ``r = de/dt + lambda e``,
     ``e = y - y_d`` and ``i_f = k_f (T dy_d/dt + y_d)`` (eq. 4); gains in mA and mm."""
 
-    inverse: TinyMLP
+    inverse: NNInverse
     lam_per_s: float
     k_d_mA_s_per_mm: float
     rho_mA: float
@@ -180,9 +268,13 @@ class SlidingModeNNInverse:
     _de: float = 0.0
     _dyd: float = 0.0
 
+    def __post_init__(self):
+        self._features = self.inverse.online()
+
     def reset(self) -> None:
         self._prev_e = self._prev_target = None
         self._de = self._dyd = 0.0
+        self._features.reset()
 
     def step(self, target_mm: float, feedback_mm: float) -> float:
         e = feedback_mm - target_mm
@@ -192,8 +284,7 @@ class SlidingModeNNInverse:
             self._dyd += alpha * ((target_mm - self._prev_target) / self.dt_s - self._dyd)
         self._prev_e, self._prev_target = e, target_mm
         r = self._de + self.lam_per_s * e
-        tag = 1.0 if self._dyd >= 0 else -1.0
-        i_nn = float(self.inverse(np.array([target_mm, tag]))[0])
+        i_nn = float(self.inverse.net(np.array(self._features.step(target_mm)))[0])  # the target's motion
         i_f = self.k_f_mA_per_mm * (self.T_s * self._dyd + target_mm)
         i = i_nn + i_f - self.k_d_mA_s_per_mm * r - self.rho_mA * np.tanh(self.a_per_mm_per_s * r)
         return float(min(max(i, self.i_min_mA), self.i_max_mA))

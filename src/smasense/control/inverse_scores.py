@@ -1,10 +1,12 @@
 """The controllers' inverse models beside the two trivial predictors, on held-out data.
 
 Three controllers fit an inverse model (displacement -> current) offline to the wire's characterization
-(training) data: PI + feedforward its cubic feedforward (``fit_cubic_feedforward``), the sliding-mode controller
-its tansig network (seed 001), Preisach MRAC its inverse Preisach model (seed 004). Each is scored on the
-held-out split (``baselines.judge_split``) beside the training-mean current and a linear least-squares fit on
-the same inputs (:mod:`smasense.nets.baselines`), and judged like every model of the pipeline: a model that
+(training) data: PI + feedforward its cubic + play-operator feedforward (``fit_hysteretic_feedforward``), the
+sliding-mode controller its tansig network (seed 001) on displacement, direction tag and velocity, Preisach MRAC
+its inverse Preisach model (seed 004). Each is scored on the held-out split (``baselines.judge_split``) beside
+the training-mean current and a linear least-squares fit on the same inputs (:mod:`smasense.nets.baselines`):
+the signals the model is given (D; for the network also its tag and velocity), not the memory a model keeps of
+their history (plays, hysterons). Each is judged like every model of the pipeline: a model that
 does not clearly beat the better baseline is a failed fit, warned in the report, and an error for the
 inverse models named in ``baselines.required`` (``<controller>_inverse``). The NN-direct controller (seed 003)
 fits nothing offline: its network starts from small random weights and learns online, so it has no row.
@@ -28,7 +30,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from smasense.control.controllers import direction_tag
+from smasense.control.controllers import HystereticFeedforward
 from smasense.errors import ConfigError
 from smasense.nets import baselines as bl
 
@@ -47,19 +49,19 @@ def _preisach_run(inverse, d_mm: np.ndarray) -> np.ndarray:
     return out
 
 
-def _inputs(kind: str, d_mm: np.ndarray) -> np.ndarray:
-    """The model's inputs as a feature matrix (what the linear baseline is fitted on)."""
-    return np.c_[d_mm, direction_tag(d_mm)] if kind == "nn_inverse" else d_mm[:, None]
+def _feedforward(model) -> HystereticFeedforward:
+    return model if isinstance(model, HystereticFeedforward) else HystereticFeedforward(tuple(float(c) for c in model))
 
 
-# fitted-model key (control.stage's ``WireContext.fitted``) -> (controller, what the model is, predictor)
+# fitted-model key (control.stage's ``WireContext.fitted``) -> (controller, what the model is, its inputs as a
+# feature matrix (what the linear baseline is fitted on), its prediction), both over a whole displacement sequence
 INVERSE_MODELS = {
-    "feedforward": ("pi_feedforward", "cubic feedforward i(D) (input D)",
-                    lambda model, d: np.polyval(model, d)),
-    "nn_inverse": ("sliding_mode_nn", "tansig NN inverse i(D, direction) (inputs D, direction tag)",
-                   lambda model, d: model(_inputs("nn_inverse", d))),
+    "feedforward": ("pi_feedforward", "cubic + play-operator feedforward i(D history) (input D)",
+                    lambda model, d: d[:, None], lambda model, d: _feedforward(model).predict(d)),
+    "nn_inverse": ("sliding_mode_nn", "tansig NN inverse i(D, direction, dD/dt) (inputs D, direction tag, velocity)",
+                   lambda model, d: model.features(d), lambda model, d: model.predict(d)),
     "preisach": ("preisach_mrac", f"inverse Preisach i(D history) (input D, every {PREISACH_STEP}th sample)",
-                 _preisach_run),
+                 lambda model, d: d[:, None], _preisach_run),
 }
 
 
@@ -77,11 +79,11 @@ def score_one(kind: str, model, train: Mapping[str, np.ndarray], held_out: Mappi
               split: str, min_improvement: float, band_mm: tuple[float, float] = (-np.inf, np.inf)) -> dict:
     """One inverse model's held-out RMSE [mA] beside its baselines, and its verdict, over the held-out samples
     whose displacement lies in ``band_mm`` (the model runs over the whole sequence)."""
-    controller, what, predict = INVERSE_MODELS[kind]
+    controller, what, inputs, predict = INVERSE_MODELS[kind]
     step = PREISACH_STEP if kind == "preisach" else 1
     d_tr, i_tr = np.asarray(train["d_mm"], float)[::step], np.asarray(train["i_mA"], float)[::step]
     d, i = np.asarray(held_out["d_mm"], float)[::step], np.asarray(held_out["i_mA"], float)[::step]
-    x_tr, x = _inputs(kind, d_tr), _inputs(kind, d)  # direction tags from the whole sequences
+    x_tr, x = inputs(model, d_tr), inputs(model, d)  # features from the whole sequences
     in_tr, in_band = (d_tr >= band_mm[0]) & (d_tr <= band_mm[1]), (d >= band_mm[0]) & (d <= band_mm[1])
     if in_tr.sum() < 10 or in_band.sum() < 10:
         # not a score: flagged like a failed fit (an error where the model is required), never a plain number
