@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import copy
+import json
 
 import numpy as np
 import pytest
 
 from smasense.control.controllers import NNDirectOnline, PIFeedforward, SlidingModeNNInverse, fit_cubic_feedforward, \
-    fit_hysteretic_feedforward, train_inverse_model
+    train_inverse_model
 from smasense.control.preisach import Preisach, PreisachMRAC, identify_inverse
 from smasense.control.metrics import static_error_after_holds, step_metrics, tracking_metrics
 from smasense.control.monitor import PlausibilityMonitor, calibrate, detector_counts, detector_rates, detector_summary
 from smasense.control.runner import run_closed_loop
+from smasense.nets.baselines import FailedFitError
 from smasense.rig.excitation import multisine_with_holds
 from smasense.rig.model import SimulatedRig
 from smasense.rig.simulate import RunSpec, run_card
@@ -67,7 +69,7 @@ def _fitted(setup):
     """The offline fits, once per module (the NN inverse trains to early stopping: seconds each time)."""
     if id(setup) not in _FITTED:
         _, _, (i, d), _ = setup
-        _FITTED[id(setup)] = fit_hysteretic_feedforward(i, d), train_inverse_model(i, d), identify_inverse(i, d)
+        _FITTED[id(setup)] = fit_cubic_feedforward(i, d), train_inverse_model(i, d), identify_inverse(i, d)
     return _FITTED[id(setup)]
 
 
@@ -203,8 +205,14 @@ def test_closed_loop_stage_with_the_exported_estimator(smoke_models):
     export(compose_config("export", [*common, "export.mcu.enabled=false", "export.models=[nn10]"]))
     cfg = compose_config("closedloop", [*common, "profile=smoke", "closedloop.wires=[type1]",
                                         "closedloop.estimator_source=sweep",
-                                        "closedloop.controllers=[pi_feedforward]", "closedloop.gain_sets=[seed]"])
-    result = run_stage(cfg)
+                                        "closedloop.controllers=[pi_feedforward]", "closedloop.gain_sets=[seed]",
+                                        "baselines.required=[pi_feedforward_inverse]"])
+    # a required inverse model that fails (the cubic cannot beat the linear fit, nor be scored on smoke's short
+    # held-out run) stops the stage with its name and where to look, after the reports that show why
+    with pytest.raises(FailedFitError, match=r"pi_feedforward's cubic feedforward i\(D\) \(input D\) on type1: .*"
+                                              r"\(see .*closed_loop.md\)"):
+        run_stage(cfg)
+    result = json.loads((root / "reports" / "closed_loop.json").read_text())
     runs = {(r["scenario"], r["feedback"]): r for r in result["runs"]}
     assert set(runs) == {("paper_multisine", "laser"), ("paper_multisine", "self_sensing"), ("step", "laser"),
                          ("step", "self_sensing")}
@@ -226,6 +234,7 @@ def test_closed_loop_stage_with_the_exported_estimator(smoke_models):
                                                    for s in ("paper_multisine", "step"))
     md = (root / "reports" / "closed_loop.md").read_text()
     assert "Table 2" in md and "Self-sensing / laser RMSE" in md and "as a detector" in md
+    assert "WARNING: failed fits" in md and "pi_feedforward" in result["inverse_models"]["type1"]
 
 
 def test_sensing_current_policy_holds_in_every_controller(setup):
@@ -345,12 +354,12 @@ def test_compiled_loop_equals_the_python_runner(setup, rig_params, tmp_path, fee
     for name, text in generate_c(SelfSensingNet(spec).eval(), net_card, "sma_nn10").items():
         (tmp_path / name).write_text(text)
     host = HostModel(compile_shared(tmp_path / "sma_nn10.c", tmp_path / "m.so"), "sma_nn10", 10, 2)
-    ff = fit_hysteretic_feedforward(i, d)  # its plays too: the compiled loop keeps their states as the controller
+    ff = fit_cubic_feedforward(i, d)
     traces = []
     for compiled in (False, True):
         monitor = PlausibilityMonitor((80.0, 130.0), (0.0, 1.0), 50.0, 0.0, 0.5, 1e-3, fallback=fallback,
                                       linear=(1.2,), linear_tolerance_mm=0.3, debounce_s=0.002,
-                                      fallback_feedforward=tuple(ff.static_coefficients()), fallback_max_mA=70.0)
+                                      fallback_feedforward=tuple(ff), fallback_max_mA=70.0)
         rig = SimulatedRig(wire, rig_params, seed=4)
         traces.append(run_closed_loop(rig, PIFeedforward(27.0, 108.0, 10.8, ff, 0.0, wire.current_max_mA, 1e-3),
                                       target[:6000], feedback, estimator=host, monitor=monitor, card=card,
@@ -363,20 +372,3 @@ def test_compiled_loop_equals_the_python_runner(setup, rig_params, tmp_path, fee
     assert python["monitor_checks"] == fast["monitor_checks"]
     if feedback == "self_sensing":
         assert 0 < python["fallback"].sum() < len(python["fallback"])  # both branches of the fallback ran
-
-
-def test_on_the_simulated_wire_the_play_feedforward_beats_the_linear_fit_where_the_cubic_cannot(setup):
-    """The rig's hysteresis: at a displacement the current depends on where the motion last reversed, so in the
-    tracked band the seed's cubic i(D) is no better than a straight line (a failed fit); the plays' memory is."""
-    from smasense.control.controllers import HystereticFeedforward
-    from smasense.control.inverse_scores import score_one, tracked_band_mm
-
-    _, _, (i, d), _ = setup
-    cut = 240_000  # 240 s to fit, the last 60 s held out
-    train, val = {"i_mA": i[:cut], "d_mm": d[:cut]}, {"i_mA": i[cut:], "d_mm": d[cut:]}
-    band = tracked_band_mm(train, (0.1, 0.85))
-    cubic = HystereticFeedforward(tuple(fit_cubic_feedforward(train["i_mA"], train["d_mm"])))
-    plays = fit_hysteretic_feedforward(train["i_mA"], train["d_mm"])
-    seed, remedy = (score_one("feedforward", m, train, val, "val", 0.2, band) for m in (cubic, plays))
-    assert not seed["verdict"]["passed"] and seed["verdict"]["vs_linear"] > 0.9, seed
-    assert remedy["verdict"]["passed"], remedy

@@ -35,18 +35,18 @@ def test_a_model_that_learned_the_law_passes_and_a_constant_one_fails():
     assert msg_name == "pi_feedforward_inverse" and "on type1: val RMSE" in msg and "a failed fit" in msg
     assert "**FAILED FIT**" in markdown(scores, failed_fits(scores))
     check(scores, B, "closed_loop.md")  # not required: a warning only
-    with pytest.raises(FailedFitError, match="pi_feedforward's cubic"):
+    with pytest.raises(FailedFitError, match="pi_feedforward's cubic feedforward"):
         check(scores, OmegaConf.merge(B, {"required": ["pi_feedforward_inverse"]}), "closed_loop.md")
 
 
 def test_every_offline_fitted_inverse_model_is_scored():
     """The stage's fitted models (feedforward, NN inverse, Preisach inverse) each get a row; the NN-direct
     controller fits nothing offline."""
-    from smasense.control.controllers import fit_hysteretic_feedforward, train_inverse_model
+    from smasense.control.controllers import fit_cubic_feedforward, train_inverse_model
     from smasense.control.preisach import identify_inverse
 
     train, val = _signals(20_000, 0), _signals(5_000, 1)
-    fitted = {"feedforward": fit_hysteretic_feedforward(train["i_mA"], train["d_mm"]),
+    fitted = {"feedforward": fit_cubic_feedforward(train["i_mA"], train["d_mm"]),
               ("nn_inverse", (4, 5)): train_inverse_model(train["i_mA"], train["d_mm"], max_steps=50),
               ("preisach", 20): identify_inverse(train["i_mA"], train["d_mm"], 20)}
     scores = score_fitted(fitted, train, val, B)

@@ -91,7 +91,7 @@ def collect_run(cfg: DictConfig, ctx, rig0, round_index: int, ci: int, name: str
                            "sensing_min_current_mA": floor}
     out = run_closed_loop(SimulatedRig(ctx.wire, rig0, seed=noise_seed), controller, target, "laser",
                           None, None, card, warmup_s=float(c.warmup_s),
-                          warmup_current_mA=max(floor, float(np.polyval(ctx.fitted["feedforward"].static_coefficients(), target[0]))),
+                          warmup_current_mA=max(floor, float(np.polyval(ctx.fitted["feedforward"], target[0]))),
                           record_adc=True)
     run_id = f"{a.wire}_closed_loop_r{round_index}_{name}_{j}"
     write_run(raw_dir / a.wire, run_id, out["v_adc"], out["i_adc"], out["laser_adc"], card)

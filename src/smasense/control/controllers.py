@@ -4,8 +4,7 @@ Every controller is stepped once per 1 kHz tick by the closed-loop runner and sa
 the wire's current range ``[i_min_mA, i_max_mA]``.
 
 - :class:`PIFeedforward` (main seed, eqs. 7-9): ``i = sat(i_PI + i_ff)``, forward-Euler PI with
-  anti-windup, feedforward fitted to the characterization data: the seed's cubic plus play operators
-  (:class:`HystereticFeedforward`: the cubic alone does no better than a straight line).
+  anti-windup, cubic feedforward fitted to the characterization data.
 - :class:`SlidingModeNNInverse` (seed 001, eqs. 1-4): neural-network inverse feedforward with a
   direction tag (and the velocity), PD on the sliding variable ``r = de/dt + lambda e``, smooth robust term
   ``-rho tanh(a r)`` and the first-order feedforward ``k_f (T dy_d/dt + y_d)``.
@@ -20,8 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from smasense.control.inverse_features import (TAG_DEADBAND_FRACTION_OF_STROKE, MotionFeatures, motion_features,
-                                               play_operator)
+from smasense.control.inverse_features import TAG_DEADBAND_FRACTION_OF_STROKE, MotionFeatures, motion_features
 
 
 # Below ~0.1 mm the wire has not started to transform: any current from the sensing level to the start of the
@@ -35,9 +33,10 @@ def fit_cubic_feedforward(current_mA: np.ndarray, displacement_mm: np.ndarray, d
     """Cubic ``i(D)`` through the average of the heating and cooling branches of characterization data
     (the seed's eq. 8 is such a fit). Returns polynomial coefficients, highest power first.
 
-    A steady-state map: in the tracked band it does no better than a straight line (no function of D does:
-    :mod:`smasense.control.inverse_features`), so the PI controller's feedforward is
-    :func:`fit_hysteretic_feedforward`, whose branch-centred curve this is the seed's version of."""
+    A steady-state map: in the tracked band it does no better than a straight line on held-out data (no
+    function of D does: the current there depends on the motion's history and rate,
+    :mod:`smasense.control.inverse_features`); models that know them predict the current better but track
+    worse as the PI loop's feedforward (scripts/diagnose_inverse_models.py), so the loop keeps this one."""
     d = np.asarray(displacement_mm, dtype=float)
     i = np.asarray(current_mA, dtype=float)
     rising = np.gradient(d) > 0
@@ -54,55 +53,6 @@ def fit_cubic_feedforward(current_mA: np.ndarray, displacement_mm: np.ndarray, d
     return np.polyfit(centres, means, 3)
 
 
-# The hysteretic feedforward's play radii as fractions of the stroke: log-spaced from the smallest inner loop
-# the scenarios command to the major loop (the fit's weights decide how much of each; 4 radii from 0.02 to 0.2
-# score within 2 % of these 6 on type 1, scripts/diagnose_inverse_models.py).
-PLAY_RADII_FRACTION_OF_STROKE = (0.01, 0.02, 0.04, 0.08, 0.16, 0.32)
-
-
-@dataclass(frozen=True)
-class HystereticFeedforward:
-    """``i(D) = cubic(D) + sum_k w_k play_{r_k}(D)``: a cubic and a Prandtl-Ishlinskii sum of play operators
-    (:mod:`smasense.control.inverse_features`), whose states remember where the motion last reversed. Without
-    radii it is the seed's cubic feedforward."""
-
-    coefficients: tuple[float, ...]            # cubic in D [mm] -> mA, highest power first
-    radii_mm: tuple[float, ...] = ()
-    weights_mA_per_mm: tuple[float, ...] = ()
-
-    def static_coefficients(self) -> np.ndarray:
-        """The branch-centred curve (every play centred on D, midway between heating and cooling) as a cubic:
-        the steady-state map for an open-loop current (warm-up, the monitor's fallback)."""
-        c = np.array(self.coefficients, float)
-        c[-2] += float(np.sum(self.weights_mA_per_mm))
-        return c
-
-    def predict(self, d_mm: np.ndarray) -> np.ndarray:
-        """The feedforward current [mA] along a displacement sequence (the plays start centred on its first value)."""
-        d = np.ascontiguousarray(d_mm, float)
-        out = np.polyval(np.array(self.coefficients, float), d)
-        for r, w in zip(self.radii_mm, self.weights_mA_per_mm):
-            out += w * play_operator(d, r)
-        return out
-
-
-def fit_hysteretic_feedforward(current_mA: np.ndarray, displacement_mm: np.ndarray,
-                               d_min_mm: float = INVERSE_D_MIN_MM,
-                               radii_fraction_of_stroke=PLAY_RADII_FRACTION_OF_STROKE) -> HystereticFeedforward:
-    """Least squares over the characterization samples where the wire moves (``d_min_mm`` to the stroke, the
-    99.9th percentile of D); the plays run over the whole sequence first (their memory needs its history)."""
-    d = np.ascontiguousarray(displacement_mm, float)
-    i = np.asarray(current_mA, float)
-    stroke_mm = float(np.nanpercentile(d, 99.9))
-    radii = tuple(float(f) * stroke_mm for f in radii_fraction_of_stroke)
-    moving = (d >= d_min_mm) & (d <= stroke_mm)
-    if moving.sum() < 100:
-        raise ValueError(f"only {moving.sum()} samples at D >= {d_min_mm} mm: not enough to fit the feedforward")
-    X = np.column_stack([d ** 3, d ** 2, d, np.ones_like(d)] + [play_operator(d, r) for r in radii])[moving]
-    c = np.linalg.lstsq(X, i[moving], rcond=None)[0]
-    return HystereticFeedforward(tuple(float(x) for x in c[:4]), radii, tuple(float(x) for x in c[4:]))
-
-
 @dataclass
 class PIFeedforward:
     """Seed eqs. (7)-(9), gains in mA/mm, mA/(mm s) and 1/s."""
@@ -110,34 +60,23 @@ class PIFeedforward:
     kp: float
     ki: float
     ka: float
-    feedforward: HystereticFeedforward | np.ndarray  # or a cubic's coefficients (mA of mm), the seed's
+    feedforward: np.ndarray  # cubic coefficients, mA of mm
     i_min_mA: float
     i_max_mA: float
     dt_s: float
     integral: float = 0.0
 
     def __post_init__(self):
-        ff = self.feedforward
-        if not isinstance(ff, HystereticFeedforward):
-            ff = HystereticFeedforward(tuple(float(c) for c in ff))
-        self._ff, self._radii, self._weights = ff.coefficients, ff.radii_mm, ff.weights_mA_per_mm
-        self._plays: list[float] | None = None
+        self._ff = tuple(float(c) for c in self.feedforward)
 
     def reset(self) -> None:
         self.integral = 0.0
-        self._plays = None
 
     def step(self, target_mm: float, feedback_mm: float) -> float:
         e = target_mm - feedback_mm
         i_ff = 0.0
         for c in self._ff:  # Horner, highest power first
             i_ff = i_ff * target_mm + c
-        if self._radii:  # the plays of the target, centred on the first one (fast_loop: the same arithmetic)
-            if self._plays is None:
-                self._plays = [target_mm] * len(self._radii)
-            for k, (r, w) in enumerate(zip(self._radii, self._weights)):
-                self._plays[k] = max(target_mm - r, min(target_mm + r, self._plays[k]))
-                i_ff += w * self._plays[k]
         i_pi = self.kp * e + self.integral
         u = i_pi + i_ff
         i = min(max(u, self.i_min_mA), self.i_max_mA)

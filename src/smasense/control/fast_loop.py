@@ -27,14 +27,12 @@ def _loop_for(step_fn):
         return _compiled[key]
 
     @njit(cache=False)
-    def loop(state, x, z, w, p, noise, target, n_warm, warm_current, cal, ff, ff_radii, ff_weights, gains, use_monitor,
-             mon_mode, mon_params,
+    def loop(state, x, z, w, p, noise, target, n_warm, warm_current, cal, ff, gains, use_monitor, mon_mode, mon_params,
              mon_state, fallback_ff, fallback_bounds, use_laser, est_state, ready_ptr, dist_tick, dist_index, dist_value, out):
         kp, ki, ka, i_min, i_max, dt = gains[0], gains[1], gains[2], gains[3], gains[4], gains[5]
         gv, ov, gi, oi, gl, ol = cal[0], cal[1], cal[2], cal[3], cal[4], cal[5]
         integral = 0.0
         cmd = np.empty(1)
-        plays = np.empty(ff_radii.shape[0])  # the feedforward's play states, centred on the first target
         row = np.empty((1, ph.N_OUT))
         i_cmd = warm_current
         n = target.shape[0]
@@ -62,11 +60,6 @@ def _loop_for(step_fn):
             i_ff = 0.0
             for c in ff:
                 i_ff = i_ff * t_next + c
-            for m in range(ff_radii.shape[0]):  # as PIFeedforward.step
-                if j == 0:
-                    plays[m] = t_next
-                plays[m] = max(t_next - ff_radii[m], min(t_next + ff_radii[m], plays[m]))
-                i_ff += ff_weights[m] * plays[m]
             u = kp * e + integral + i_ff
             i_cmd = min(max(u, i_min), i_max)
             integral += dt * (ki * e - ka * (u - i_cmd))
@@ -107,8 +100,7 @@ def run_pi_compiled(rig, controller, target_mm: np.ndarray, feedback: str, estim
     dist = disturbance if disturbance is not None else (-1, 0, 0.0)
     integral = loop(rig.state, rig.x, rig.z, rig.w, rig.params, noise, np.ascontiguousarray(target_mm, float),
                     n_warm, float(warmup_current_mA), np.asarray(cal, float),
-                    np.asarray(controller._ff, float), np.asarray(controller._radii, float),
-                    np.asarray(controller._weights, float), gains, monitor is not None,
+                    np.asarray(controller._ff, float), gains, monitor is not None,
                     FALLBACKS.index(monitor.fallback) if monitor is not None else 0, mon_params, mon_state, fallback_ff,
                     bounds,
                     feedback == "laser", estimator.state_address,

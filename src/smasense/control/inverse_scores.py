@@ -1,12 +1,12 @@
 """The controllers' inverse models beside the two trivial predictors, on held-out data.
 
 Three controllers fit an inverse model (displacement -> current) offline to the wire's characterization
-(training) data: PI + feedforward its cubic + play-operator feedforward (``fit_hysteretic_feedforward``), the
-sliding-mode controller its tansig network (seed 001) on displacement, direction tag and velocity, Preisach MRAC
-its inverse Preisach model (seed 004). Each is scored on the held-out split (``baselines.judge_split``) beside
+(training) data: PI + feedforward its cubic feedforward (``fit_cubic_feedforward``), the sliding-mode controller
+its tansig network (seed 001) on displacement, direction tag and velocity, Preisach MRAC its inverse Preisach
+model (seed 004). Each is scored on the held-out split (``baselines.judge_split``) beside
 the training-mean current and a linear least-squares fit on the same inputs (:mod:`smasense.nets.baselines`):
 the signals the model is given (D; for the network also its tag and velocity), not the memory a model keeps of
-their history (plays, hysterons). Each is judged like every model of the pipeline: a model that
+their history (the Preisach hysterons). Each is judged like every model of the pipeline: a model that
 does not clearly beat the better baseline is a failed fit, warned in the report, and an error for the
 inverse models named in ``baselines.required`` (``<controller>_inverse``). The NN-direct controller (seed 003)
 fits nothing offline: its network starts from small random weights and learns online, so it has no row.
@@ -30,7 +30,6 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from smasense.control.controllers import HystereticFeedforward
 from smasense.errors import ConfigError
 from smasense.nets import baselines as bl
 
@@ -49,15 +48,11 @@ def _preisach_run(inverse, d_mm: np.ndarray) -> np.ndarray:
     return out
 
 
-def _feedforward(model) -> HystereticFeedforward:
-    return model if isinstance(model, HystereticFeedforward) else HystereticFeedforward(tuple(float(c) for c in model))
-
-
 # fitted-model key (control.stage's ``WireContext.fitted``) -> (controller, what the model is, its inputs as a
 # feature matrix (what the linear baseline is fitted on), its prediction), both over a whole displacement sequence
 INVERSE_MODELS = {
-    "feedforward": ("pi_feedforward", "cubic + play-operator feedforward i(D history) (input D)",
-                    lambda model, d: d[:, None], lambda model, d: _feedforward(model).predict(d)),
+    "feedforward": ("pi_feedforward", "cubic feedforward i(D) (input D)",
+                    lambda model, d: d[:, None], lambda model, d: np.polyval(model, d)),
     "nn_inverse": ("sliding_mode_nn", "tansig NN inverse i(D, direction, dD/dt) (inputs D, direction tag, velocity)",
                    lambda model, d: model.features(d), lambda model, d: model.predict(d)),
     "preisach": ("preisach_mrac", f"inverse Preisach i(D history) (input D, every {PREISACH_STEP}th sample)",

@@ -21,8 +21,8 @@ from omegaconf import DictConfig, OmegaConf
 from tqdm.auto import tqdm
 
 from smasense.config import stage_params
-from smasense.control.controllers import (NNDirectOnline, PIFeedforward, SlidingModeNNInverse,
-                                          fit_hysteretic_feedforward, train_inverse_model)
+from smasense.control.controllers import (NNDirectOnline, PIFeedforward, SlidingModeNNInverse, fit_cubic_feedforward,
+                                          train_inverse_model)
 from smasense.control.metrics import static_error_after_holds, step_metrics, tracking_metrics
 from smasense.control.preisach import PreisachMRAC, identify_inverse
 from smasense.control.monitor import (PlausibilityMonitor, calibrate, detector_counts, detector_rates,
@@ -67,7 +67,7 @@ def build_controller(name: str, c: DictConfig, wire, dt: float, characterization
     g = current_scale / stroke_scale  # mA per mm
     i_char, d_char = characterization
     if name == "pi_feedforward":
-        return PIFeedforward(c.kp * g, c.ki * g, c.ka, once("feedforward", lambda: fit_hysteretic_feedforward(i_char, d_char)),
+        return PIFeedforward(c.kp * g, c.ki * g, c.ka, once("feedforward", lambda: fit_cubic_feedforward(i_char, d_char)),
                              i_min_mA, i_max, dt)
     if name == "sliding_mode_nn":
         inverse = once(("nn_inverse", tuple(c.hidden)), lambda: train_inverse_model(i_char, d_char, hidden=tuple(c.hidden),
@@ -183,7 +183,7 @@ def load_wire(cfg: DictConfig, wire_name: str, rig0, build_dir: Path | None) -> 
     # the monitor watches a self-sensing loop: without an estimator there is none to calibrate
     calibration = monitor_calibration(cfg, wire_name, rig0, spec) if build_dir is not None else {}
     return WireContext(wire, (i_char, d_char), host, float(np.nanpercentile(d_char, 99.9)),
-                       {"feedforward": fit_hysteretic_feedforward(i_char, d_char)}, calibration)
+                       {"feedforward": fit_cubic_feedforward(i_char, d_char)}, calibration)
 
 
 def estimator_host(cfg: DictConfig, wire_name: str, build_dir: Path) -> HostModel:
@@ -206,7 +206,7 @@ def build_monitor(m: DictConfig, ctx: WireContext, wire, dt_s: float, sensing_mA
                                filter_tau_s=float(m.filter_tau_s), slow_filter_tau_s=float(m.slow_filter_tau_s),
                                linear=tuple(cal["linear"]), linear_tolerance_mm=cal["linear_tolerance_mm"],
                                debounce_s=float(m.debounce_s),
-                               fallback_feedforward=tuple(float(x) for x in ctx.fitted["feedforward"].static_coefficients()),
+                               fallback_feedforward=tuple(float(x) for x in ctx.fitted["feedforward"]),
                                fallback_max_mA=wire.current_max_mA, fallback=str(m.fallback))
 
 
@@ -284,7 +284,7 @@ def simulate_job(cfg: DictConfig, ctx: WireContext, rig0, job: Job, tuned: dict 
                                   ctx.characterization, ctx.stroke_mm, ctx.fitted, i_min_mA=sensing)
     monitor = build_monitor(c.monitor, ctx, w, r.dt_s, sensing) if job.feedback == "self_sensing" else None
     disturbance = scenario.get("disturbance")
-    feedforward = ctx.fitted["feedforward"].static_coefficients()  # the steady-state curve: an open-loop current
+    feedforward = ctx.fitted["feedforward"]
     timer = JitExcludingTimer().start()  # a loop's first run compiles it: that time is reported apart
     out = run_closed_loop(rig, controller, target, job.feedback, ctx.host, monitor, card, warmup_s=float(c.warmup_s),
                           warmup_current_mA=max(sensing, float(np.polyval(feedforward, float(target[0])))),
