@@ -13,6 +13,7 @@ profile:
     required:
     - nn10
     - preisach_mrac_inverse
+    - sliding_mode_nn_inverse
   crosswire:
     few_shot_max_epochs: 40
   calibrate:
@@ -909,6 +910,7 @@ baselines:
   required:
   - nn10
   - preisach_mrac_inverse
+  - sliding_mode_nn_inverse
   inverse_band_fraction_of_stroke:
   - 0.1
   - 0.85

@@ -11,10 +11,12 @@ train:
   latency_calls: 2000
 baselines:
   # the models the pipeline exports and uses downstream (baselines in conf/pipeline.yaml; the controllers' inverse
-  # models: control/inverse_scores.py). Not pi_feedforward_inverse nor sliding_mode_nn_inverse: in the tracked band
-  # no function of D (the cubic's class) nor of D and the direction tag (seed 001's network) beats the linear fit on
-  # the same inputs by the margin (scripts/diagnose_inverse_models.py: the conditional-mean floor), so they warn.
-  required: [nn10, preisach_mrac_inverse]
+  # models: control/inverse_scores.py). sliding_mode_nn_inverse: on D, the dead-band direction tag and the velocity
+  # (control/inverse_features.py) it beats the linear fit on the same inputs (type 1: 1.78 vs 2.36 mA). Not
+  # pi_feedforward_inverse: in the tracked band no function of D beats a straight line (the conditional-mean floor
+  # equals the linear fit on every wire, on settled samples too), and the feedforwards with memory that do (plays:
+  # 0.58x) track worse in the PI loop (scripts/diagnose_inverse_models.py), so the seed's cubic stays, with a warning.
+  required: [nn10, preisach_mrac_inverse, sliding_mode_nn_inverse]
 crosswire:
   few_shot_max_epochs: 40
 calibrate:
