@@ -123,17 +123,19 @@ class NNInverse:
 
 def train_inverse_model(current_mA: np.ndarray, displacement_mm: np.ndarray, hidden=(4, 5), max_steps: int = 3000,
                         seed: int = 0, max_samples: int = 200_000, d_min_mm: float = INVERSE_D_MIN_MM,
-                        val_fraction: float = 0.2, eval_every: int = 100, patience: int = 8,
+                        val_fraction: float = 0.2, eval_every: int = 100, patience: int | None = None,
                         min_improvement: float = 1e-3, dt_s: float = 1e-3) -> NNInverse:
     """Seed 001's inverse network: two tansig hidden layers of 4 and 5 neurons, output current; inputs the
     displacement, the direction tag (+1 rising, -1 falling) and, beyond the seed, the velocity (the rate the wire
     transforms at decides how much current it takes: ``inverse_features``); trained on characterization data
     sampled every ``dt_s`` where the wire moves (D >= ``d_min_mm``: below it i(D) is not a function).
 
-    Adam on mini-batches with early stopping: the last ``val_fraction`` of the (time-ordered) data is held out,
-    its loss checked every ``eval_every`` steps, and the best weights kept once it has not improved by
-    ``min_improvement`` (relative) for ``patience`` checks or after ``max_steps``. (A fixed 300 steps stopped
-    far short of convergence: the network lost to a linear fit.)"""
+    Adam on mini-batches, its rate annealed (cosine) from 1e-2 to 0 over ``max_steps``: the last ``val_fraction``
+    of the (time-ordered) data is held out, its loss checked every ``eval_every`` steps, and the best weights kept;
+    with ``patience``, training stops once that loss has not improved by ``min_improvement`` (relative) for
+    ``patience`` checks. By default it runs every step: the annealed rate keeps lowering the loss to the end, and
+    on type 2 a patience of 8 checks stopped it at 0.83 x the linear fit against 0.77 x run through. (A fixed
+    300 steps at a constant rate stopped far short of convergence: the network lost to a linear fit.)"""
     import torch
 
     d = np.asarray(displacement_mm, float)
@@ -178,7 +180,7 @@ def train_inverse_model(current_mA: np.ndarray, displacement_mm: np.ndarray, hid
                 best_state = {n: t.detach().clone() for n, t in net.state_dict().items()}
             else:
                 stale += 1
-                if stale >= patience:
+                if patience is not None and stale >= patience:
                     break
     net.load_state_dict(best_state)
     weights = [(m.weight.detach().double().numpy(), m.bias.detach().double().numpy())
