@@ -69,7 +69,8 @@ def _fitted(setup):
     """The offline fits, once per module (the NN inverse trains to early stopping: seconds each time)."""
     if id(setup) not in _FITTED:
         _, _, (i, d), _ = setup
-        _FITTED[id(setup)] = fit_cubic_feedforward(i, d), train_inverse_model(i, d), identify_inverse(i, d)
+        _FITTED[id(setup)] = (fit_cubic_feedforward(i, d), train_inverse_model(i, d, patience=8),
+                              identify_inverse(i, d))
     return _FITTED[id(setup)]
 
 
