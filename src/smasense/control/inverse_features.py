@@ -10,8 +10,8 @@ inputs. What the current depends on besides D is
   sum of plays is the Prandtl-Ishlinskii model, a standard inverse-hysteresis feedforward (Kuhnen, "Modeling,
   identification and compensation of complex hysteretic nonlinearities", Eur. J. Control 9, 2003);
 - the direction of the recent motion: the sign of ``D - play_r(D)`` with a small radius, a tag with a dead band.
-  The sign of ``np.gradient(D)`` (the former tag) flips about 200 times a second on the rig's laser data (its
-  0.3 um noise decides it whenever the wire moves slowly) while the excitation reverses about 0.1 times a second;
+  The sign of ``np.gradient(D)`` (the former tag) flips 207-235 times a second on the rig's laser data of types
+  1-3 (its 0.3 um noise decides it whenever the wire moves slowly); with the dead band, 0.1-0.3 times a second;
 - the rate: a wire that transforms faster needs more heating (latent heat, thermal lag), the velocity dD/dt.
 
 Every feature is causal, so a controller computes it at each tick from its target exactly as the models were
@@ -26,8 +26,8 @@ from numba import njit
 # The direction tag's dead band as a fraction of the wire's stroke: 1 % (31 um on type 1) is 100 x the laser's
 # noise (0.3 um RMS) and below any reversal the scenarios command (their levels span >= 10 % of the stroke).
 TAG_DEADBAND_FRACTION_OF_STROKE = 0.01
-# The velocity's first-order filter: 0.1 s keeps the derivative's laser noise near 0.03 mm/s against
-# transformation rates of 0.1-1.5 mm/s (the excitation's 20-200 mHz), shorter than the wire's thermal lag.
+# The velocity's first-order filter: 0.1 s leaves 0.003 mm/s of the laser's noise in the derivative against
+# in-band rates of 0.1 mm/s (median) to 1.9 mm/s (99th percentile) on type 1's characterization data.
 VELOCITY_TAU_S = 0.1
 
 
