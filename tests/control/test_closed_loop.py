@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import json
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from smasense.control.preisach import Preisach, PreisachMRAC, identify_inverse
 from smasense.control.metrics import static_error_after_holds, step_metrics, tracking_metrics
 from smasense.control.monitor import PlausibilityMonitor, calibrate, detector_counts, detector_rates, detector_summary
 from smasense.control.runner import run_closed_loop
+from smasense.nets.baselines import FailedFitError
 from smasense.rig.excitation import multisine_with_holds
 from smasense.rig.model import SimulatedRig
 from smasense.rig.simulate import RunSpec, run_card
@@ -67,7 +69,8 @@ def _fitted(setup):
     """The offline fits, once per module (the NN inverse trains to early stopping: seconds each time)."""
     if id(setup) not in _FITTED:
         _, _, (i, d), _ = setup
-        _FITTED[id(setup)] = fit_cubic_feedforward(i, d), train_inverse_model(i, d), identify_inverse(i, d)
+        _FITTED[id(setup)] = (fit_cubic_feedforward(i, d), train_inverse_model(i, d, patience=8),
+                              identify_inverse(i, d))
     return _FITTED[id(setup)]
 
 
@@ -240,8 +243,14 @@ def test_closed_loop_stage_with_the_exported_estimator(smoke_models):
     export(compose_config("export", [*common, "export.mcu.enabled=false", "export.models=[nn10]"]))
     cfg = compose_config("closedloop", [*common, "profile=smoke", "closedloop.wires=[type1]",
                                         "closedloop.estimator_source=sweep",
-                                        "closedloop.controllers=[pi_feedforward]", "closedloop.gain_sets=[seed]"])
-    result = run_stage(cfg)
+                                        "closedloop.controllers=[pi_feedforward]", "closedloop.gain_sets=[seed]",
+                                        "baselines.required=[pi_feedforward_inverse]"])
+    # a required inverse model that fails (the cubic cannot beat the linear fit, nor be scored on smoke's short
+    # held-out run) stops the stage with its name and where to look, after the reports that show why
+    with pytest.raises(FailedFitError, match=r"pi_feedforward's cubic feedforward i\(D\) \(input D\) on type1: .*"
+                                              r"\(see .*closed_loop.md\)"):
+        run_stage(cfg)
+    result = json.loads((root / "reports" / "closed_loop.json").read_text())
     runs = {(r["scenario"], r["feedback"]): r for r in result["runs"]}
     assert set(runs) == {("paper_multisine", "laser"), ("paper_multisine", "self_sensing"), ("step", "laser"),
                          ("step", "self_sensing")}
@@ -263,6 +272,7 @@ def test_closed_loop_stage_with_the_exported_estimator(smoke_models):
                                                    for s in ("paper_multisine", "step"))
     md = (root / "reports" / "closed_loop.md").read_text()
     assert "Table 2" in md and "Self-sensing / laser RMSE" in md and "as a detector" in md
+    assert "WARNING: failed fits" in md and "pi_feedforward" in result["inverse_models"]["type1"]
     # the tune stage's trials run this same self-sensing loop (estimator and monitor) and report the laser beside
     from smasense.control.tuning import run_stage as tune
 

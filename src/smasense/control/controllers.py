@@ -6,7 +6,7 @@ the wire's current range ``[i_min_mA, i_max_mA]``.
 - :class:`PIFeedforward` (main seed, eqs. 7-9): ``i = sat(i_PI + i_ff)``, forward-Euler PI with
   anti-windup, cubic feedforward fitted to the characterization data.
 - :class:`SlidingModeNNInverse` (seed 001, eqs. 1-4): neural-network inverse feedforward with a
-  direction tag, PD on the sliding variable ``r = de/dt + lambda e``, smooth robust term
+  direction tag (and the velocity), PD on the sliding variable ``r = de/dt + lambda e``, smooth robust term
   ``-rho tanh(a r)`` and the first-order feedforward ``k_f (T dy_d/dt + y_d)``.
 - :class:`NNDirectOnline` (seed 003): three error inputs, four sigmoid hidden neurons, a sigmoid output,
   back-propagation online with the sign of the plant Jacobian, no pre-training.
@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from smasense.control.inverse_features import TAG_DEADBAND_FRACTION_OF_STROKE, MotionFeatures, motion_features
+
 
 # Below ~0.1 mm the wire has not started to transform: any current from the sensing level to the start of the
 # transformation leaves D at its rest value, so i(D) is not a function there and no inverse model is fitted to it
@@ -29,7 +31,12 @@ INVERSE_D_MIN_MM = 0.1
 def fit_cubic_feedforward(current_mA: np.ndarray, displacement_mm: np.ndarray, d_min_mm: float = INVERSE_D_MIN_MM,
                           bins: int = 40) -> np.ndarray:
     """Cubic ``i(D)`` through the average of the heating and cooling branches of characterization data
-    (the seed's eq. 8 is such a fit). Returns polynomial coefficients, highest power first."""
+    (the seed's eq. 8 is such a fit). Returns polynomial coefficients, highest power first.
+
+    A steady-state map: in the tracked band it does no better than a straight line on held-out data (no
+    function of D does: the current there depends on the motion's history and rate,
+    :mod:`smasense.control.inverse_features`); models that know them predict the current better but track
+    worse as the PI loop's feedforward (scripts/diagnose_inverse_models.py), so the loop keeps this one."""
     d = np.asarray(displacement_mm, dtype=float)
     i = np.asarray(current_mA, dtype=float)
     rising = np.gradient(d) > 0
@@ -79,7 +86,7 @@ class PIFeedforward:
 
 
 class TinyMLP:
-    """A tansig MLP (numpy forward) for the inverse model of seed 001: inputs (D, tag) -> current."""
+    """A tansig MLP (numpy forward) for the inverse model of seed 001: a feature matrix -> current."""
 
     def __init__(self, weights: list[tuple[np.ndarray, np.ndarray]], x_mean, x_std, y_mean, y_std):
         self.weights, self.x_mean, self.x_std, self.y_mean, self.y_std = weights, x_mean, x_std, y_mean, y_std
@@ -93,27 +100,47 @@ class TinyMLP:
         return h[:, 0] * self.y_std + self.y_mean
 
 
-def direction_tag(displacement_mm: np.ndarray) -> np.ndarray:
-    """Seed 001's direction input: +1 while the displacement rises (or holds), -1 while it falls."""
-    return np.where(np.gradient(np.asarray(displacement_mm, float)) >= 0, 1.0, -1.0)
+@dataclass(frozen=True)
+class NNInverse:
+    """Seed 001's inverse network on the motion features of :mod:`smasense.control.inverse_features`:
+    displacement, direction tag (dead band ``deadband_mm``) and velocity, the inputs it is fitted and scored on."""
+
+    net: TinyMLP
+    deadband_mm: float
+    dt_s: float
+
+    def features(self, d_mm: np.ndarray) -> np.ndarray:
+        return motion_features(d_mm, self.deadband_mm, self.dt_s)
+
+    def predict(self, d_mm: np.ndarray) -> np.ndarray:
+        """The current [mA] along a displacement sequence (features from its whole history)."""
+        return self.net(self.features(d_mm))
+
+    def online(self) -> MotionFeatures:
+        """The features one tick at a time, for a controller that evaluates the network at its target."""
+        return MotionFeatures(self.deadband_mm, self.dt_s)
 
 
 def train_inverse_model(current_mA: np.ndarray, displacement_mm: np.ndarray, hidden=(4, 5), max_steps: int = 3000,
                         seed: int = 0, max_samples: int = 200_000, d_min_mm: float = INVERSE_D_MIN_MM,
-                        val_fraction: float = 0.2, eval_every: int = 100, patience: int = 8,
-                        min_improvement: float = 1e-3) -> TinyMLP:
-    """Seed 001's inverse network: two tansig hidden layers of 4 and 5 neurons, inputs displacement and the
-    direction tag (+1 rising, -1 falling), output current; trained on characterization data where the wire moves
-    (D >= ``d_min_mm``: below it i(D) is not a function).
+                        val_fraction: float = 0.2, eval_every: int = 100, patience: int | None = None,
+                        min_improvement: float = 1e-3, dt_s: float = 1e-3) -> NNInverse:
+    """Seed 001's inverse network: two tansig hidden layers of 4 and 5 neurons, output current; inputs the
+    displacement, the direction tag (+1 rising, -1 falling) and, beyond the seed, the velocity (the rate the wire
+    transforms at decides how much current it takes: ``inverse_features``); trained on characterization data
+    sampled every ``dt_s`` where the wire moves (D >= ``d_min_mm``: below it i(D) is not a function).
 
-    Adam on mini-batches with early stopping: the last ``val_fraction`` of the (time-ordered) data is held out,
-    its loss checked every ``eval_every`` steps, and the best weights kept once it has not improved by
-    ``min_improvement`` (relative) for ``patience`` checks or after ``max_steps``. (A fixed 300 steps stopped
-    far short of convergence: the network lost to a linear fit.)"""
+    Adam on mini-batches, its rate annealed (cosine) from 1e-2 to 0 over ``max_steps``: the last ``val_fraction``
+    of the (time-ordered) data is held out, its loss checked every ``eval_every`` steps, and the best weights kept;
+    with ``patience``, training stops once that loss has not improved by ``min_improvement`` (relative) for
+    ``patience`` checks. By default it runs every step: the annealed rate keeps lowering the loss to the end, and
+    on type 2 a patience of 8 checks stopped it at 0.83 x the linear fit against 0.77 x run through. (A fixed
+    300 steps at a constant rate stopped far short of convergence: the network lost to a linear fit.)"""
     import torch
 
     d = np.asarray(displacement_mm, float)
-    x = np.stack([d, direction_tag(d)], axis=1)  # the tag from the whole sequence, before any selection
+    deadband_mm = TAG_DEADBAND_FRACTION_OF_STROKE * float(np.nanpercentile(d, 99.9))
+    x = motion_features(d, deadband_mm, dt_s)  # from the whole sequence, before any selection
     y = np.asarray(current_mA, float)
     moving = d >= d_min_mm
     if moving.sum() < 100:
@@ -125,7 +152,7 @@ def train_inverse_model(current_mA: np.ndarray, displacement_mm: np.ndarray, hid
     xm, xs = x[:n_fit].mean(0), x[:n_fit].std(0) + 1e-9
     ym, ys = y[:n_fit].mean(), y[:n_fit].std() + 1e-9
     torch.manual_seed(seed)
-    layers, n_in = [], 2
+    layers, n_in = [], x.shape[1]
     for h in hidden:
         layers += [torch.nn.Linear(n_in, h), torch.nn.Tanh()]
         n_in = h
@@ -135,6 +162,7 @@ def train_inverse_model(current_mA: np.ndarray, displacement_mm: np.ndarray, hid
     Y = torch.tensor((y - ym) / ys, dtype=torch.float32)[:, None]
     X_fit, Y_fit, X_val, Y_val = X[:n_fit], Y[:n_fit], X[n_fit:], Y[n_fit:]
     opt = torch.optim.Adam(net.parameters(), lr=1e-2)
+    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(opt, max_steps)
     gen = torch.Generator().manual_seed(seed)
     best, best_state, stale = float("inf"), None, 0
     for k in range(1, max_steps + 1):
@@ -143,6 +171,7 @@ def train_inverse_model(current_mA: np.ndarray, displacement_mm: np.ndarray, hid
         loss = torch.mean((net(X_fit[idx]) - Y_fit[idx]) ** 2)
         loss.backward()
         opt.step()
+        schedule.step()
         if k % eval_every == 0 or k == max_steps:
             with torch.no_grad():
                 val = float(torch.mean((net(X_val) - Y_val) ** 2)) if len(X_val) else float(loss)
@@ -151,12 +180,12 @@ def train_inverse_model(current_mA: np.ndarray, displacement_mm: np.ndarray, hid
                 best_state = {n: t.detach().clone() for n, t in net.state_dict().items()}
             else:
                 stale += 1
-                if stale >= patience:
+                if patience is not None and stale >= patience:
                     break
     net.load_state_dict(best_state)
     weights = [(m.weight.detach().double().numpy(), m.bias.detach().double().numpy())
                for m in net if isinstance(m, torch.nn.Linear)]
-    return TinyMLP(weights, xm, xs, ym, ys)
+    return NNInverse(TinyMLP(weights, xm, xs, ym, ys), deadband_mm, float(dt_s))
 
 
 @dataclass
@@ -164,7 +193,7 @@ class SlidingModeNNInverse:
     """Seed 001 eq. (3): ``i = i_NN + i_f - k_D r - rho tanh(a r)`` with ``r = de/dt + lambda e``,
     ``e = y - y_d`` and ``i_f = k_f (T dy_d/dt + y_d)`` (eq. 4); gains in mA and mm."""
 
-    inverse: TinyMLP
+    inverse: NNInverse
     lam_per_s: float
     k_d_mA_s_per_mm: float
     rho_mA: float
@@ -180,9 +209,13 @@ class SlidingModeNNInverse:
     _de: float = 0.0
     _dyd: float = 0.0
 
+    def __post_init__(self):
+        self._features = self.inverse.online()
+
     def reset(self) -> None:
         self._prev_e = self._prev_target = None
         self._de = self._dyd = 0.0
+        self._features.reset()
 
     def step(self, target_mm: float, feedback_mm: float) -> float:
         e = feedback_mm - target_mm
@@ -192,8 +225,7 @@ class SlidingModeNNInverse:
             self._dyd += alpha * ((target_mm - self._prev_target) / self.dt_s - self._dyd)
         self._prev_e, self._prev_target = e, target_mm
         r = self._de + self.lam_per_s * e
-        tag = 1.0 if self._dyd >= 0 else -1.0
-        i_nn = float(self.inverse(np.array([target_mm, tag]))[0])
+        i_nn = float(self.inverse.net(np.array(self._features.step(target_mm)))[0])  # the target's motion
         i_f = self.k_f_mA_per_mm * (self.T_s * self._dyd + target_mm)
         i = i_nn + i_f - self.k_d_mA_s_per_mm * r - self.rho_mA * np.tanh(self.a_per_mm_per_s * r)
         return float(min(max(i, self.i_min_mA), self.i_max_mA))
