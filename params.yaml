@@ -989,6 +989,7 @@ closedloop:
   duration_scale: 1.0
   warmup_s: 2.0
   seed: 11
+  n_jobs: 2
   plot_scenarios:
   - paper_multisine
   - step

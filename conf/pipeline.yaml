@@ -176,6 +176,7 @@ closedloop:
   duration_scale: ${profile.closedloop.duration_scale}
   warmup_s: 2.0
   seed: 11
+  n_jobs: 2                                    # runs in parallel, one core each (the same results)
   plot_scenarios: [paper_multisine, step, staircase_load]
   gain_sets: [seed, tuned]                        # seed: the papers' gains (conf/controller/); tuned: the tune stage's
   seed_gain_scenarios: [paper_multisine, step, staircase_load]   # with tuned gains too: where the seeds' run

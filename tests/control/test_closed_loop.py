@@ -7,6 +7,7 @@ import json
 
 import numpy as np
 import pytest
+from omegaconf import OmegaConf
 
 from smasense.control.controllers import NNDirectOnline, PIFeedforward, SlidingModeNNInverse, fit_cubic_feedforward, \
     train_inverse_model
@@ -251,6 +252,12 @@ def test_closed_loop_stage_with_the_exported_estimator(smoke_models):
                                               r"\(see .*closed_loop.md\)"):
         run_stage(cfg)
     result = json.loads((root / "reports" / "closed_loop.json").read_text())
+    # the runs side by side (closedloop.n_jobs 2) give exactly what one after another in this process gives
+    with pytest.raises(FailedFitError):
+        run_stage(OmegaConf.merge(cfg, {"closedloop": {"n_jobs": 1}}))
+    serial = json.loads((root / "reports" / "closed_loop.json").read_text())
+    assert int(cfg.closedloop.n_jobs) == 2 and serial["rmse_mm"] == result["rmse_mm"]
+    assert [r["estimate_rmse_mm"] for r in serial["runs"]] == [r["estimate_rmse_mm"] for r in result["runs"]]
     runs = {(r["scenario"], r["feedback"]): r for r in result["runs"]}
     assert set(runs) == {("paper_multisine", "laser"), ("paper_multisine", "self_sensing"), ("step", "laser"),
                          ("step", "self_sensing")}

@@ -98,16 +98,6 @@ def collect_run(cfg: DictConfig, ctx, rig0, round_index: int, ci: int, name: str
     return run_id
 
 
-def fit_controller_models(cfg: DictConfig, ctx, rig0) -> None:
-    """Fit every controller's models of the characterization data (NN inverse, Preisach inverse) into
-    ``ctx.fitted`` once, here, so the parallel jobs share them instead of each fitting its own."""
-    from smasense.control.stage import build_controller, controller_config
-
-    for name in cfg.aggregate.controllers:
-        build_controller(name, controller_config(cfg, name, "seed", None), ctx.wire, rig0.dt_s,
-                         ctx.characterization, ctx.stroke_mm, ctx.fitted)
-
-
 def inner_config(cfg: DictConfig, name: str, overrides: list[str], groups: tuple[str, ...] = ()) -> DictConfig:
     """The config of stage ``name`` (its config ``groups`` chosen, e.g. ``model=nn10``) with this stage's pipeline
     parameters (whatever their source: DVC's params.yaml or command-line overrides) and ``overrides`` laid over
@@ -174,7 +164,7 @@ def evaluate(cfg: DictConfig, models_dir: Path, processed_dir: Path, rig0, build
     """Step 4: every controller on self-sensing over the closed loop's scenarios: the estimate error. The runs
     are independent: side by side on ``aggregate.n_jobs`` cores, each job with its own build of the estimator.
     ``ctx``: the wire's context without an estimator, when the caller has it (the training data are the same)."""
-    from smasense.control.stage import load_wire, monitor_calibration
+    from smasense.control.stage import fit_controller_models, load_wire, monitor_calibration
 
     a, c = cfg.aggregate, cfg.closedloop
     view = cfg.copy()
@@ -186,7 +176,7 @@ def evaluate(cfg: DictConfig, models_dir: Path, processed_dir: Path, rig0, build
     # load_wire without an estimator leaves the monitor out: calibrate it on the round's own training data
     ctx = dataclasses.replace(ctx, monitor_calibration=monitor_calibration(
         view, a.wire, rig0, load_spec(processed_dir / a.wire)))
-    fit_controller_models(cfg, ctx, rig0)
+    fit_controller_models(cfg, ctx, rig0, a.controllers)
     jobs = [(name, scen) for name in a.controllers for scen in c.scenarios]
     n_jobs = max(1, min(int(a.n_jobs), len(jobs)))
     chunks = [jobs[k::n_jobs] for k in range(n_jobs)]

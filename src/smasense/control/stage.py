@@ -18,7 +18,6 @@ import pyarrow.parquet as pq
 import yaml
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
-from tqdm.auto import tqdm
 
 from smasense.config import stage_params
 from smasense.control.controllers import (NNDirectOnline, PIFeedforward, SlidingModeNNInverse, fit_cubic_feedforward,
@@ -35,6 +34,7 @@ from smasense.features.preprocess import load_spec
 from smasense.nets.baselines import judge_split
 from smasense.profiling.latency import JitExcludingTimer
 from smasense.util.io import atomic_write_bytes
+from smasense.util.parallel import map_jobs
 from smasense.rig import physics as ph
 from smasense.rig.model import SimulatedRig
 from smasense.rig.params import rig_from_config, wire_from_config
@@ -134,6 +134,7 @@ class WireContext:
     stroke_mm: float
     fitted: dict
     monitor_calibration: dict
+    library: Path | None = None  # the estimator's host build, for processes that load their own copy
 
 
 def split_signals(processed_wire: Path, split: str) -> dict[str, np.ndarray]:
@@ -193,23 +194,34 @@ def load_wire(cfg: DictConfig, wire_name: str, rig0, build_dir: Path | None) -> 
     wire = wire_from_config(cfg.wires[wire_name], ambient_C=rig0.ambient_C)
     train = split_signals(processed, "train")
     i_char, d_char = train["i_mA"], train["d_mm"]
-    host = estimator_host(cfg, wire_name, build_dir) if build_dir is not None else None
+    library = estimator_library(cfg, wire_name, build_dir) if build_dir is not None else None
+    host = load_estimator(cfg, library) if library is not None else None
     spec = load_spec(processed)
     # the monitor watches a self-sensing loop: without an estimator there is none to calibrate
     calibration = monitor_calibration(cfg, wire_name, rig0, spec) if build_dir is not None else {}
     return WireContext(wire, (i_char, d_char), host, float(np.nanpercentile(d_char, 99.9)),
-                       {"feedforward": fit_cubic_feedforward(i_char, d_char)}, calibration)
+                       {"feedforward": fit_cubic_feedforward(i_char, d_char)}, calibration, library)
 
 
-def estimator_host(cfg: DictConfig, wire_name: str, build_dir: Path) -> HostModel:
-    """The wire's exported C estimator (``closedloop.estimator``), built in ``build_dir`` and loaded."""
+def estimator_library(cfg: DictConfig, wire_name: str, build_dir: Path) -> Path:
+    """The wire's exported C estimator (``closedloop.estimator``) built as a shared library in ``build_dir``."""
     c = cfg.closedloop
     source = estimator_models_dir(cfg, wire_name) / "exports" / wire_name / c.estimator / "c" / f"sma_{c.estimator}.c"
     if not source.exists():
         raise SmasenseError(f"{source.parent.parent}: no exported C estimator (run the "
                             f"{'aggregate' if estimator_source(cfg, wire_name) == 'aggregate' else 'export'} stage first, "
                             f"or closedloop.estimator_source=sweep|aggregate)")
-    return HostModel(compile_shared(source, build_dir / f"{wire_name}.so"), f"sma_{c.estimator}", 10, 2)
+    return compile_shared(source, build_dir / f"{wire_name}.so")
+
+
+def load_estimator(cfg: DictConfig, library: Path) -> HostModel:
+    """The estimator's streaming API from its host build (each process loads its own)."""
+    return HostModel(library, f"sma_{cfg.closedloop.estimator}", 10, 2)
+
+
+def estimator_host(cfg: DictConfig, wire_name: str, build_dir: Path) -> HostModel:
+    """The wire's exported C estimator, built in ``build_dir`` and loaded."""
+    return load_estimator(cfg, estimator_library(cfg, wire_name, build_dir))
 
 
 def build_monitor(m: DictConfig, ctx: WireContext, wire, dt_s: float, sensing_mA: float) -> PlausibilityMonitor:
@@ -332,6 +344,49 @@ def score_run(job: Job, out: dict, setting: dict, warmup_s: float) -> dict:
     return row
 
 
+def fit_controller_models(cfg: DictConfig, ctx: WireContext, rig0, controllers) -> None:
+    """Fit the named controllers' models of the characterization data (feedforward, NN inverse, Preisach
+    inverse) into ``ctx.fitted`` once, here, so parallel jobs share them instead of each fitting its own."""
+    for name in controllers:
+        build_controller(name, controller_config(cfg, name, "seed", None), ctx.wire, rig0.dt_s,
+                         ctx.characterization, ctx.stroke_mm, ctx.fitted)
+
+
+def run_jobs(cfg: DictConfig, ctx: WireContext, rig0, jobs: list[Job], tuned: dict | None,
+             figures_dir: Path | None) -> list[tuple[dict, Path | None]]:
+    """Simulate and score one wire's ``jobs`` here, one after another: ``(row, figure or None)`` per job. The
+    estimator comes from ``ctx.library`` (a loaded library does not cross processes: each loads its own)."""
+    from smasense.control import figures
+
+    c = cfg.closedloop
+    if ctx.library is not None:
+        ctx = dataclasses.replace(ctx, host=load_estimator(cfg, ctx.library))
+    results = []
+    for job in jobs:
+        out, setting = simulate_job(cfg, ctx, rig0, job, tuned)
+        row = score_run(job, out, setting, float(c.warmup_s))
+        figure = None
+        if figures_dir is not None and job.scenario in c.plot_scenarios:
+            figure = figures.tracking(out, setting["rig"].sample_rate_Hz, figures_dir /
+                                      f"{job.wire}_{job.scenario}_{job.controller}_{job.feedback}_{job.gains}.png",
+                                      f"{job.wire} {job.scenario}: {job.controller} ({job.gains} gains), "
+                                      f"{job.feedback} feedback", row)
+        results.append((row, figure))
+    return results
+
+
+def job_chunks(jobs: list[Job], n_jobs: int, chunks_per_job: int = 4) -> list[list[Job]]:
+    """``jobs`` in contiguous chunks of one wire each (their order kept), about ``chunks_per_job`` per worker so
+    the workers stay busy to the end and the progress bar moves."""
+    size = max(1, -(-len(jobs) // (max(1, n_jobs) * chunks_per_job)))
+    chunks: list[list[Job]] = []
+    for job in jobs:
+        if not chunks or len(chunks[-1]) >= size or chunks[-1][0].wire != job.wire:
+            chunks.append([])
+        chunks[-1].append(job)
+    return chunks
+
+
 def run_key(wire: str, scenario: str, controller: str, feedback: str, gains: str) -> str:
     """``wire.scenario.controller.feedback`` (seed gains) or ``....tuned``: the run's name in MLflow and DVC."""
     return ".".join([wire, scenario, controller, feedback] + ([] if gains == "seed" else [gains]))
@@ -361,17 +416,17 @@ def run_stage(cfg: DictConfig) -> dict:
                                                          params=stage_params(cfg),
                                                          tags={"stage": "closedloop", "wire": ",".join(c.wires),
                                                                "architecture": str(c.estimator)}) as mlf:
-        for job in tqdm(jobs, desc="closed loop", unit="run"):
-            if job.wire not in contexts:
-                contexts[job.wire] = load_wire(cfg, job.wire, rig0, Path(tmp))
-            out, setting = simulate_job(cfg, contexts[job.wire], rig0, job, tuned)
-            row = score_run(job, out, setting, float(c.warmup_s))
+        for wire_name in dict.fromkeys(job.wire for job in jobs):  # every context built (and fitted) here, once
+            contexts[wire_name] = load_wire(cfg, wire_name, rig0, Path(tmp))
+            fit_controller_models(cfg, contexts[wire_name], rig0, {j.controller for j in jobs if j.wire == wire_name})
+        chunks = job_chunks(jobs, int(c.n_jobs))
+        done = map_jobs(run_jobs, [(cfg, dataclasses.replace(contexts[chunk[0].wire], host=None), rig0, chunk, tuned,
+                                    reports / "figures" / "closedloop") for chunk in chunks], int(c.n_jobs),
+                        progress="closed loop")
+        for job, (row, figure) in zip(jobs, (r for chunk in done for r in chunk)):
             rows.append(row)
-            if job.scenario in c.plot_scenarios:
-                plots.append(figures.tracking(out, setting["rig"].sample_rate_Hz, reports / "figures" / "closedloop" /
-                                              f"{job.wire}_{job.scenario}_{job.controller}_{job.feedback}_{job.gains}.png",
-                                              f"{job.wire} {job.scenario}: {job.controller} ({job.gains} gains), "
-                                              f"{job.feedback} feedback", row))
+            if figure is not None:
+                plots.append(figure)
             if mlf:
                 key = run_key(job.wire, job.scenario, job.controller, job.feedback, job.gains)
                 mlf.log_metrics({f"{key}.{k}": v for k, v in row.items() if isinstance(v, float) and np.isfinite(v)})

@@ -17,12 +17,27 @@ def _single_threaded(fn: Callable, args: tuple) -> Any:
     return fn(*args)
 
 
-def map_jobs(fn: Callable, jobs: Iterable[tuple], n_jobs: int) -> list:
+def map_jobs(fn: Callable, jobs: Iterable[tuple], n_jobs: int, progress: str | None = None) -> list:
     """``[fn(*args) for args in jobs]`` in ``n_jobs`` processes (joblib), in the order of ``jobs``; ``n_jobs`` 1
-    runs them here, in this process, one after another (the same results: every job is deterministic)."""
+    runs them here, in this process, one after another (the same results: every job is deterministic).
+    ``progress``: a progress bar with this label, advanced as jobs finish."""
+    from tqdm.auto import tqdm
+
     jobs = list(jobs)
+    bar = tqdm(total=len(jobs), desc=progress, unit="job", disable=progress is None)
     if int(n_jobs) == 1 or len(jobs) <= 1:
-        return [fn(*args) for args in jobs]
+        results = []
+        for args in jobs:
+            results.append(fn(*args))
+            bar.update()
+        bar.close()
+        return results
     from joblib import Parallel, delayed
 
-    return Parallel(n_jobs=int(n_jobs))(delayed(_single_threaded)(fn, args) for args in jobs)
+    results = []
+    for result in Parallel(n_jobs=int(n_jobs), return_as="generator")(delayed(_single_threaded)(fn, args)
+                                                                       for args in jobs):
+        results.append(result)  # in the order of jobs
+        bar.update()
+    bar.close()
+    return results
