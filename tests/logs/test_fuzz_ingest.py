@@ -67,8 +67,9 @@ ROWS = st.one_of(st.lists(FIELD_TEXT, min_size=3, max_size=5), st.lists(PLAIN_TE
 
 @settings(max_examples=300, deadline=None, derandomize=True)
 @given(fields=st.lists(ROWS, min_size=1, max_size=20),
-       delimiter=st.sampled_from([",", ";"]))
-def test_the_scanner_reads_exactly_what_the_reference_path_reads(fields, delimiter):
+       delimiter=st.sampled_from([",", ";"]), scan=st.sampled_from([reader._scan, reader._scan_decimals_first]))
+def test_the_scanner_reads_exactly_what_the_reference_path_reads(fields, delimiter, scan):
+    """Both scanners (integer lines tried first: ADC logs; decimal lines first: physical units)."""
     decimal = "," if delimiter == ";" else "."
     header = ["sample", "v_adc", "i_adc", "laser_adc"]
     fmt = reader.format_from_header(reader.Path("x.csv"), header, [], delimiter, decimal)
@@ -76,7 +77,7 @@ def test_the_scanner_reads_exactly_what_the_reference_path_reads(fields, delimit
     n = block.count(b"\n") + 2
     values, flags = np.full((n, 4), np.nan), np.zeros(n, np.uint8)
     spans = np.zeros((n, 2), np.int64)
-    count, end = reader._scan(np.frombuffer(block, np.uint8), 0, ord(delimiter), ord(decimal), fmt.slot, values,
+    count, end = scan(np.frombuffer(block, np.uint8), 0, ord(delimiter), ord(decimal), fmt.slot, values,
                               flags, spans, np.zeros(8, np.int64))
     assert end == len(block)
     lines = block.split(b"\n")

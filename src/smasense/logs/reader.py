@@ -21,6 +21,7 @@ rejected as a file: UTF-16/32 text, CR-only line ends, a header without the colu
 from __future__ import annotations
 
 import csv
+import os
 import re
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -394,8 +395,21 @@ def _decimal_line(buf, pos, delimiter, decimal, slot, values, line):
     return p
 
 
-@njit(cache=True)
-def _scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines):
+def _make_scan(decimals_first: bool):
+    """The scanner, compiled with the fast forms tried in the order a variant's lines take them: an ADC log's
+    integer lines first, a physical-unit log's decimal lines first (both forms give the same values for a line
+    both accept, so the order changes only the speed; a constant, so each compiled loop has one order only:
+    a run-time choice slowed the integer lines by 15 %)."""
+
+    @njit(cache=True)
+    def scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines):
+        return _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, decimals_first)
+
+    return scan
+
+
+@njit(cache=True, inline="always")
+def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, decimals_first):
     """Split ``buf[pos:]`` (whole lines) into lines in one pass; parse those in the strict form into ``values``.
 
     ``flags[k]``: the repairs seen on line k, or ``_SLOW`` for a line the reference path must read.
@@ -411,9 +425,14 @@ def _scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines):
     line = 0
     while pos < n and line < capacity:
         if all_mapped:
-            p = _plain_line(buf, pos, delimiter, slot, values, line)
-            if p < 0:
+            if decimals_first:
                 p = _decimal_line(buf, pos, delimiter, decimal, slot, values, line)
+                if p < 0:
+                    p = _plain_line(buf, pos, delimiter, slot, values, line)
+            else:
+                p = _plain_line(buf, pos, delimiter, slot, values, line)
+                if p < 0:
+                    p = _decimal_line(buf, pos, delimiter, decimal, slot, values, line)
             if p >= 0:
                 if buf[p - 2] == 13:  # a CRLF line end (a digit precedes the LF of an LF one)
                     flags[line] = _CR
@@ -496,6 +515,10 @@ def _scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines):
     return line, min(pos, n)
 
 
+_scan = _make_scan(decimals_first=False)               # ADC counts
+_scan_decimals_first = _make_scan(decimals_first=True)  # physical units
+
+
 # ------------------------------------------------------------------------------ the reference path
 
 def parse_tokens(tokens: list[str], decimal: str = ".") -> tuple[np.ndarray, np.ndarray]:
@@ -561,6 +584,7 @@ class _ChunkBuilder:
         self.fmt, self.notes = fmt, notes
         self.delimiter = ord(fmt.delimiter)
         self.decimal = ord(fmt.decimal)
+        self.scan = _scan_decimals_first if fmt.variant == "physical" else _scan
         self.flag_lines = np.zeros(8, dtype=np.int64)  # the scanner's counts, per flag bit, over the whole file
         self.line = 2  # the file line of the next line read
 
@@ -575,7 +599,7 @@ class _ChunkBuilder:
             flags = np.empty(capacity, dtype=np.uint8)
             spans = np.empty((capacity, 2), dtype=np.int64)
             slow_before = self.flag_lines[7]
-            n, end = _scan(block, pos, self.delimiter, self.decimal, self.fmt.slot, values, flags, spans,
+            n, end = self.scan(block, pos, self.delimiter, self.decimal, self.fmt.slot, values, flags, spans,
                            self.flag_lines)
             any_slow = self.flag_lines[7] > slow_before
             chunk = self._chunk(block, self.line, cut_last and end == len(block), values[:n], flags[:n], spans,
@@ -626,26 +650,55 @@ class _ChunkBuilder:
         return Chunk(lines, values, state, text, malformed, restarts)
 
 
+# The read buffer of the last file, kept for the next one: a new buffer is zeroed page by page when it is made,
+# which cost a 5-minute log (300 k rows, one 8 MB block) a sixth of its ingest time, and a stage reads its logs
+# one after the other. At most one is kept (bounded memory); a reader that finds none (the first file, or two
+# files read at once) makes its own.
+_SPARE_BUFFER: list[bytearray] = []
+_MAX_SPARE_BYTES = BLOCK_BYTES + 2 * MAX_LINE_BYTES
+
+
+def _take_buffer(size: int) -> bytearray:
+    if _SPARE_BUFFER and len(_SPARE_BUFFER[-1]) >= size:
+        return _SPARE_BUFFER.pop()
+    return bytearray(size)
+
+
+def _keep_buffer(buffer: bytearray) -> None:
+    if len(buffer) <= _MAX_SPARE_BYTES and (not _SPARE_BUFFER or len(buffer) > len(_SPARE_BUFFER[0])):
+        _SPARE_BUFFER[:] = [buffer]
+
+
 class _LineBlocks:
     """Blocks of whole lines of an open file, read into one reused buffer (no copy per block beyond the read).
 
     Iterating gives (block, its last line lacks its line end, None) or, for a line too long to be one (a lost
     line end), (an empty block, False, what it was); a block is a view of the buffer, valid until the next
-    one is asked for."""
+    one is asked for (and never after the iteration: the buffer then serves the next file)."""
 
-    def __init__(self, f):
+    def __init__(self, f, size_bytes: int):
+        """``size_bytes``: what is left of the file to read (a file that turns out longer is read on)."""
         self.f = f
-        self.buffer = bytearray(BLOCK_BYTES + MAX_LINE_BYTES)  # room for a read after any partial line kept
+        # a short log is read in one block, into a buffer no larger than it
+        self.read_bytes = max(1, min(BLOCK_BYTES, size_bytes + 1))  # +1: the read that finds the end
+        room = MAX_LINE_BYTES if self.read_bytes == BLOCK_BYTES else 0  # for a read after a partial line kept
+        self.buffer = _take_buffer(self.read_bytes + room)
 
     def _room(self, have: int) -> memoryview:
         """Space for one more read after the ``have`` bytes kept at the front (a partial line)."""
-        if len(self.buffer) < have + BLOCK_BYTES:  # a new buffer: a view of the old one may still be alive
-            bigger = bytearray(have + BLOCK_BYTES)
+        if len(self.buffer) < have + self.read_bytes:  # a new buffer: a view of the old one may still be alive
+            bigger = bytearray(have + self.read_bytes)
             bigger[:have] = self.buffer[:have]
             self.buffer = bigger
-        return memoryview(self.buffer)[have:have + BLOCK_BYTES]
+        return memoryview(self.buffer)[have:have + self.read_bytes]
 
     def __iter__(self) -> Iterator[tuple[np.ndarray, bool, str | None]]:
+        try:
+            yield from self._blocks()
+        finally:
+            _keep_buffer(self.buffer)
+
+    def _blocks(self) -> Iterator[tuple[np.ndarray, bool, str | None]]:
         have = 0
         while True:
             got = self.f.readinto(self._room(have))
@@ -704,7 +757,7 @@ def iter_csv(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
 
     def chunks() -> Iterator[Chunk]:
         with f:
-            for block, cut_last, long_line in _LineBlocks(f):
+            for block, cut_last, long_line in _LineBlocks(f, os.fstat(f.fileno()).st_size - fmt.data_offset):
                 if long_line:
                     yield Chunk(np.zeros(0, np.int64), np.zeros((0, 4)), np.zeros((0, 4), np.uint8), {},
                                 [(builder.line, long_line)])

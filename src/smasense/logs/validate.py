@@ -147,8 +147,9 @@ _A, _B, _FIT_RATE, _W, _MEAN_K, _MEAN_X, _C_KK, _C_KX, _K_PREV, _HAS_PREV, _N = 
 
 
 @njit(cache=True)
-def _align_clock(x, reason, clock, off_code, tolerance, refit_rows, memory_rows, ticks):
-    """The tick of each good row, ``round((x - a) / b)``; a row more than ``tolerance`` from it is off the grid.
+def _align_clock(t_s, rate, reason, clock, off_code, tolerance, refit_rows, memory_rows, ticks):
+    """The tick of each good row, ``round((x - a) / b)`` with ``x = t_s * rate``; a row more than ``tolerance``
+    from it is off the grid.
 
     With ``clock[_FIT_RATE]`` set, the model follows a clock whose rate differs from the nominal one: every
     on-grid row that follows its predecessor by one or two ticks (not a wild stamp) joins a running weighted
@@ -158,10 +159,11 @@ def _align_clock(x, reason, clock, off_code, tolerance, refit_rows, memory_rows,
     is cut into chunks."""
     forget = 1.0 - 1.0 / memory_rows
     a, b = clock[_A], clock[_B]
-    for j in range(len(x)):
+    for j in range(len(t_s)):
         if reason[j] != 0:
             continue
-        y = (x[j] - a) / b
+        xj = t_s[j] * rate
+        y = (xj - a) / b
         k = np.round(y)
         if abs(y - k) > tolerance:
             reason[j] = off_code
@@ -173,9 +175,9 @@ def _align_clock(x, reason, clock, off_code, tolerance, refit_rows, memory_rows,
             w = clock[_W] * forget + 1.0  # the older rows' weights decay, the new row weighs 1
             dk = k - clock[_MEAN_K]
             clock[_MEAN_K] += dk / w
-            clock[_MEAN_X] += (x[j] - clock[_MEAN_X]) / w
+            clock[_MEAN_X] += (xj - clock[_MEAN_X]) / w
             clock[_C_KK] = clock[_C_KK] * forget + dk * (k - clock[_MEAN_K])
-            clock[_C_KX] = clock[_C_KX] * forget + dk * (x[j] - clock[_MEAN_X])
+            clock[_C_KX] = clock[_C_KX] * forget + dk * (xj - clock[_MEAN_X])
             clock[_W] = w
             clock[_N] += 1.0
             if clock[_N] % refit_rows == 0 and clock[_C_KK] > 0:
@@ -271,7 +273,7 @@ class Validator:
         """Records of the rows that fail a row-level check; the good rows and their ticks."""
         v = chunk.values
         if self.fmt.variant == "physical":
-            _align_clock(v[:, 0] * self.rate, reason, self.clock, _R["off_sampling_grid"], GRID_TOLERANCE_SAMPLES,
+            _align_clock(v[:, 0], self.rate, reason, self.clock, _R["off_sampling_grid"], GRID_TOLERANCE_SAMPLES,
                          CLOCK_REFIT_ROWS, CLOCK_MEMORY_ROWS, ticks)  # fld is 0 (t_s) for the rows it puts off the grid
         records = [(line, "malformed_row", "", why) for line, why in chunk.malformed]
         bad = np.flatnonzero(reason)
@@ -400,9 +402,13 @@ class Validator:
             if count < TICK_LOOKAHEAD_ROWS and not final:
                 break
             n = len(head["ticks"])
-            ticks = np.concatenate([head["ticks"], *look]) if look else head["ticks"]
             status, segment = np.zeros(n, dtype=np.int8), np.zeros(n, dtype=np.int32)
-            _judge_ticks(ticks, self.tick_state, TICK_LOOKAHEAD_ROWS, n, status, segment)
+            # the rows whose look-ahead lies in the head are judged on its own ticks, the last ones on their
+            # tail and the next chunks' first ticks (no copy of the chunk's ticks)
+            inner = max(n - TICK_LOOKAHEAD_ROWS, 0)
+            _judge_ticks(head["ticks"], self.tick_state, TICK_LOOKAHEAD_ROWS, inner, status, segment)
+            tail = np.concatenate([head["ticks"][inner:], *look])
+            _judge_ticks(tail, self.tick_state, TICK_LOOKAHEAD_ROWS, n - inner, status[inner:], segment[inner:])
             bad = np.flatnonzero(status != _KEEP)
             for k in bad.tolist():
                 records.append((int(head["lines"][k]), _TICK_REASON[int(status[k])], tick_field,
@@ -440,12 +446,14 @@ class Validator:
 
     def _fit_and_drain(self) -> tuple[dict, list]:
         first_run, first_lines = [], []  # the good stamps of the first recording (a restart's start again)
+        need = CLOCK_FIT_ROWS
         for c, r, _, _ in self.waiting:
             end = c.restarts[0] if c.restarts else len(r)
-            good = r[:end] == 0
-            first_run.append(c.values[:end][good, 0])
-            first_lines.append(c.lines[:end][good])
-            if c.restarts:
+            good = np.flatnonzero(r[:end] == 0)[:need]  # only the rows the fit uses are copied
+            first_run.append(c.values[good, 0])
+            first_lines.append(c.lines[good])
+            need -= len(good)
+            if c.restarts or need == 0:
                 break
         t_s = np.concatenate([np.zeros(0)] + first_run)[:CLOCK_FIT_ROWS]
         lines = np.concatenate([np.zeros(0, np.int64)] + first_lines)[:CLOCK_FIT_ROWS]
