@@ -368,3 +368,22 @@ def test_logger_restart_in_a_physical_unit_log_starts_a_new_segment(tmp_path):
     assert entry["rows_kept"] == 130, entry["reasons"]
     np.testing.assert_array_equal(result.sample, np.r_[np.arange(30), np.arange(100)])
     np.testing.assert_array_equal(result.segment, np.r_[np.zeros(30), np.ones(100)])
+
+
+def offset_lines(n, offset_ms):
+    return ["t_s,v_V,i_mA,laser_mm"] + [f"{k / 1000 + offset_ms / 1000:.7f},5,50,{0.1 * (k % 50):.3f}"
+                                        for k in range(n)]
+
+
+@pytest.mark.parametrize("first_ms, second_ms", [(0.4, 0.0), (0.0, -0.3)])
+@pytest.mark.parametrize("block_bytes", [None, 97])
+def test_a_restarted_daq_clock_is_aligned_afresh(tmp_path, monkeypatch, first_ms, second_ms, block_bytes):
+    # a DAQ started again (a repeated header) puts its first stamp anywhere on the grid: the second recording
+    # keeps its rows (it lost all of them as off_sampling_grid to the first recording's offset)
+    if block_bytes:
+        monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes)
+    result, entry = ingest(write(tmp_path, offset_lines(30, first_ms) + offset_lines(1200, second_ms)))
+    assert entry["rows_kept"] == 1230 and entry["rows_quarantined"] == 0, entry["reasons"]
+    np.testing.assert_array_equal(result.sample, np.r_[np.arange(30), np.arange(1200)])
+    np.testing.assert_array_equal(result.segment, np.r_[np.zeros(30), np.ones(1200)])
+    warned(entry, f"{first_ms or second_ms:+.4g} ms off the 1000 Hz grid")

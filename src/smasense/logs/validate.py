@@ -317,7 +317,7 @@ class Validator:
         self.clock[_A] = self.phase
         self._fit_rate(grid, lines)
         if self.phase:
-            self.warnings.append(
+            self._warn(
                 f"time stamps are {self.phase / self.rate * 1e3:+.4g} ms off the {self.rate:g} Hz grid (a DAQ "
                 f"with its own clock): aligned to the grid (tick = round(t_s x {self.rate:g} "
                 f"{'-' if self.phase > 0 else '+'} {abs(self.phase):.4g})); tolerance "
@@ -363,16 +363,21 @@ class Validator:
         self.clock[_A], self.clock[_B], self.clock[_FIT_RATE] = a, b, 1.0
 
     def clock_fit(self) -> dict | None:
-        """A physical-unit log's clock as aligned: offset (ms) and rate error (ppm, 0 unless followed)."""
+        """A physical-unit log's clock as aligned (its last recording's, after logger restarts): offset (ms) and
+        rate error (ppm, 0 unless followed)."""
         if self.fmt.variant != "physical" or self.phase is None:
             return None
         return {"offset_ms": float(self.clock[_A] / self.rate * 1e3),
                 "rate_error_ppm": float((self.clock[_B] - 1.0) * 1e6), "rate_followed": bool(self.clock[_FIT_RATE])}
 
+    def _warn(self, warning: str) -> None:
+        if warning not in self.warnings:  # the same for several recordings (logger restarts): said once
+            self.warnings.append(warning)
+
     def _clock_warning(self) -> None:
         """The warning of a followed clock rate, with the rate of the last fit (the recent rows)."""
         a, b = self.clock[_A], self.clock[_B]
-        self.warnings.append(
+        self._warn(
             f"time stamps drift from the {self.rate:g} Hz grid: their step is {(b - 1.0) * 1e6:+.1f} ppm off the "
             f"run card's (a DAQ with its own clock): aligned with a fitted offset and rate (least squares of t_s "
             f"on the tick, refitted every {CLOCK_REFIT_ROWS} rows on the recent ones (weights exp(-age / "
@@ -428,9 +433,27 @@ class Validator:
     def feed(self, chunk: Chunk) -> tuple[dict, list]:
         self.rows_in += chunk.rows_in
         reason, fld, ticks = self._reasons(chunk)
+        if not chunk.restarts:
+            return self._feed_recording(chunk, reason, fld, ticks)
+        kept, records, lo = [], [], 0
+        for p, part in enumerate(chunk.split_at_restarts()):
+            if p:
+                k, r = self._restart()
+                kept.append(k)
+                records.extend(r)
+            hi = lo + len(part.lines)
+            k, r = self._feed_recording(part, reason[lo:hi], fld[lo:hi], ticks[lo:hi])
+            kept.append(k)
+            records.extend(r)
+            lo = hi
+        return concat_kept(kept), records
+
+    def _feed_recording(self, chunk: Chunk, reason: np.ndarray, fld: np.ndarray,
+                        ticks: np.ndarray) -> tuple[dict, list]:
+        """Rows of one recording (no restart among them)."""
         if self.phase is not None:
-            return self._process(chunk, reason, fld, ticks)
-        # a physical-unit log: its clock is fitted on its first CLOCK_FIT_ROWS good rows, whatever the chunks
+            return self._process_part(chunk, reason, fld, ticks)
+        # a physical-unit recording: its clock is fitted on its first CLOCK_FIT_ROWS good rows, whatever the chunks
         self.waiting.append((chunk, reason, fld, ticks))
         self.waiting_good += int(np.count_nonzero(reason == 0))
         if self.waiting_good < CLOCK_FIT_ROWS:
@@ -445,52 +468,43 @@ class Validator:
         return concat_kept([head, kept]), head_records + self._flush(records)
 
     def _fit_and_drain(self) -> tuple[dict, list]:
-        first_run, first_lines = [], []  # the good stamps of the first recording (a restart's start again)
+        """Fit the clock on the waiting rows of the recording (its first good ones), then check them all."""
+        first_run, first_lines = [], []
         need = CLOCK_FIT_ROWS
         for c, r, _, _ in self.waiting:
-            end = c.restarts[0] if c.restarts else len(r)
-            good = np.flatnonzero(r[:end] == 0)[:need]  # only the rows the fit uses are copied
+            good = np.flatnonzero(r == 0)[:need]  # only the rows the fit uses are copied
             first_run.append(c.values[good, 0])
             first_lines.append(c.lines[good])
             need -= len(good)
-            if c.restarts or need == 0:
+            if need == 0:
                 break
-        t_s = np.concatenate([np.zeros(0)] + first_run)[:CLOCK_FIT_ROWS]
-        lines = np.concatenate([np.zeros(0, np.int64)] + first_lines)[:CLOCK_FIT_ROWS]
+        t_s = np.concatenate([np.zeros(0)] + first_run)
+        lines = np.concatenate([np.zeros(0, np.int64)] + first_lines)
         self._fit_clock(t_s * self.rate, t_s, lines)
         parts, records = [], []
         for chunk, reason, fld, ticks in self.waiting:
-            kept, flushed = self._process(chunk, reason, fld, ticks)
+            kept, flushed = self._process_part(chunk, reason, fld, ticks)
             parts.append(kept)
             records.extend(flushed)
-        self.waiting = []
+        self.waiting, self.waiting_good = [], 0
         return concat_kept(parts), records
-
-    def _process(self, chunk: Chunk, reason: np.ndarray, fld: np.ndarray, ticks: np.ndarray) -> tuple[dict, list]:
-        if not chunk.restarts:
-            return self._process_part(chunk, reason, fld, ticks)
-        kept, records, lo = [], [], 0
-        for p, part in enumerate(chunk.split_at_restarts()):
-            if p:
-                k, r = self._restart()
-                kept.append(k)
-                records.extend(r)
-            hi = lo + len(part.lines)
-            k, r = self._process_part(part, reason[lo:hi], fld[lo:hi], ticks[lo:hi])
-            kept.append(k)
-            records.extend(r)
-            lo = hi
-        return concat_kept(kept), records
 
     def _restart(self) -> tuple[dict, list]:
         """A repeated header: the logger restarted. The rows so far are judged without look-ahead past it; the
-        new recording's counter is judged afresh (it may start again from 0), in a new segment."""
+        new recording's counter is judged afresh (it may start again from 0), in a new segment; a physical-unit
+        recording's clock is fitted afresh on its own first rows (a DAQ started again puts its first stamp
+        anywhere on the grid: one recording's offset would put every row of the next off the grid)."""
+        head, head_records = self._fit_and_drain() if self.phase is None else (concat_kept([]), [])
         kept, records = self._judge(final=True)
         if self.tick_state[1]:
             self.tick_state[1] = 0
             self.tick_state[2] += 1
-        self.clock[_HAS_PREV] = 0.0
-        return kept, self._flush(records)
+        if self.fmt.variant == "physical":
+            if self.clock[_FIT_RATE] and abs(self.clock[_B] - 1.0) >= 0.05e-6:
+                self._clock_warning()
+            self.clock[:] = 0.0
+            self.phase = None
+        return concat_kept([head, kept]), head_records + self._flush(records)
 
     def _process_part(self, chunk: Chunk, reason: np.ndarray, fld: np.ndarray,
                       ticks: np.ndarray) -> tuple[dict, list]:
