@@ -128,11 +128,29 @@ def test_missing_run_card(tmp_path):
     ({"wire": "type2"}, r"run card wire 'type2' does not match its folder data/raw/type1/", "wire"),
     ({"split": "holdout"}, r"run card split 'holdout' must be one of train, val, test", "split"),
     ({"adc": {"bits": 16}}, r"run card is missing 'adc.reference_V'", "adc.reference_V"),
+    ({"wire": ["type1"]}, r"run card wire \['type1'\] is not a known wire type", "wire"),  # was a TypeError
+    # the run id names the output files: one with a path in it wrote outside data/interim/<wire>/
+    ({"run_id": "../../escaped"}, r"run card run_id '../../escaped' must be a plain file name", "run_id"),
+    ({"run_id": 42}, r"run card run_id 42 must be a plain file name .*quote a number", "run_id"),
+    ({"run_id": ""}, r"run card run_id '' must be a plain file name", "run_id"),
 ])
 def test_run_card_inconsistent_with_data_or_pipeline(tmp_path, change, message, field):
     with pytest.raises(IngestError, match=message) as exc:
         ingest(write(tmp_path, adc_lines(), card={**CARD, **change}))
     assert exc.value.field == field and exc.value.path.endswith("run.run.yaml")
+
+
+def test_run_card_not_utf8_or_unreadable_fails_naming_it(tmp_path):
+    # these escaped as UnicodeDecodeError and IsADirectoryError
+    path = write(tmp_path / "latin1", adc_lines())
+    card_file = path.with_name("run.run.yaml")
+    card_file.write_bytes(card_file.read_bytes().replace(b"split: train", b"split: train # \xe9t\xe9"))
+    with pytest.raises(IngestError, match=r"run.run.yaml, line \d+: run card is not UTF-8 text \(byte 0xe9"):
+        ingest(path)
+    path = write(tmp_path / "folder", adc_lines(), card=None)
+    path.with_name("run.run.yaml").mkdir()
+    with pytest.raises(IngestError, match=r"run.run.yaml: cannot read the run card: Is a directory"):
+        ingest(path)
 
 
 def test_physical_unit_file(tmp_path):

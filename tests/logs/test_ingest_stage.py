@@ -142,3 +142,28 @@ def test_a_wire_whose_every_log_is_now_rejected_keeps_no_stale_output(smoke_data
     report = run_stage(compose_config("ingest", [*overrides, "ingest.on_file_error=skip"]))
     assert {r["wire"] for r in report["rejected_files"]} == {"type2"}
     assert list(interim.glob("*.parquet")) == []  # preprocess must not train on the old outputs
+
+
+@pytest.mark.parametrize("second", ["b.csv", "a.parquet"])
+def test_two_logs_with_one_run_id_are_not_one_silently(tmp_path, second):
+    # a run card copied without a new run_id, or a run saved as both CSV and Parquet: the second log's output
+    # replaced the first's (the report counted both logs' rows, the interim folder held one)
+    import pandas as pd
+
+    sys.path.insert(0, str(repo_root() / "tests" / "logs"))
+    from logfiles import CARD, adc_lines, write
+
+    data = tmp_path / "data"
+    first = write(data, adc_lines(50), card={**CARD, "run_id": "a"}, name="a.csv")
+    if second.endswith(".parquet"):  # beside a.csv, it shares its card a.run.yaml
+        pd.read_csv(first).iloc[:20].to_parquet(first.with_name(second))
+    else:
+        write(data, adc_lines(20), card={**CARD, "run_id": "a"}, name=second)
+    overrides = [f"paths.root={tmp_path}", "tracking.enabled=false"]
+    with pytest.raises(IngestError, match=rf"{second[0]}.run.yaml: run_id 'a' is already the run of a.csv"):
+        run_stage(compose_config("ingest", overrides))
+    report = run_stage(compose_config("ingest", [*overrides, "ingest.on_file_error=skip"]))
+    assert [e["rows_kept"] for e in report["files"]] == [50]
+    assert report["rejected_files"][0]["file"].endswith(second) and report["totals"]["rows_kept"] == 50
+    table, _ = read_interim(data / "interim" / "type1" / "a.parquet")
+    assert table.num_rows == 50

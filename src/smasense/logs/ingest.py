@@ -26,7 +26,7 @@ from smasense.errors import ConfigError
 from smasense.paths import conf_dir
 from smasense.logs.errors import IngestError
 from smasense.logs.reader import open_log
-from smasense.logs.runcard import load_run_card
+from smasense.logs.runcard import card_path_for, load_run_card, run_id_of
 from smasense.logs.schema import PHYSICAL_COLUMNS
 from smasense.logs.validate import REASONS, Validated, Validator, concat_kept
 from smasense.util.io import PendingFile, atomic_write_bytes
@@ -204,7 +204,7 @@ def _stream_log(path: Path, wire: str, settings: IngestSettings, card: dict, sin
         warnings.append(f"{gaps['count']} gap(s), {gaps['missing_ticks']} missing ticks: "
                         f"split into {gaps['count'] + 1} segments")
     entry = {
-        "file": str(path), "wire": wire, "run_id": card.get("run_id", path.stem), "split": card["split"],
+        "file": str(path), "wire": wire, "run_id": run_id_of(card, path), "split": card["split"],
         "variant": fmt.variant, "rows_in": validator.rows_in, "rows_kept": kept, "rows_quarantined": sum(reasons.values()),
         "reasons": {k: reasons[k] for k in REASONS if reasons[k]}, "gaps": dict(gaps), "warnings": warnings,
     }
@@ -228,10 +228,19 @@ def ingest_file(path: Path, wire: str, settings: IngestSettings) -> tuple[Valida
     return result, card, entry
 
 
-def ingest_to_files(path: Path, wire: str, settings: IngestSettings, interim_root: Path) -> dict:
-    """Ingest one log streaming (bounded memory): its interim Parquet and quarantine CSV; returns its entry."""
+def ingest_to_files(path: Path, wire: str, settings: IngestSettings, interim_root: Path,
+                    runs_of_wire: dict[str, Path] | None = None) -> dict:
+    """Ingest one log streaming (bounded memory): its interim Parquet and quarantine CSV; returns its entry.
+
+    ``runs_of_wire``: the run ids of this wire already ingested, and their logs; a log whose run id is among
+    them is rejected (its output would replace theirs: a run card copied without a new run_id, or a run saved as
+    both .csv and .parquet). The run id is added to it once the log is ingested."""
     card = load_run_card(path, wire, settings.known_wires, settings.sample_rate_Hz)
-    run_id = card.get("run_id", path.stem)
+    run_id = run_id_of(card, path)
+    if runs_of_wire is not None and run_id in runs_of_wire:
+        raise IngestError(card_path_for(path), f"run_id '{run_id}' is already the run of "
+                          f"{runs_of_wire[run_id].name} in data/raw/{wire}/: each log needs its own run_id (its "
+                          f"output, data/interim/{wire}/{run_id}.parquet, would replace that run's)", field="run_id")
     sink = _FileSink(interim_root / wire / f"{run_id}.parquet", interim_root / "quarantine" / wire / f"{run_id}.csv",
                      card, settings.sample_rate_Hz)
     try:
@@ -240,6 +249,8 @@ def ingest_to_files(path: Path, wire: str, settings: IngestSettings, interim_roo
     except BaseException:
         sink.abort()
         raise
+    if runs_of_wire is not None:
+        runs_of_wire[run_id] = path
     return entry
 
 
@@ -269,16 +280,19 @@ def run_stage(cfg: DictConfig) -> dict:
     report: dict = {"files": [], "rejected_files": []}
     errors: list[IngestError] = []
     written: dict[str, set[str]] = {}
+    runs: dict[str, dict[str, Path]] = {}  # wire -> run id -> its log
     for wire, path in tqdm(files, desc="ingest", unit="file"):
         try:
-            entry = ingest_to_files(path, wire, settings, interim_root)
+            entry = ingest_to_files(path, wire, settings, interim_root, runs.setdefault(wire, {}))
         except IngestError as exc:
             errors.append(exc)
             rows = _count_data_lines(path)
             report["rejected_files"].append({"file": str(path), "wire": wire, "error": str(exc), "rows_in": rows,
                                              "rows_kept": 0, "rows_quarantined": rows})
             if settings.on_file_error == "skip":
-                atomic_write_bytes(interim_root / "quarantine" / wire / f"{path.stem}.csv",
+                # named by the log's stem, or by its whole name where a run of that id was ingested (its records)
+                name = path.name if path.stem in runs[wire] else path.stem
+                atomic_write_bytes(interim_root / "quarantine" / wire / f"{name}.csv",
                                    quarantine_csv_bytes([(0, "file_rejected", exc.field or "", exc.reason)]))
             continue
         for warning in entry["warnings"]:

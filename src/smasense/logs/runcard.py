@@ -20,6 +20,23 @@ def card_path_for(data_path: Path) -> Path:
     return data_path.with_name(data_path.name.rsplit(".", 1)[0] + RUN_CARD_SUFFIX)
 
 
+def _line_of(data: bytes, offset: int) -> int:
+    """The 1-based line of byte ``offset`` of ``data``."""
+    return data.count(b"\n", 0, offset) + 1
+
+
+def run_id_of(card: dict, data_path: Path) -> str:
+    """The run's id (the log's file stem where the card gives none), checked: it names the run's output files
+    (``data/interim/<wire>/<run_id>.parquet``), so it must be a plain file name."""
+    run_id = card.get("run_id", Path(data_path).stem)
+    if (not isinstance(run_id, str) or not run_id.strip() or run_id.startswith(".")
+            or any(c in run_id for c in "/\\\0")):
+        raise IngestError(card_path_for(data_path), f"run card run_id {run_id!r} must be a plain file name (text, "
+                          "not starting with '.', without '/', '\\' or NUL; quote a number: run_id: '0042')",
+                          field="run_id")
+    return run_id
+
+
 def _number(card: dict, path: Path, *keys: str, positive: bool = False) -> float:
     node = card
     for k in keys:
@@ -41,14 +58,22 @@ def load_run_card(data_path: Path, folder_wire: str, known_wires: set[str], samp
         raise IngestError(data_path, f"missing run card {path.name} (every log needs one: wire, split, "
                           "sampling rate, ADC and calibration; see README 'Raw-log format')")
     try:
-        card = yaml.load(path.read_text(), Loader=_YAML_LOADER)
+        text = path.read_bytes().decode("utf-8")
+    except OSError as exc:
+        raise IngestError(path, f"cannot read the run card: {exc.strerror or exc}")
+    except UnicodeDecodeError as exc:
+        line = _line_of(exc.object, exc.start)
+        raise IngestError(path, f"run card is not UTF-8 text (byte {exc.object[exc.start]:#04x} at offset "
+                          f"{exc.start}): save it as UTF-8", line=line)
+    try:
+        card = yaml.load(text, Loader=_YAML_LOADER)
     except yaml.YAMLError as exc:
         line = getattr(getattr(exc, "problem_mark", None), "line", None)
         raise IngestError(path, f"run card is not valid YAML: {exc}", line=None if line is None else line + 1)
     if not isinstance(card, dict):
         raise IngestError(path, "run card must be a mapping of fields")
     wire = card.get("wire")
-    if wire not in known_wires:
+    if not isinstance(wire, str) or wire not in known_wires:
         raise IngestError(path, f"run card wire {wire!r} is not a known wire type "
                           f"({', '.join(sorted(known_wires))}; add conf/wire/<name>.yaml)", field="wire")
     if wire != folder_wire:
@@ -57,6 +82,7 @@ def load_run_card(data_path: Path, folder_wire: str, known_wires: set[str], samp
     if card.get("split") not in SPLITS:
         raise IngestError(path, f"run card split {card.get('split')!r} must be one of {', '.join(SPLITS)}",
                           field="split")
+    run_id_of(card, data_path)
     rate = _number(card, path, "sample_rate_Hz", positive=True)
     if abs(rate - sample_rate_Hz) > 1e-9 * sample_rate_Hz:
         raise IngestError(path, f"run card sample_rate_Hz = {rate:g}, but the pipeline works at "
