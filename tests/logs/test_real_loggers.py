@@ -45,6 +45,18 @@ def test_utf8_byte_order_mark_is_removed(tmp_path):
     warned(entry, "UTF-8 byte-order mark removed")
 
 
+@pytest.mark.parametrize("lines", [adc_lines, physical_lines])
+def test_exports_joined_with_their_byte_order_marks_are_two_recordings(tmp_path, lines):
+    # ``cat a.csv b.csv``: the second header behind its mark was a non-numeric row, and the second recording's
+    # ticks, from 0 again, were quarantined as out of order up to where the first had stopped
+    bom = b"\xef\xbb\xbf"
+    result, entry = ingest(write_bytes(tmp_path, bom + text(lines(30)) + bom + text(lines(40))))
+    assert entry["rows_kept"] == 70 and entry["rows_quarantined"] == 0, entry["reasons"]
+    np.testing.assert_array_equal(result.sample, np.r_[np.arange(30), np.arange(40)])
+    np.testing.assert_array_equal(result.segment, np.r_[np.zeros(30), np.ones(40)])
+    warned(entry, "UTF-8 byte-order mark inside the file (exports joined?) removed on 1 line(s) (line 32)")
+
+
 @pytest.mark.parametrize("force_slow", [False, True])
 @pytest.mark.parametrize("token", ["-nan", "+nan", "nan", "NaN", "-NaN", "NA", "null"])
 def test_nan_tokens_are_missing_values_on_every_path(tmp_path, token, force_slow):

@@ -11,7 +11,7 @@ reference path (``_parse_line``), which decides what it is. Both paths give the 
 the scanner accepts, so speed never changes a result (``tests/logs/test_fuzz_ingest.py`` checks that).
 
 The habits of real loggers and spreadsheet exports, and what happens to each (README "Raw-log format"):
-repaired with a warning: a UTF-8 byte-order mark, CRLF line ends, ``;`` or tab delimiters, a decimal comma
+repaired with a warning: a UTF-8 byte-order mark (also inside the file: exports joined), CRLF line ends, ``;`` or tab delimiters, a decimal comma
 (``;``/tab files), spaces around fields, quoted fields, a trailing delimiter, blank lines, ``#`` comment
 lines, a repeated header line (a logger restart: a new segment); quarantined row by row: NaN tokens (``nan``, ``+nan``, ``-nan``, ``NA``, ...)
 as missing values, infinities (out of range), a last line without a line end (it may be cut off);
@@ -48,7 +48,8 @@ _REPAIR_WORDS = {_SPACE: "spaces around fields stripped", _CR: "CRLF line ends",
 _MISSING_TOKENS = {"", "nan", "+nan", "-nan", "na", "n/a", "#n/a", "null", "none", "nil", "-"}
 _INF_TOKENS = {"inf": np.inf, "+inf": np.inf, "infinity": np.inf, "+infinity": np.inf,
                "-inf": -np.inf, "-infinity": -np.inf}
-_BOMS = {b"\xef\xbb\xbf": None, b"\xff\xfe\x00\x00": "UTF-32", b"\x00\x00\xfe\xff": "UTF-32",
+_UTF8_BOM = b"\xef\xbb\xbf"
+_BOMS = {_UTF8_BOM: None, b"\xff\xfe\x00\x00": "UTF-32", b"\x00\x00\xfe\xff": "UTF-32",
          b"\xff\xfe": "UTF-16", b"\xfe\xff": "UTF-16"}
 _DELIMITERS = (",", ";", "\t")
 
@@ -125,18 +126,33 @@ class ReadNotes:
     skipped: dict[str, list[int]] = field(default_factory=dict)  # kind -> line numbers (first few kept)
     skipped_count: dict[str, int] = field(default_factory=dict)
 
+    repaired: dict[str, list[int]] = field(default_factory=dict)  # what -> line numbers (first few kept)
+    repaired_count: dict[str, int] = field(default_factory=dict)
+
     def skip(self, kind: str, line: int) -> None:
-        self.skipped_count[kind] = self.skipped_count.get(kind, 0) + 1
-        shown = self.skipped.setdefault(kind, [])
-        if len(shown) < 5:
-            shown.append(line)
+        _note(self.skipped, self.skipped_count, kind, line)
+
+    def repair(self, what: str, line: int) -> None:
+        _note(self.repaired, self.repaired_count, what, line)
 
     def warnings(self) -> list[str]:
         out = [f"{_REPAIR_WORDS[f]} on {n} line(s)" for f, n in sorted(self.flag_lines.items()) if n]
         for kind, n in self.skipped_count.items():
-            first = ", ".join(str(x) for x in self.skipped[kind]) + (", ..." if n > len(self.skipped[kind]) else "")
-            out.append(f"{n} {kind} line(s) skipped (line {first})")
+            out.append(f"{n} {kind} line(s) skipped (line {_first_lines(self.skipped[kind], n)})")
+        for what, n in self.repaired_count.items():
+            out.append(f"{what} on {n} line(s) (line {_first_lines(self.repaired[what], n)})")
         return out
+
+
+def _note(shown: dict[str, list[int]], counts: dict[str, int], kind: str, line: int) -> None:
+    counts[kind] = counts.get(kind, 0) + 1
+    lines = shown.setdefault(kind, [])
+    if len(lines) < 5:
+        lines.append(line)
+
+
+def _first_lines(lines: list[int], n: int) -> str:
+    return ", ".join(str(x) for x in lines) + (", ..." if n > len(lines) else "")
 
 
 # ---------------------------------------------------------------------------------------------- header
@@ -625,6 +641,9 @@ class _ChunkBuilder:
         headers: list[int] = []
         for k in slow.tolist():
             raw = block[spans[k, 0]:spans[k, 1]].tobytes().rstrip(b"\n")
+            if raw.startswith(_UTF8_BOM):  # files joined (``cat a.csv b.csv``): the second header is a restart
+                raw = raw[len(_UTF8_BOM):]
+                self.notes.repair("UTF-8 byte-order mark inside the file (exports joined?) removed", int(lines[k]))
             kind, content = _parse_line(raw, self.fmt)
             if cut_last and k == n - 1 and kind in ("row", "malformed"):
                 kind, content = "malformed", f"last line has no line end (it may be cut off): {raw[:80]!r}"
