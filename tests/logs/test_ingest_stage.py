@@ -16,6 +16,8 @@ from smasense.logs.errors import IngestError
 from smasense.logs.ingest import read_interim, run_stage
 from smasense.paths import repo_root
 
+from logfiles import CARD, adc_lines, write
+
 
 def test_interim_outputs_and_accounting(smoke_data):
     root, _ = smoke_data
@@ -150,9 +152,6 @@ def test_two_logs_with_one_run_id_are_not_one_silently(tmp_path, second):
     # replaced the first's (the report counted both logs' rows, the interim folder held one)
     import pandas as pd
 
-    sys.path.insert(0, str(repo_root() / "tests" / "logs"))
-    from logfiles import CARD, adc_lines, write
-
     data = tmp_path / "data"
     first = write(data, adc_lines(50), card={**CARD, "run_id": "a"}, name="a.csv")
     if second.endswith(".parquet"):  # beside a.csv, it shares its card a.run.yaml
@@ -167,3 +166,15 @@ def test_two_logs_with_one_run_id_are_not_one_silently(tmp_path, second):
     assert report["rejected_files"][0]["file"].endswith(second) and report["totals"]["rows_kept"] == 50
     table, _ = read_interim(data / "interim" / "type1" / "a.parquet")
     assert table.num_rows == 50
+
+
+def test_a_log_named_in_capitals_is_read_and_other_files_are_reported(tmp_path):
+    # a logger's FAT card writes RUN01.CSV: it was passed over in silence, as was a log saved under another name
+    data = tmp_path / "data"
+    write(data, adc_lines(30), card={**CARD, "run_id": "RUN01"}, name="RUN01.CSV")
+    write(data, adc_lines(20), card={**CARD, "run_id": "run02"}, name="run02.txt")
+    report = run_stage(compose_config("ingest", [f"paths.root={tmp_path}", "tracking.enabled=false"]))
+    assert [e["rows_kept"] for e in report["files"]] == [30]
+    folder = data / "raw" / "type1"
+    assert report["ignored_files"] == [str(folder / "run02.run.yaml"), str(folder / "run02.txt")]
+    assert report["totals"]["files_ignored"] == 2

@@ -25,7 +25,7 @@ from smasense.config import stage_params
 from smasense.errors import ConfigError
 from smasense.paths import conf_dir
 from smasense.logs.errors import IngestError
-from smasense.logs.reader import open_log
+from smasense.logs.reader import log_kind, open_log
 from smasense.logs.runcard import card_path_for, load_run_card, run_id_of
 from smasense.logs.schema import PHYSICAL_COLUMNS
 from smasense.logs.validate import REASONS, Validated, Validator, concat_kept
@@ -55,9 +55,22 @@ class IngestSettings:
 
 
 def data_files(wire_dir: Path) -> list[Path]:
-    """The logs of one wire folder (``.csv`` and ``.parquet``; run cards and hidden files excluded)."""
-    return sorted(p for p in wire_dir.iterdir()
-                  if p.is_file() and p.suffix in (".csv", ".parquet") and not p.name.startswith("."))
+    """The logs of one wire folder (``.csv`` and ``.parquet``, in any case; run cards and hidden files excluded)."""
+    return sorted(p for p in _visible_files(wire_dir) if log_kind(p))
+
+
+def ignored_files(wire_dir: Path) -> list[Path]:
+    """What a wire folder holds besides its logs and their run cards (hidden files aside): a log under another
+    name (``run.txt``, ``run.csv.bak``) or a card without its log is reported, never passed over in silence."""
+    logs = data_files(wire_dir)
+    cards = {card_path_for(p) for p in logs}
+    return [p for p in _visible_files(wire_dir) if p not in cards and not log_kind(p)]
+
+
+def _visible_files(wire_dir: Path) -> list[Path]:
+    if not wire_dir.is_dir():
+        raise IngestError(wire_dir, "no such wire folder (ingest.wires names it): put its logs in data/raw/<wire>/")
+    return sorted(p for p in wire_dir.iterdir() if not p.name.startswith(".") and (p.is_file() or p.is_symlink()))
 
 
 def interim_table(v: Validated | dict, sample_rate_Hz: float) -> pa.Table:
@@ -256,7 +269,7 @@ def ingest_to_files(path: Path, wire: str, settings: IngestSettings, interim_roo
 
 def _count_data_lines(path: Path) -> int:
     try:
-        if path.suffix == ".parquet":
+        if log_kind(path) == "parquet":
             return pq.ParquetFile(path).metadata.num_rows
         with open(path, "rb") as f:
             return max(0, sum(1 for _ in f) - 1)
@@ -277,7 +290,11 @@ def run_stage(cfg: DictConfig) -> dict:
     files = [(w, p) for w in wires for p in data_files(raw_root / w)] if wires else []
     if not files:
         raise IngestError(raw_root, "no raw logs (*.csv, *.parquet) in any data/raw/<wire>/ folder")
-    report: dict = {"files": [], "rejected_files": []}
+    report: dict = {"files": [], "rejected_files": [], "ignored_files": []}
+    for wire in wires:
+        for other in ignored_files(raw_root / wire):
+            log.warning("%s: not a log (.csv, .parquet) nor the run card of one: ignored", other)
+            report["ignored_files"].append(str(other))
     errors: list[IngestError] = []
     written: dict[str, set[str]] = {}
     runs: dict[str, dict[str, Path]] = {}  # wire -> run id -> its log
@@ -311,6 +328,7 @@ def run_stage(cfg: DictConfig) -> dict:
     report["totals"] = {k: sum(e[k] for e in entries) for k in ("rows_in", "rows_kept", "rows_quarantined")}
     report["totals"]["files"] = len(report["files"])
     report["totals"]["files_rejected"] = len(report["rejected_files"])
+    report["totals"]["files_ignored"] = len(report["ignored_files"])
     reasons: dict[str, int] = {}
     for e in report["files"]:
         for k, n in e["reasons"].items():

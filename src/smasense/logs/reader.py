@@ -833,11 +833,18 @@ def iter_parquet(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
     return fmt, ReadNotes(), chunks()
 
 
+def log_kind(path: Path) -> str | None:
+    """"csv" or "parquet" by the file's suffix, in any case (a logger's FAT card writes ``RUN01.CSV``), else None."""
+    suffix = Path(path).suffix.lower()
+    return suffix[1:] if suffix in (".csv", ".parquet") else None
+
+
 def open_log(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
     """Open ``path`` by its suffix (``.csv`` or ``.parquet``): its format, repair notes and chunks."""
     path = Path(path)
-    if path.suffix == ".csv":
+    kind = log_kind(path)
+    if kind == "csv":
         return iter_csv(path)
-    if path.suffix == ".parquet":
+    if kind == "parquet":
         return iter_parquet(path)
     raise IngestError(path, f"unsupported file type '{path.suffix}' (expected .csv or .parquet)")
