@@ -57,6 +57,18 @@ def test_exports_joined_with_their_byte_order_marks_are_two_recordings(tmp_path,
     warned(entry, "UTF-8 byte-order mark inside the file (exports joined?) removed on 1 line(s) (line 32)")
 
 
+def test_excel_separator_line_names_the_delimiter(tmp_path):
+    # Excel's "sep=;" first line was read as the header: the file was rejected for missing columns
+    lines = [line.replace(",", ";") for line in adc_lines()]
+    result, entry = ingest(write_bytes(tmp_path, b"sep=;\r\n" + text(lines, "\r\n") + b"sep=;\r\n"
+                                       + text(lines, "\r\n")))
+    assert entry["rows_kept"] == 2 * N and entry["rows_quarantined"] == 0, entry["reasons"]
+    same_rows(result, ingest(write(tmp_path / "clean", adc_lines() + adc_lines()))[0])
+    np.testing.assert_array_equal(result.lines[:N], np.arange(3, N + 3))  # the file's own line numbers
+    warned(entry, "Excel's 'sep=;' line read as the delimiter")
+    warned(entry, f"1 Excel 'sep=' (of exports joined?) line(s) skipped (line {N + 3})")
+
+
 @pytest.mark.parametrize("force_slow", [False, True])
 @pytest.mark.parametrize("token", ["-nan", "+nan", "nan", "NaN", "-NaN", "NA", "null"])
 def test_nan_tokens_are_missing_values_on_every_path(tmp_path, token, force_slow):

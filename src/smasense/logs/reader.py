@@ -13,7 +13,7 @@ the scanner accepts, so speed never changes a result (``tests/logs/test_fuzz_ing
 The habits of real loggers and spreadsheet exports, and what happens to each (README "Raw-log format"):
 repaired with a warning: a UTF-8 byte-order mark (also inside the file: exports joined), CRLF line ends, ``;`` or tab delimiters, a decimal comma
 (``;``/tab files), spaces around fields, quoted fields, a trailing delimiter, blank lines, ``#`` comment
-lines, a repeated header line (a logger restart: a new segment); quarantined row by row: NaN tokens (``nan``, ``+nan``, ``-nan``, ``NA``, ...)
+lines, a repeated header line (a logger restart: a new segment), Excel's ``sep=;`` first line; quarantined row by row: NaN tokens (``nan``, ``+nan``, ``-nan``, ``NA``, ...)
 as missing values, infinities (out of range), a last line without a line end (it may be cut off);
 rejected as a file: UTF-16/32 text, CR-only line ends, a header without the columns.
 """
@@ -72,6 +72,7 @@ class LogFormat:
     data_offset: int = 0              # byte offset of the first data line
     repairs: list[str] = field(default_factory=list)
     extra_columns: list[str] = field(default_factory=list)
+    header_line: int = 1              # 2 after Excel's ``sep=;`` line
 
     @property
     def columns(self) -> tuple[str, ...]:
@@ -173,7 +174,7 @@ def _unquote(field_text: str) -> str:
     return token
 
 
-def _resolve_variant(path: Path, header: list[str]) -> tuple[str, list[str]]:
+def _resolve_variant(path: Path, header: list[str], line: int = 1) -> tuple[str, list[str]]:
     names = set(header)
     for variant, cols in (("adc", ADC_COLUMNS), ("physical", PHYSICAL_COLUMNS)):
         if set(cols) <= names:
@@ -183,22 +184,33 @@ def _resolve_variant(path: Path, header: list[str]) -> tuple[str, list[str]]:
     shown = ",".join(header)[:200] or "nothing"
     raise IngestError(path, f"missing column(s) {', '.join(missing)}: the header must hold "
                       f"{','.join(ADC_COLUMNS)} (ADC counts) or {','.join(PHYSICAL_COLUMNS)} (physical units); "
-                      f"found {shown!r}", line=1, field=missing[0])
+                      f"found {shown!r}", line=line, field=missing[0])
 
 
 def format_from_header(path: Path, header: list[str], repairs: list[str], delimiter: str = ",",
-                       decimal: str = ".", data_offset: int = 0) -> LogFormat:
+                       decimal: str = ".", data_offset: int = 0, header_line: int = 1) -> LogFormat:
     """Check the column names; map each header field to its column (or to -1: ignored with a warning)."""
     if header and header[-1] == "" and len(header) > 1:
         header = header[:-1]
         repairs.append("trailing delimiter dropped from the header")
-    variant, extra = _resolve_variant(path, header)
+    variant, extra = _resolve_variant(path, header, header_line)
     cols = ADC_COLUMNS if variant == "adc" else PHYSICAL_COLUMNS
     for c in cols:
         if header.count(c) > 1:
-            raise IngestError(path, f"column {c} appears {header.count(c)} times in the header", line=1, field=c)
+            raise IngestError(path, f"column {c} appears {header.count(c)} times in the header", line=header_line,
+                              field=c)
     slot = np.array([cols.index(h) if h in cols else -1 for h in header], dtype=np.int64)
-    return LogFormat(path, variant, header, slot, delimiter, decimal, data_offset, repairs, extra)
+    return LogFormat(path, variant, header, slot, delimiter, decimal, data_offset, repairs, extra, header_line)
+
+
+_EXCEL_SEPARATOR = re.compile(rb'"?sep=([,;\t])"?\r?')
+
+
+def _excel_separator(head: bytes) -> str | None:
+    """The delimiter named by a first line ``sep=;`` (Excel writes it, and reads it, to fix the delimiter)."""
+    first = head.split(b"\n", 1)[0]
+    match = _EXCEL_SEPARATOR.fullmatch(first)
+    return match.group(1).decode() if match else None
 
 
 def _read_header(path: Path, f) -> LogFormat:
@@ -215,6 +227,12 @@ def _read_header(path: Path, f) -> LogFormat:
             repairs.append("UTF-8 byte-order mark removed")
             break
     bom_len = 3 if repairs else 0
+    skipped, header_line = 0, 1
+    forced = _excel_separator(head)
+    if forced:  # Excel's first line naming the delimiter: the header is the next line
+        skipped, header_line = head.find(b"\n") + 1, 2
+        head = head[skipped:]
+        repairs.append(f"Excel's 'sep={forced}' line read as the delimiter ({forced!r})")
     end = head.find(b"\n")
     if end < 0 and len(head) == MAX_LINE_BYTES:
         raise IngestError(path, f"no line end in the first {MAX_LINE_BYTES} bytes: not a CSV log", line=1)
@@ -223,17 +241,17 @@ def _read_header(path: Path, f) -> LogFormat:
         raw = raw[:-1]
     if b"\r" in raw:
         raise IngestError(path, "lines end in CR only (classic Mac): convert the file to LF or CRLF line ends",
-                          line=1)
+                          line=header_line)
     if b"\x00" in raw:
         raise IngestError(path, "the header holds NUL bytes: not a text CSV (UTF-16 without a byte-order "
-                          "mark?)", line=1)
+                          "mark?)", line=header_line)
     text = raw.decode("utf-8", errors="replace")
-    data_offset = bom_len + (len(head) if end < 0 else end + 1)
+    data_offset = bom_len + skipped + (len(head) if end < 0 else end + 1)
     candidates = []
-    for delimiter in _DELIMITERS:
+    for delimiter in (forced,) if forced else _DELIMITERS:
         names = _split_header(text, delimiter)
         try:
-            fmt = format_from_header(path, names, list(repairs), delimiter, ".", data_offset)
+            fmt = format_from_header(path, names, list(repairs), delimiter, ".", data_offset, header_line)
         except IngestError as exc:
             candidates.append(exc)
             continue
@@ -568,13 +586,16 @@ def _is_data_row(text: str, fmt: LogFormat) -> bool:
 
 
 def _parse_line(raw: bytes, fmt: LogFormat) -> tuple[str, object]:
-    """One line the scanner left alone: ('row', fields) | ('malformed', why) | ('blank'|'comment'|'header', None)."""
+    """One line the scanner left alone: ('row', fields) | ('malformed', why) | ('blank'|'comment'|'header'|'sep',
+    None)."""
     text = raw.decode("utf-8", errors="replace")
     if text.endswith("\r"):
         text = text[:-1]
     stripped = text.strip(" \t")
     if not stripped:
         return "blank", None
+    if text.strip(" ") in (f"sep={fmt.delimiter}", f'"sep={fmt.delimiter}"'):  # Excel's, of a second export joined on
+        return "sep", None
     if stripped.startswith("#"):
         if _is_data_row(stripped[1:], fmt):  # a row commented out, or a first byte damaged into '#': not lost
             return "malformed", f"a data row behind '#' (commented out, or a damaged first byte): {text[:80]!r}"
@@ -602,7 +623,7 @@ class _ChunkBuilder:
         self.decimal = ord(fmt.decimal)
         self.scan = _scan_decimals_first if fmt.variant == "physical" else _scan
         self.flag_lines = np.zeros(8, dtype=np.int64)  # the scanner's counts, per flag bit, over the whole file
-        self.line = 2  # the file line of the next line read
+        self.line = fmt.header_line + 1  # the file line of the next line read
 
     def chunks(self, block: np.ndarray, cut_last: bool) -> Iterator[Chunk]:
         """The rows of ``block`` (whole lines, or one line without its end if ``cut_last``), in chunks of at
@@ -659,7 +680,7 @@ class _ChunkBuilder:
             else:
                 if kind == "header":
                     headers.append(k)
-                self.notes.skip({"blank": "blank", "comment": "comment",
+                self.notes.skip({"blank": "blank", "comment": "comment", "sep": "Excel 'sep=' (of exports joined?)",
                                  "header": "repeated header (logger restart: a new segment)"}[kind], int(lines[k]))
         restarts = [int(np.count_nonzero(keep[:k])) for k in headers]  # rows kept before each header
         if not keep.all():
