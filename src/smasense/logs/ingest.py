@@ -112,30 +112,44 @@ class _MemorySink:
 
     Each chunk's rows are copied into arrays sized once for the whole file (grown by doubling if the guess was
     short), so the chunk's own arrays are freed at once and their memory serves the next chunk: the only new
-    memory is the result's, and there is no final concatenation."""
+    memory is the result's, and there is no final concatenation. The first chunk's rows are kept as they are
+    until a second chunk brings rows: a log of one chunk (up to ``reader.BLOCK_BYTES``) is not copied at all."""
 
     BYTES_PER_ROW_GUESS = 16  # below a typical CSV row (~25 bytes): one allocation; pages never used are never touched
 
     def __init__(self, file_bytes: int):
         self.capacity = file_bytes // self.BYTES_PER_ROW_GUESS + 1024
         self.columns: dict[str, np.ndarray] = {}
+        self.first: dict | None = None  # the first rows, not copied yet
         self.rows = 0
         self.records: list = []
 
     def write(self, kept: dict, records: list) -> None:
-        n = len(kept["sample"])
-        if n:
-            if not self.columns:
-                self.columns = {k: np.empty(max(self.capacity, n), dtype=a.dtype) for k, a in kept.items()}
-            elif self.rows + n > len(self.columns["sample"]):
-                size = max(2 * len(self.columns["sample"]), self.rows + n)
-                self.columns = {k: _grown(a[:self.rows], size) for k, a in self.columns.items()}
-            for k, a in self.columns.items():
-                a[self.rows:self.rows + n] = kept[k]
-            self.rows += n
         self.records.extend(records)
+        n = len(kept["sample"])
+        if not n:
+            return
+        if self.first is None and not self.columns:
+            self.first = kept
+            return
+        if self.first is not None:
+            first, self.first = self.first, None
+            self.columns = {k: np.empty(max(self.capacity, len(a) + n), dtype=a.dtype) for k, a in first.items()}
+            self._append(first)
+        self._append(kept)
+
+    def _append(self, kept: dict) -> None:
+        n = len(kept["sample"])
+        if self.rows + n > len(self.columns["sample"]):
+            size = max(2 * len(self.columns["sample"]), self.rows + n)
+            self.columns = {k: _grown(a[:self.rows], size) for k, a in self.columns.items()}
+        for k, a in self.columns.items():
+            a[self.rows:self.rows + n] = kept[k]
+        self.rows += n
 
     def kept(self) -> dict:
+        if self.first is not None:
+            return self.first
         return {k: a[:self.rows] for k, a in self.columns.items()} if self.columns else concat_kept([])
 
 
