@@ -55,6 +55,10 @@ def test_exports_joined_with_their_byte_order_marks_are_two_recordings(tmp_path,
     np.testing.assert_array_equal(result.sample, np.r_[np.arange(30), np.arange(40)])
     np.testing.assert_array_equal(result.segment, np.r_[np.zeros(30), np.ones(40)])
     warned(entry, "UTF-8 byte-order mark inside the file (exports joined?) removed on 1 line(s) (line 32)")
+    # a mark before a data row is damage (bytes inserted): that row is quarantined, not repaired
+    damaged = text(lines(30)[:8]) + bom + text(lines(30)[8:])
+    result, entry = ingest(write_bytes(tmp_path / "damaged", damaged))
+    assert entry["rows_kept"] == 29 and entry["reasons"] == {"non_numeric": 1}
 
 
 def test_excel_separator_line_names_the_delimiter(tmp_path):

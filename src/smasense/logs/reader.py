@@ -662,10 +662,12 @@ class _ChunkBuilder:
         headers: list[int] = []
         for k in slow.tolist():
             raw = block[spans[k, 0]:spans[k, 1]].tobytes().rstrip(b"\n")
-            if raw.startswith(_UTF8_BOM):  # files joined (``cat a.csv b.csv``): the second header is a restart
-                raw = raw[len(_UTF8_BOM):]
-                self.notes.repair("UTF-8 byte-order mark inside the file (exports joined?) removed", int(lines[k]))
             kind, content = _parse_line(raw, self.fmt)
+            if kind == "row" and raw.startswith(_UTF8_BOM) and _parse_line(raw[3:], self.fmt)[0] == "header":
+                # exports joined (``cat a.csv b.csv``): the second header, behind its mark, is a restart (a mark
+                # before a data row is damage: that row stays a row with a field that is not a number)
+                kind = "header"
+                self.notes.repair("UTF-8 byte-order mark inside the file (exports joined?) removed", int(lines[k]))
             if cut_last and k == n - 1 and kind in ("row", "malformed"):
                 kind, content = "malformed", f"last line has no line end (it may be cut off): {raw[:80]!r}"
             if kind == "row":
