@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -51,16 +52,22 @@ from smasense.rig.simulate import RunSpec, run_card, simulate_run  # noqa: E402
 from smasense.rig.excitation import random_amplitude_frequency  # noqa: E402
 
 
-def alternate_median_of(fns, repeat):
+def alternate_median_of(fns, repeat, faults=None):
     """Median wall and CPU time of each function, run alternately (the CPU is shared: both see the same load;
-    the process's CPU time is the less disturbed by other processes on a crowded machine)."""
-    wall, cpu = [[] for _ in fns], [[] for _ in fns]
+    the process's CPU time is the less disturbed by other processes on a crowded machine). ``faults``, a list,
+    receives the median minor page faults of each: both share one allocator, whose state decides whether
+    their buffers come back warm from the heap or fresh, faulted in page by page."""
+    wall, cpu, flt = [[] for _ in fns], [[] for _ in fns], [[] for _ in fns]
     for _ in range(repeat):
         for k, fn in enumerate(fns):
+            f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
             t0, c0 = time.perf_counter(), time.process_time()
             fn()
             wall[k].append(time.perf_counter() - t0)
             cpu[k].append(time.process_time() - c0)
+            flt[k].append(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0)
+    if faults is not None:
+        faults.extend(int(np.median(f)) for f in flt)
     return [float(np.median(t)) for t in wall], [float(np.median(t)) for t in cpu]
 
 
@@ -181,11 +188,13 @@ def main() -> None:
               f"(load average {os.getloadavg()[0]:.1f})")
         for name, variant in variants_of(csv, validated).items():
             assert ingest_file(variant, "type1", settings)[2]["rows_kept"] == n, name
+            faults: list[int] = []
             (t_ingest, t_pandas), (c_ingest, c_pandas) = alternate_median_of(
-                [lambda: ingest_file(variant, "type1", settings), lambda: pd.read_csv(variant)], args.repeat)
+                [lambda: ingest_file(variant, "type1", settings), lambda: pd.read_csv(variant)], args.repeat, faults)
             print(f"{name:<24} ingest {n / t_ingest:12,.0f} rows/s ({t_ingest:.3f} s; CPU {c_ingest:.3f} s), "
                   f"pandas.read_csv {n / t_pandas:12,.0f} rows/s ({t_pandas:.3f} s; CPU {c_pandas:.3f} s), "
-                  f"ratio ingest / pandas {t_pandas / t_ingest:.2f} (wall), {c_pandas / c_ingest:.2f} (CPU)")
+                  f"ratio ingest / pandas {t_pandas / t_ingest:.2f} (wall), {c_pandas / c_ingest:.2f} (CPU); "
+                  f"page faults per call {faults[0]:,} / {faults[1]:,}")
         out = Path(tmp) / "out"
         out.mkdir()
         (t_stage, t_pandas_pq), _ = alternate_median_of([
