@@ -61,6 +61,17 @@ def test_exports_joined_with_their_byte_order_marks_are_two_recordings(tmp_path,
     assert entry["rows_kept"] == 29 and entry["reasons"] == {"non_numeric": 1}
 
 
+def test_a_logger_restarted_after_zero_filled_bytes_keeps_its_new_recording(tmp_path):
+    # power lost in a preallocated (zero-filled) file, the logger restarted after it: the NUL bytes joined the new
+    # header into a non-numeric row, and the new recording's ticks were quarantined as out of order
+    data = text(adc_lines(30)) + b"\x00" * 5000 + text(adc_lines(20))
+    result, entry = ingest(write_bytes(tmp_path, data))
+    assert entry["rows_kept"] == 50 and entry["reasons"] == {"malformed_row": 1}
+    assert result.quarantine[0][:2] == (32, "malformed_row") and "5000 NUL bytes" in result.quarantine[0][3]
+    np.testing.assert_array_equal(result.sample, np.r_[np.arange(30), np.arange(20)])
+    np.testing.assert_array_equal(result.segment, np.r_[np.zeros(30), np.ones(20)])
+
+
 def test_excel_separator_line_names_the_delimiter(tmp_path):
     # Excel's "sep=;" first line was read as the header: the file was rejected for missing columns
     lines = [line.replace(",", ";") for line in adc_lines()]

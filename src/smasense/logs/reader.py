@@ -663,11 +663,8 @@ class _ChunkBuilder:
         for k in slow.tolist():
             raw = block[spans[k, 0]:spans[k, 1]].tobytes().rstrip(b"\n")
             kind, content = _parse_line(raw, self.fmt)
-            if kind == "row" and raw.startswith(_UTF8_BOM) and _parse_line(raw[3:], self.fmt)[0] == "header":
-                # exports joined (``cat a.csv b.csv``): the second header, behind its mark, is a restart (a mark
-                # before a data row is damage: that row stays a row with a field that is not a number)
-                kind = "header"
-                self.notes.repair("UTF-8 byte-order mark inside the file (exports joined?) removed", int(lines[k]))
+            if kind == "row" and raw[:1] in (_UTF8_BOM[:1], b"\x00"):
+                kind = self._header_behind(raw, int(lines[k]), malformed)
             if cut_last and k == n - 1 and kind in ("row", "malformed"):
                 kind, content = "malformed", f"last line has no line end (it may be cut off): {raw[:80]!r}"
             if kind == "row":
@@ -690,6 +687,23 @@ class _ChunkBuilder:
             text = {(int(index[r]), c): t for (r, c), t in text.items()}
             lines, values, state = lines[keep], values[keep], state[keep]
         return Chunk(lines, values, state, text, malformed, restarts)
+
+    def _header_behind(self, raw: bytes, line: int, malformed: list[tuple[int, str]]) -> str:
+        """'header' for a repeated header behind bytes that explain it, else 'row' (the line stays a row with a
+        field that is not a number: such bytes before a data row are damage). Exports joined (``cat a.csv
+        b.csv``) put a UTF-8 byte-order mark before the second header: removed with a warning. A logger that lost
+        power in a zero-filled (preallocated) file and restarted after it puts NUL bytes before its new header:
+        they are quarantined, one malformed row (whatever rows they replaced are lost), and the header starts
+        the new recording (its counter from 0 was otherwise quarantined, row by row, as out of order)."""
+        if raw.startswith(_UTF8_BOM) and _parse_line(raw[len(_UTF8_BOM):], self.fmt)[0] == "header":
+            self.notes.repair("UTF-8 byte-order mark inside the file (exports joined?) removed", line)
+            return "header"
+        header = raw.lstrip(b"\x00")
+        if len(header) < len(raw) and _parse_line(header, self.fmt)[0] == "header":
+            malformed.append((line, f"{len(raw) - len(header)} NUL bytes before a repeated header (a logger "
+                                    "restarted after a power loss in a zero-filled file?)"))
+            return "header"
+        return "row"
 
 
 # The read buffer of the last file, kept for the next one: a new buffer is zeroed page by page when it is made,
