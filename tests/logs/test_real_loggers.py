@@ -45,6 +45,45 @@ def test_utf8_byte_order_mark_is_removed(tmp_path):
     warned(entry, "UTF-8 byte-order mark removed")
 
 
+@pytest.mark.parametrize("lines", [adc_lines, physical_lines])
+def test_exports_joined_with_their_byte_order_marks_are_two_recordings(tmp_path, lines):
+    # ``cat a.csv b.csv``: the second header behind its mark was a non-numeric row, and the second recording's
+    # ticks, from 0 again, were quarantined as out of order up to where the first had stopped
+    bom = b"\xef\xbb\xbf"
+    result, entry = ingest(write_bytes(tmp_path, bom + text(lines(30)) + bom + text(lines(40))))
+    assert entry["rows_kept"] == 70 and entry["rows_quarantined"] == 0, entry["reasons"]
+    np.testing.assert_array_equal(result.sample, np.r_[np.arange(30), np.arange(40)])
+    np.testing.assert_array_equal(result.segment, np.r_[np.zeros(30), np.ones(40)])
+    warned(entry, "UTF-8 byte-order mark inside the file (exports joined?) removed on 1 line(s) (line 32)")
+    # a mark before a data row is damage (bytes inserted): that row is quarantined, not repaired
+    damaged = text(lines(30)[:8]) + bom + text(lines(30)[8:])
+    result, entry = ingest(write_bytes(tmp_path / "damaged", damaged))
+    assert entry["rows_kept"] == 29 and entry["reasons"] == {"non_numeric": 1}
+
+
+def test_a_logger_restarted_after_zero_filled_bytes_keeps_its_new_recording(tmp_path):
+    # power lost in a preallocated (zero-filled) file, the logger restarted after it: the NUL bytes joined the new
+    # header into a non-numeric row, and the new recording's ticks were quarantined as out of order
+    data = text(adc_lines(30)) + b"\x00" * 5000 + text(adc_lines(20))
+    result, entry = ingest(write_bytes(tmp_path, data))
+    assert entry["rows_kept"] == 50 and entry["reasons"] == {"malformed_row": 1}
+    assert result.quarantine[0][:2] == (32, "malformed_row") and "5000 NUL bytes" in result.quarantine[0][3]
+    np.testing.assert_array_equal(result.sample, np.r_[np.arange(30), np.arange(20)])
+    np.testing.assert_array_equal(result.segment, np.r_[np.zeros(30), np.ones(20)])
+
+
+def test_excel_separator_line_names_the_delimiter(tmp_path):
+    # Excel's "sep=;" first line was read as the header: the file was rejected for missing columns
+    lines = [line.replace(",", ";") for line in adc_lines()]
+    result, entry = ingest(write_bytes(tmp_path, b"sep=;\r\n" + text(lines, "\r\n") + b"sep=;\r\n"
+                                       + text(lines, "\r\n")))
+    assert entry["rows_kept"] == 2 * N and entry["rows_quarantined"] == 0, entry["reasons"]
+    same_rows(result, ingest(write(tmp_path / "clean", adc_lines() + adc_lines()))[0])
+    np.testing.assert_array_equal(result.lines[:N], np.arange(3, N + 3))  # the file's own line numbers
+    warned(entry, "Excel's 'sep=;' line read as the delimiter")
+    warned(entry, f"1 Excel 'sep=' (of exports joined?) line(s) skipped (line {N + 3})")
+
+
 @pytest.mark.parametrize("force_slow", [False, True])
 @pytest.mark.parametrize("token", ["-nan", "+nan", "nan", "NaN", "-NaN", "NA", "null"])
 def test_nan_tokens_are_missing_values_on_every_path(tmp_path, token, force_slow):
@@ -368,3 +407,22 @@ def test_logger_restart_in_a_physical_unit_log_starts_a_new_segment(tmp_path):
     assert entry["rows_kept"] == 130, entry["reasons"]
     np.testing.assert_array_equal(result.sample, np.r_[np.arange(30), np.arange(100)])
     np.testing.assert_array_equal(result.segment, np.r_[np.zeros(30), np.ones(100)])
+
+
+def offset_lines(n, offset_ms):
+    return ["t_s,v_V,i_mA,laser_mm"] + [f"{k / 1000 + offset_ms / 1000:.7f},5,50,{0.1 * (k % 50):.3f}"
+                                        for k in range(n)]
+
+
+@pytest.mark.parametrize("first_ms, second_ms", [(0.4, 0.0), (0.0, -0.3)])
+@pytest.mark.parametrize("block_bytes", [None, 97])
+def test_a_restarted_daq_clock_is_aligned_afresh(tmp_path, monkeypatch, first_ms, second_ms, block_bytes):
+    # a DAQ started again (a repeated header) puts its first stamp anywhere on the grid: the second recording
+    # keeps its rows (it lost all of them as off_sampling_grid to the first recording's offset)
+    if block_bytes:
+        monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes)
+    result, entry = ingest(write(tmp_path, offset_lines(30, first_ms) + offset_lines(1200, second_ms)))
+    assert entry["rows_kept"] == 1230 and entry["rows_quarantined"] == 0, entry["reasons"]
+    np.testing.assert_array_equal(result.sample, np.r_[np.arange(30), np.arange(1200)])
+    np.testing.assert_array_equal(result.segment, np.r_[np.zeros(30), np.ones(1200)])
+    warned(entry, f"{first_ms or second_ms:+.4g} ms off the 1000 Hz grid")

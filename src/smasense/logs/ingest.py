@@ -25,8 +25,8 @@ from smasense.config import stage_params
 from smasense.errors import ConfigError
 from smasense.paths import conf_dir
 from smasense.logs.errors import IngestError
-from smasense.logs.reader import open_log
-from smasense.logs.runcard import load_run_card
+from smasense.logs.reader import log_kind, open_log
+from smasense.logs.runcard import card_path_for, load_run_card, run_id_of
 from smasense.logs.schema import PHYSICAL_COLUMNS
 from smasense.logs.validate import REASONS, Validated, Validator, concat_kept
 from smasense.util.io import PendingFile, atomic_write_bytes
@@ -55,9 +55,22 @@ class IngestSettings:
 
 
 def data_files(wire_dir: Path) -> list[Path]:
-    """The logs of one wire folder (``.csv`` and ``.parquet``; run cards and hidden files excluded)."""
-    return sorted(p for p in wire_dir.iterdir()
-                  if p.is_file() and p.suffix in (".csv", ".parquet") and not p.name.startswith("."))
+    """The logs of one wire folder (``.csv`` and ``.parquet``, in any case; run cards and hidden files excluded)."""
+    return sorted(p for p in _visible_files(wire_dir) if log_kind(p))
+
+
+def ignored_files(wire_dir: Path) -> list[Path]:
+    """What a wire folder holds besides its logs and their run cards (hidden files aside): a log under another
+    name (``run.txt``, ``run.csv.bak``) or a card without its log is reported, never passed over in silence."""
+    logs = data_files(wire_dir)
+    cards = {card_path_for(p) for p in logs}
+    return [p for p in _visible_files(wire_dir) if p not in cards and not log_kind(p)]
+
+
+def _visible_files(wire_dir: Path) -> list[Path]:
+    if not wire_dir.is_dir():
+        raise IngestError(wire_dir, "no such wire folder (ingest.wires names it): put its logs in data/raw/<wire>/")
+    return sorted(p for p in wire_dir.iterdir() if not p.name.startswith(".") and (p.is_file() or p.is_symlink()))
 
 
 def interim_table(v: Validated | dict, sample_rate_Hz: float) -> pa.Table:
@@ -99,30 +112,44 @@ class _MemorySink:
 
     Each chunk's rows are copied into arrays sized once for the whole file (grown by doubling if the guess was
     short), so the chunk's own arrays are freed at once and their memory serves the next chunk: the only new
-    memory is the result's, and there is no final concatenation."""
+    memory is the result's, and there is no final concatenation. The first chunk's rows are kept as they are
+    until a second chunk brings rows: a log of one chunk (up to ``reader.BLOCK_BYTES``) is not copied at all."""
 
     BYTES_PER_ROW_GUESS = 16  # below a typical CSV row (~25 bytes): one allocation; pages never used are never touched
 
     def __init__(self, file_bytes: int):
         self.capacity = file_bytes // self.BYTES_PER_ROW_GUESS + 1024
         self.columns: dict[str, np.ndarray] = {}
+        self.first: dict | None = None  # the first rows, not copied yet
         self.rows = 0
         self.records: list = []
 
     def write(self, kept: dict, records: list) -> None:
-        n = len(kept["sample"])
-        if n:
-            if not self.columns:
-                self.columns = {k: np.empty(max(self.capacity, n), dtype=a.dtype) for k, a in kept.items()}
-            elif self.rows + n > len(self.columns["sample"]):
-                size = max(2 * len(self.columns["sample"]), self.rows + n)
-                self.columns = {k: _grown(a[:self.rows], size) for k, a in self.columns.items()}
-            for k, a in self.columns.items():
-                a[self.rows:self.rows + n] = kept[k]
-            self.rows += n
         self.records.extend(records)
+        n = len(kept["sample"])
+        if not n:
+            return
+        if self.first is None and not self.columns:
+            self.first = kept
+            return
+        if self.first is not None:
+            first, self.first = self.first, None
+            self.columns = {k: np.empty(max(self.capacity, len(a) + n), dtype=a.dtype) for k, a in first.items()}
+            self._append(first)
+        self._append(kept)
+
+    def _append(self, kept: dict) -> None:
+        n = len(kept["sample"])
+        if self.rows + n > len(self.columns["sample"]):
+            size = max(2 * len(self.columns["sample"]), self.rows + n)
+            self.columns = {k: _grown(a[:self.rows], size) for k, a in self.columns.items()}
+        for k, a in self.columns.items():
+            a[self.rows:self.rows + n] = kept[k]
+        self.rows += n
 
     def kept(self) -> dict:
+        if self.first is not None:
+            return self.first
         return {k: a[:self.rows] for k, a in self.columns.items()} if self.columns else concat_kept([])
 
 
@@ -204,7 +231,7 @@ def _stream_log(path: Path, wire: str, settings: IngestSettings, card: dict, sin
         warnings.append(f"{gaps['count']} gap(s), {gaps['missing_ticks']} missing ticks: "
                         f"split into {gaps['count'] + 1} segments")
     entry = {
-        "file": str(path), "wire": wire, "run_id": card.get("run_id", path.stem), "split": card["split"],
+        "file": str(path), "wire": wire, "run_id": run_id_of(card, path), "split": card["split"],
         "variant": fmt.variant, "rows_in": validator.rows_in, "rows_kept": kept, "rows_quarantined": sum(reasons.values()),
         "reasons": {k: reasons[k] for k in REASONS if reasons[k]}, "gaps": dict(gaps), "warnings": warnings,
     }
@@ -228,10 +255,19 @@ def ingest_file(path: Path, wire: str, settings: IngestSettings) -> tuple[Valida
     return result, card, entry
 
 
-def ingest_to_files(path: Path, wire: str, settings: IngestSettings, interim_root: Path) -> dict:
-    """Ingest one log streaming (bounded memory): its interim Parquet and quarantine CSV; returns its entry."""
+def ingest_to_files(path: Path, wire: str, settings: IngestSettings, interim_root: Path,
+                    runs_of_wire: dict[str, Path] | None = None) -> dict:
+    """Ingest one log streaming (bounded memory): its interim Parquet and quarantine CSV; returns its entry.
+
+    ``runs_of_wire``: the run ids of this wire already ingested, and their logs; a log whose run id is among
+    them is rejected (its output would replace theirs: a run card copied without a new run_id, or a run saved as
+    both .csv and .parquet). The run id is added to it once the log is ingested."""
     card = load_run_card(path, wire, settings.known_wires, settings.sample_rate_Hz)
-    run_id = card.get("run_id", path.stem)
+    run_id = run_id_of(card, path)
+    if runs_of_wire is not None and run_id in runs_of_wire:
+        raise IngestError(card_path_for(path), f"run_id '{run_id}' is already the run of "
+                          f"{runs_of_wire[run_id].name} in data/raw/{wire}/: each log needs its own run_id (its "
+                          f"output, data/interim/{wire}/{run_id}.parquet, would replace that run's)", field="run_id")
     sink = _FileSink(interim_root / wire / f"{run_id}.parquet", interim_root / "quarantine" / wire / f"{run_id}.csv",
                      card, settings.sample_rate_Hz)
     try:
@@ -240,12 +276,14 @@ def ingest_to_files(path: Path, wire: str, settings: IngestSettings, interim_roo
     except BaseException:
         sink.abort()
         raise
+    if runs_of_wire is not None:
+        runs_of_wire[run_id] = path
     return entry
 
 
 def _count_data_lines(path: Path) -> int:
     try:
-        if path.suffix == ".parquet":
+        if log_kind(path) == "parquet":
             return pq.ParquetFile(path).metadata.num_rows
         with open(path, "rb") as f:
             return max(0, sum(1 for _ in f) - 1)
@@ -266,19 +304,26 @@ def run_stage(cfg: DictConfig) -> dict:
     files = [(w, p) for w in wires for p in data_files(raw_root / w)] if wires else []
     if not files:
         raise IngestError(raw_root, "no raw logs (*.csv, *.parquet) in any data/raw/<wire>/ folder")
-    report: dict = {"files": [], "rejected_files": []}
+    report: dict = {"files": [], "rejected_files": [], "ignored_files": []}
+    for wire in wires:
+        for other in ignored_files(raw_root / wire):
+            log.warning("%s: not a log (.csv, .parquet) nor the run card of one: ignored", other)
+            report["ignored_files"].append(str(other))
     errors: list[IngestError] = []
     written: dict[str, set[str]] = {}
+    runs: dict[str, dict[str, Path]] = {}  # wire -> run id -> its log
     for wire, path in tqdm(files, desc="ingest", unit="file"):
         try:
-            entry = ingest_to_files(path, wire, settings, interim_root)
+            entry = ingest_to_files(path, wire, settings, interim_root, runs.setdefault(wire, {}))
         except IngestError as exc:
             errors.append(exc)
             rows = _count_data_lines(path)
             report["rejected_files"].append({"file": str(path), "wire": wire, "error": str(exc), "rows_in": rows,
                                              "rows_kept": 0, "rows_quarantined": rows})
             if settings.on_file_error == "skip":
-                atomic_write_bytes(interim_root / "quarantine" / wire / f"{path.stem}.csv",
+                # named by the log's stem, or by its whole name where a run of that id was ingested (its records)
+                name = path.name if path.stem in runs[wire] else path.stem
+                atomic_write_bytes(interim_root / "quarantine" / wire / f"{name}.csv",
                                    quarantine_csv_bytes([(0, "file_rejected", exc.field or "", exc.reason)]))
             continue
         for warning in entry["warnings"]:
@@ -297,6 +342,7 @@ def run_stage(cfg: DictConfig) -> dict:
     report["totals"] = {k: sum(e[k] for e in entries) for k in ("rows_in", "rows_kept", "rows_quarantined")}
     report["totals"]["files"] = len(report["files"])
     report["totals"]["files_rejected"] = len(report["rejected_files"])
+    report["totals"]["files_ignored"] = len(report["ignored_files"])
     reasons: dict[str, int] = {}
     for e in report["files"]:
         for k, n in e["reasons"].items():

@@ -11,9 +11,9 @@ reference path (``_parse_line``), which decides what it is. Both paths give the 
 the scanner accepts, so speed never changes a result (``tests/logs/test_fuzz_ingest.py`` checks that).
 
 The habits of real loggers and spreadsheet exports, and what happens to each (README "Raw-log format"):
-repaired with a warning: a UTF-8 byte-order mark, CRLF line ends, ``;`` or tab delimiters, a decimal comma
+repaired with a warning: a UTF-8 byte-order mark (also inside the file: exports joined), CRLF line ends, ``;`` or tab delimiters, a decimal comma
 (``;``/tab files), spaces around fields, quoted fields, a trailing delimiter, blank lines, ``#`` comment
-lines, a repeated header line (a logger restart: a new segment); quarantined row by row: NaN tokens (``nan``, ``+nan``, ``-nan``, ``NA``, ...)
+lines, a repeated header line (a logger restart: a new segment), Excel's ``sep=;`` first line; quarantined row by row: NaN tokens (``nan``, ``+nan``, ``-nan``, ``NA``, ...)
 as missing values, infinities (out of range), a last line without a line end (it may be cut off);
 rejected as a file: UTF-16/32 text, CR-only line ends, a header without the columns.
 """
@@ -21,6 +21,7 @@ rejected as a file: UTF-16/32 text, CR-only line ends, a header without the colu
 from __future__ import annotations
 
 import csv
+import os
 import re
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -47,7 +48,8 @@ _REPAIR_WORDS = {_SPACE: "spaces around fields stripped", _CR: "CRLF line ends",
 _MISSING_TOKENS = {"", "nan", "+nan", "-nan", "na", "n/a", "#n/a", "null", "none", "nil", "-"}
 _INF_TOKENS = {"inf": np.inf, "+inf": np.inf, "infinity": np.inf, "+infinity": np.inf,
                "-inf": -np.inf, "-infinity": -np.inf}
-_BOMS = {b"\xef\xbb\xbf": None, b"\xff\xfe\x00\x00": "UTF-32", b"\x00\x00\xfe\xff": "UTF-32",
+_UTF8_BOM = b"\xef\xbb\xbf"
+_BOMS = {_UTF8_BOM: None, b"\xff\xfe\x00\x00": "UTF-32", b"\x00\x00\xfe\xff": "UTF-32",
          b"\xff\xfe": "UTF-16", b"\xfe\xff": "UTF-16"}
 _DELIMITERS = (",", ";", "\t")
 
@@ -70,6 +72,7 @@ class LogFormat:
     data_offset: int = 0              # byte offset of the first data line
     repairs: list[str] = field(default_factory=list)
     extra_columns: list[str] = field(default_factory=list)
+    header_line: int = 1              # 2 after Excel's ``sep=;`` line
 
     @property
     def columns(self) -> tuple[str, ...]:
@@ -124,18 +127,33 @@ class ReadNotes:
     skipped: dict[str, list[int]] = field(default_factory=dict)  # kind -> line numbers (first few kept)
     skipped_count: dict[str, int] = field(default_factory=dict)
 
+    repaired: dict[str, list[int]] = field(default_factory=dict)  # what -> line numbers (first few kept)
+    repaired_count: dict[str, int] = field(default_factory=dict)
+
     def skip(self, kind: str, line: int) -> None:
-        self.skipped_count[kind] = self.skipped_count.get(kind, 0) + 1
-        shown = self.skipped.setdefault(kind, [])
-        if len(shown) < 5:
-            shown.append(line)
+        _note(self.skipped, self.skipped_count, kind, line)
+
+    def repair(self, what: str, line: int) -> None:
+        _note(self.repaired, self.repaired_count, what, line)
 
     def warnings(self) -> list[str]:
         out = [f"{_REPAIR_WORDS[f]} on {n} line(s)" for f, n in sorted(self.flag_lines.items()) if n]
         for kind, n in self.skipped_count.items():
-            first = ", ".join(str(x) for x in self.skipped[kind]) + (", ..." if n > len(self.skipped[kind]) else "")
-            out.append(f"{n} {kind} line(s) skipped (line {first})")
+            out.append(f"{n} {kind} line(s) skipped (line {_first_lines(self.skipped[kind], n)})")
+        for what, n in self.repaired_count.items():
+            out.append(f"{what} on {n} line(s) (line {_first_lines(self.repaired[what], n)})")
         return out
+
+
+def _note(shown: dict[str, list[int]], counts: dict[str, int], kind: str, line: int) -> None:
+    counts[kind] = counts.get(kind, 0) + 1
+    lines = shown.setdefault(kind, [])
+    if len(lines) < 5:
+        lines.append(line)
+
+
+def _first_lines(lines: list[int], n: int) -> str:
+    return ", ".join(str(x) for x in lines) + (", ..." if n > len(lines) else "")
 
 
 # ---------------------------------------------------------------------------------------------- header
@@ -156,7 +174,7 @@ def _unquote(field_text: str) -> str:
     return token
 
 
-def _resolve_variant(path: Path, header: list[str]) -> tuple[str, list[str]]:
+def _resolve_variant(path: Path, header: list[str], line: int = 1) -> tuple[str, list[str]]:
     names = set(header)
     for variant, cols in (("adc", ADC_COLUMNS), ("physical", PHYSICAL_COLUMNS)):
         if set(cols) <= names:
@@ -166,22 +184,33 @@ def _resolve_variant(path: Path, header: list[str]) -> tuple[str, list[str]]:
     shown = ",".join(header)[:200] or "nothing"
     raise IngestError(path, f"missing column(s) {', '.join(missing)}: the header must hold "
                       f"{','.join(ADC_COLUMNS)} (ADC counts) or {','.join(PHYSICAL_COLUMNS)} (physical units); "
-                      f"found {shown!r}", line=1, field=missing[0])
+                      f"found {shown!r}", line=line, field=missing[0])
 
 
 def format_from_header(path: Path, header: list[str], repairs: list[str], delimiter: str = ",",
-                       decimal: str = ".", data_offset: int = 0) -> LogFormat:
+                       decimal: str = ".", data_offset: int = 0, header_line: int = 1) -> LogFormat:
     """Check the column names; map each header field to its column (or to -1: ignored with a warning)."""
     if header and header[-1] == "" and len(header) > 1:
         header = header[:-1]
         repairs.append("trailing delimiter dropped from the header")
-    variant, extra = _resolve_variant(path, header)
+    variant, extra = _resolve_variant(path, header, header_line)
     cols = ADC_COLUMNS if variant == "adc" else PHYSICAL_COLUMNS
     for c in cols:
         if header.count(c) > 1:
-            raise IngestError(path, f"column {c} appears {header.count(c)} times in the header", line=1, field=c)
+            raise IngestError(path, f"column {c} appears {header.count(c)} times in the header", line=header_line,
+                              field=c)
     slot = np.array([cols.index(h) if h in cols else -1 for h in header], dtype=np.int64)
-    return LogFormat(path, variant, header, slot, delimiter, decimal, data_offset, repairs, extra)
+    return LogFormat(path, variant, header, slot, delimiter, decimal, data_offset, repairs, extra, header_line)
+
+
+_EXCEL_SEPARATOR = re.compile(rb'"?sep=([,;\t])"?\r?')
+
+
+def _excel_separator(head: bytes) -> str | None:
+    """The delimiter named by a first line ``sep=;`` (Excel writes it, and reads it, to fix the delimiter)."""
+    first = head.split(b"\n", 1)[0]
+    match = _EXCEL_SEPARATOR.fullmatch(first)
+    return match.group(1).decode() if match else None
 
 
 def _read_header(path: Path, f) -> LogFormat:
@@ -198,6 +227,12 @@ def _read_header(path: Path, f) -> LogFormat:
             repairs.append("UTF-8 byte-order mark removed")
             break
     bom_len = 3 if repairs else 0
+    skipped, header_line = 0, 1
+    forced = _excel_separator(head)
+    if forced:  # Excel's first line naming the delimiter: the header is the next line
+        skipped, header_line = head.find(b"\n") + 1, 2
+        head = head[skipped:]
+        repairs.append(f"Excel's 'sep={forced}' line read as the delimiter ({forced!r})")
     end = head.find(b"\n")
     if end < 0 and len(head) == MAX_LINE_BYTES:
         raise IngestError(path, f"no line end in the first {MAX_LINE_BYTES} bytes: not a CSV log", line=1)
@@ -206,17 +241,17 @@ def _read_header(path: Path, f) -> LogFormat:
         raw = raw[:-1]
     if b"\r" in raw:
         raise IngestError(path, "lines end in CR only (classic Mac): convert the file to LF or CRLF line ends",
-                          line=1)
+                          line=header_line)
     if b"\x00" in raw:
         raise IngestError(path, "the header holds NUL bytes: not a text CSV (UTF-16 without a byte-order "
-                          "mark?)", line=1)
+                          "mark?)", line=header_line)
     text = raw.decode("utf-8", errors="replace")
-    data_offset = bom_len + (len(head) if end < 0 else end + 1)
+    data_offset = bom_len + skipped + (len(head) if end < 0 else end + 1)
     candidates = []
-    for delimiter in _DELIMITERS:
+    for delimiter in (forced,) if forced else _DELIMITERS:
         names = _split_header(text, delimiter)
         try:
-            fmt = format_from_header(path, names, list(repairs), delimiter, ".", data_offset)
+            fmt = format_from_header(path, names, list(repairs), delimiter, ".", data_offset, header_line)
         except IngestError as exc:
             candidates.append(exc)
             continue
@@ -394,8 +429,21 @@ def _decimal_line(buf, pos, delimiter, decimal, slot, values, line):
     return p
 
 
-@njit(cache=True)
-def _scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines):
+def _make_scan(decimals_first: bool):
+    """The scanner, compiled with the fast forms tried in the order a variant's lines take them: an ADC log's
+    integer lines first, a physical-unit log's decimal lines first (both forms give the same values for a line
+    both accept, so the order changes only the speed; a constant, so each compiled loop has one order only:
+    a run-time choice slowed the integer lines by 15 %)."""
+
+    @njit(cache=True)
+    def scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines):
+        return _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, decimals_first)
+
+    return scan
+
+
+@njit(cache=True, inline="always")
+def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, decimals_first):
     """Split ``buf[pos:]`` (whole lines) into lines in one pass; parse those in the strict form into ``values``.
 
     ``flags[k]``: the repairs seen on line k, or ``_SLOW`` for a line the reference path must read.
@@ -411,9 +459,14 @@ def _scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines):
     line = 0
     while pos < n and line < capacity:
         if all_mapped:
-            p = _plain_line(buf, pos, delimiter, slot, values, line)
-            if p < 0:
+            if decimals_first:
                 p = _decimal_line(buf, pos, delimiter, decimal, slot, values, line)
+                if p < 0:
+                    p = _plain_line(buf, pos, delimiter, slot, values, line)
+            else:
+                p = _plain_line(buf, pos, delimiter, slot, values, line)
+                if p < 0:
+                    p = _decimal_line(buf, pos, delimiter, decimal, slot, values, line)
             if p >= 0:
                 if buf[p - 2] == 13:  # a CRLF line end (a digit precedes the LF of an LF one)
                     flags[line] = _CR
@@ -496,6 +549,10 @@ def _scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines):
     return line, min(pos, n)
 
 
+_scan = _make_scan(decimals_first=False)               # ADC counts
+_scan_decimals_first = _make_scan(decimals_first=True)  # physical units
+
+
 # ------------------------------------------------------------------------------ the reference path
 
 def parse_tokens(tokens: list[str], decimal: str = ".") -> tuple[np.ndarray, np.ndarray]:
@@ -529,13 +586,16 @@ def _is_data_row(text: str, fmt: LogFormat) -> bool:
 
 
 def _parse_line(raw: bytes, fmt: LogFormat) -> tuple[str, object]:
-    """One line the scanner left alone: ('row', fields) | ('malformed', why) | ('blank'|'comment'|'header', None)."""
+    """One line the scanner left alone: ('row', fields) | ('malformed', why) | ('blank'|'comment'|'header'|'sep',
+    None)."""
     text = raw.decode("utf-8", errors="replace")
     if text.endswith("\r"):
         text = text[:-1]
     stripped = text.strip(" \t")
     if not stripped:
         return "blank", None
+    if text.strip(" ") in (f"sep={fmt.delimiter}", f'"sep={fmt.delimiter}"'):  # Excel's, of a second export joined on
+        return "sep", None
     if stripped.startswith("#"):
         if _is_data_row(stripped[1:], fmt):  # a row commented out, or a first byte damaged into '#': not lost
             return "malformed", f"a data row behind '#' (commented out, or a damaged first byte): {text[:80]!r}"
@@ -561,8 +621,9 @@ class _ChunkBuilder:
         self.fmt, self.notes = fmt, notes
         self.delimiter = ord(fmt.delimiter)
         self.decimal = ord(fmt.decimal)
+        self.scan = _scan_decimals_first if fmt.variant == "physical" else _scan
         self.flag_lines = np.zeros(8, dtype=np.int64)  # the scanner's counts, per flag bit, over the whole file
-        self.line = 2  # the file line of the next line read
+        self.line = fmt.header_line + 1  # the file line of the next line read
 
     def chunks(self, block: np.ndarray, cut_last: bool) -> Iterator[Chunk]:
         """The rows of ``block`` (whole lines, or one line without its end if ``cut_last``), in chunks of at
@@ -575,7 +636,7 @@ class _ChunkBuilder:
             flags = np.empty(capacity, dtype=np.uint8)
             spans = np.empty((capacity, 2), dtype=np.int64)
             slow_before = self.flag_lines[7]
-            n, end = _scan(block, pos, self.delimiter, self.decimal, self.fmt.slot, values, flags, spans,
+            n, end = self.scan(block, pos, self.delimiter, self.decimal, self.fmt.slot, values, flags, spans,
                            self.flag_lines)
             any_slow = self.flag_lines[7] > slow_before
             chunk = self._chunk(block, self.line, cut_last and end == len(block), values[:n], flags[:n], spans,
@@ -602,6 +663,8 @@ class _ChunkBuilder:
         for k in slow.tolist():
             raw = block[spans[k, 0]:spans[k, 1]].tobytes().rstrip(b"\n")
             kind, content = _parse_line(raw, self.fmt)
+            if kind == "row" and raw[:1] in (_UTF8_BOM[:1], b"\x00"):
+                kind = self._header_behind(raw, int(lines[k]), malformed)
             if cut_last and k == n - 1 and kind in ("row", "malformed"):
                 kind, content = "malformed", f"last line has no line end (it may be cut off): {raw[:80]!r}"
             if kind == "row":
@@ -616,7 +679,7 @@ class _ChunkBuilder:
             else:
                 if kind == "header":
                     headers.append(k)
-                self.notes.skip({"blank": "blank", "comment": "comment",
+                self.notes.skip({"blank": "blank", "comment": "comment", "sep": "Excel 'sep=' (of exports joined?)",
                                  "header": "repeated header (logger restart: a new segment)"}[kind], int(lines[k]))
         restarts = [int(np.count_nonzero(keep[:k])) for k in headers]  # rows kept before each header
         if not keep.all():
@@ -625,27 +688,73 @@ class _ChunkBuilder:
             lines, values, state = lines[keep], values[keep], state[keep]
         return Chunk(lines, values, state, text, malformed, restarts)
 
+    def _header_behind(self, raw: bytes, line: int, malformed: list[tuple[int, str]]) -> str:
+        """'header' for a repeated header behind bytes that explain it, else 'row' (the line stays a row with a
+        field that is not a number: such bytes before a data row are damage). Exports joined (``cat a.csv
+        b.csv``) put a UTF-8 byte-order mark before the second header: removed with a warning. A logger that lost
+        power in a zero-filled (preallocated) file and restarted after it puts NUL bytes before its new header:
+        they are quarantined, one malformed row (whatever rows they replaced are lost), and the header starts
+        the new recording (its counter from 0 was otherwise quarantined, row by row, as out of order)."""
+        if raw.startswith(_UTF8_BOM) and _parse_line(raw[len(_UTF8_BOM):], self.fmt)[0] == "header":
+            self.notes.repair("UTF-8 byte-order mark inside the file (exports joined?) removed", line)
+            return "header"
+        header = raw.lstrip(b"\x00")
+        if len(header) < len(raw) and _parse_line(header, self.fmt)[0] == "header":
+            malformed.append((line, f"{len(raw) - len(header)} NUL bytes before a repeated header (a logger "
+                                    "restarted after a power loss in a zero-filled file?)"))
+            return "header"
+        return "row"
+
+
+# The read buffer of the last file, kept for the next one: a new buffer is zeroed page by page when it is made,
+# which cost a 5-minute log (300 k rows, one 8 MB block) a sixth of its ingest time, and a stage reads its logs
+# one after the other. At most one is kept (bounded memory); a reader that finds none (the first file, or two
+# files read at once) makes its own.
+_SPARE_BUFFER: list[bytearray] = []
+_MAX_SPARE_BYTES = BLOCK_BYTES + 2 * MAX_LINE_BYTES
+
+
+def _take_buffer(size: int) -> bytearray:
+    if _SPARE_BUFFER and len(_SPARE_BUFFER[-1]) >= size:
+        return _SPARE_BUFFER.pop()
+    return bytearray(size)
+
+
+def _keep_buffer(buffer: bytearray) -> None:
+    if len(buffer) <= _MAX_SPARE_BYTES and (not _SPARE_BUFFER or len(buffer) > len(_SPARE_BUFFER[0])):
+        _SPARE_BUFFER[:] = [buffer]
+
 
 class _LineBlocks:
     """Blocks of whole lines of an open file, read into one reused buffer (no copy per block beyond the read).
 
     Iterating gives (block, its last line lacks its line end, None) or, for a line too long to be one (a lost
     line end), (an empty block, False, what it was); a block is a view of the buffer, valid until the next
-    one is asked for."""
+    one is asked for (and never after the iteration: the buffer then serves the next file)."""
 
-    def __init__(self, f):
+    def __init__(self, f, size_bytes: int):
+        """``size_bytes``: what is left of the file to read (a file that turns out longer is read on)."""
         self.f = f
-        self.buffer = bytearray(BLOCK_BYTES + MAX_LINE_BYTES)  # room for a read after any partial line kept
+        # a short log is read in one block, into a buffer no larger than it
+        self.read_bytes = max(1, min(BLOCK_BYTES, size_bytes + 1))  # +1: the read that finds the end
+        room = MAX_LINE_BYTES if self.read_bytes == BLOCK_BYTES else 0  # for a read after a partial line kept
+        self.buffer = _take_buffer(self.read_bytes + room)
 
     def _room(self, have: int) -> memoryview:
         """Space for one more read after the ``have`` bytes kept at the front (a partial line)."""
-        if len(self.buffer) < have + BLOCK_BYTES:  # a new buffer: a view of the old one may still be alive
-            bigger = bytearray(have + BLOCK_BYTES)
+        if len(self.buffer) < have + self.read_bytes:  # a new buffer: a view of the old one may still be alive
+            bigger = bytearray(have + self.read_bytes)
             bigger[:have] = self.buffer[:have]
             self.buffer = bigger
-        return memoryview(self.buffer)[have:have + BLOCK_BYTES]
+        return memoryview(self.buffer)[have:have + self.read_bytes]
 
     def __iter__(self) -> Iterator[tuple[np.ndarray, bool, str | None]]:
+        try:
+            yield from self._blocks()
+        finally:
+            _keep_buffer(self.buffer)
+
+    def _blocks(self) -> Iterator[tuple[np.ndarray, bool, str | None]]:
         have = 0
         while True:
             got = self.f.readinto(self._room(have))
@@ -704,7 +813,7 @@ def iter_csv(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
 
     def chunks() -> Iterator[Chunk]:
         with f:
-            for block, cut_last, long_line in _LineBlocks(f):
+            for block, cut_last, long_line in _LineBlocks(f, os.fstat(f.fileno()).st_size - fmt.data_offset):
                 if long_line:
                     yield Chunk(np.zeros(0, np.int64), np.zeros((0, 4)), np.zeros((0, 4), np.uint8), {},
                                 [(builder.line, long_line)])
@@ -761,11 +870,18 @@ def iter_parquet(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
     return fmt, ReadNotes(), chunks()
 
 
+def log_kind(path: Path) -> str | None:
+    """"csv" or "parquet" by the file's suffix, in any case (a logger's FAT card writes ``RUN01.CSV``), else None."""
+    suffix = Path(path).suffix.lower()
+    return suffix[1:] if suffix in (".csv", ".parquet") else None
+
+
 def open_log(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
     """Open ``path`` by its suffix (``.csv`` or ``.parquet``): its format, repair notes and chunks."""
     path = Path(path)
-    if path.suffix == ".csv":
+    kind = log_kind(path)
+    if kind == "csv":
         return iter_csv(path)
-    if path.suffix == ".parquet":
+    if kind == "parquet":
         return iter_parquet(path)
     raise IngestError(path, f"unsupported file type '{path.suffix}' (expected .csv or .parquet)")

@@ -147,8 +147,9 @@ _A, _B, _FIT_RATE, _W, _MEAN_K, _MEAN_X, _C_KK, _C_KX, _K_PREV, _HAS_PREV, _N = 
 
 
 @njit(cache=True)
-def _align_clock(x, reason, clock, off_code, tolerance, refit_rows, memory_rows, ticks):
-    """The tick of each good row, ``round((x - a) / b)``; a row more than ``tolerance`` from it is off the grid.
+def _align_clock(t_s, rate, reason, clock, off_code, tolerance, refit_rows, memory_rows, ticks):
+    """The tick of each good row, ``round((x - a) / b)`` with ``x = t_s * rate``; a row more than ``tolerance``
+    from it is off the grid.
 
     With ``clock[_FIT_RATE]`` set, the model follows a clock whose rate differs from the nominal one: every
     on-grid row that follows its predecessor by one or two ticks (not a wild stamp) joins a running weighted
@@ -158,10 +159,11 @@ def _align_clock(x, reason, clock, off_code, tolerance, refit_rows, memory_rows,
     is cut into chunks."""
     forget = 1.0 - 1.0 / memory_rows
     a, b = clock[_A], clock[_B]
-    for j in range(len(x)):
+    for j in range(len(t_s)):
         if reason[j] != 0:
             continue
-        y = (x[j] - a) / b
+        xj = t_s[j] * rate
+        y = (xj - a) / b
         k = np.round(y)
         if abs(y - k) > tolerance:
             reason[j] = off_code
@@ -173,9 +175,9 @@ def _align_clock(x, reason, clock, off_code, tolerance, refit_rows, memory_rows,
             w = clock[_W] * forget + 1.0  # the older rows' weights decay, the new row weighs 1
             dk = k - clock[_MEAN_K]
             clock[_MEAN_K] += dk / w
-            clock[_MEAN_X] += (x[j] - clock[_MEAN_X]) / w
+            clock[_MEAN_X] += (xj - clock[_MEAN_X]) / w
             clock[_C_KK] = clock[_C_KK] * forget + dk * (k - clock[_MEAN_K])
-            clock[_C_KX] = clock[_C_KX] * forget + dk * (x[j] - clock[_MEAN_X])
+            clock[_C_KX] = clock[_C_KX] * forget + dk * (xj - clock[_MEAN_X])
             clock[_W] = w
             clock[_N] += 1.0
             if clock[_N] % refit_rows == 0 and clock[_C_KK] > 0:
@@ -271,7 +273,7 @@ class Validator:
         """Records of the rows that fail a row-level check; the good rows and their ticks."""
         v = chunk.values
         if self.fmt.variant == "physical":
-            _align_clock(v[:, 0] * self.rate, reason, self.clock, _R["off_sampling_grid"], GRID_TOLERANCE_SAMPLES,
+            _align_clock(v[:, 0], self.rate, reason, self.clock, _R["off_sampling_grid"], GRID_TOLERANCE_SAMPLES,
                          CLOCK_REFIT_ROWS, CLOCK_MEMORY_ROWS, ticks)  # fld is 0 (t_s) for the rows it puts off the grid
         records = [(line, "malformed_row", "", why) for line, why in chunk.malformed]
         bad = np.flatnonzero(reason)
@@ -315,7 +317,7 @@ class Validator:
         self.clock[_A] = self.phase
         self._fit_rate(grid, lines)
         if self.phase:
-            self.warnings.append(
+            self._warn(
                 f"time stamps are {self.phase / self.rate * 1e3:+.4g} ms off the {self.rate:g} Hz grid (a DAQ "
                 f"with its own clock): aligned to the grid (tick = round(t_s x {self.rate:g} "
                 f"{'-' if self.phase > 0 else '+'} {abs(self.phase):.4g})); tolerance "
@@ -361,16 +363,21 @@ class Validator:
         self.clock[_A], self.clock[_B], self.clock[_FIT_RATE] = a, b, 1.0
 
     def clock_fit(self) -> dict | None:
-        """A physical-unit log's clock as aligned: offset (ms) and rate error (ppm, 0 unless followed)."""
+        """A physical-unit log's clock as aligned (its last recording's, after logger restarts): offset (ms) and
+        rate error (ppm, 0 unless followed)."""
         if self.fmt.variant != "physical" or self.phase is None:
             return None
         return {"offset_ms": float(self.clock[_A] / self.rate * 1e3),
                 "rate_error_ppm": float((self.clock[_B] - 1.0) * 1e6), "rate_followed": bool(self.clock[_FIT_RATE])}
 
+    def _warn(self, warning: str) -> None:
+        if warning not in self.warnings:  # the same for several recordings (logger restarts): said once
+            self.warnings.append(warning)
+
     def _clock_warning(self) -> None:
         """The warning of a followed clock rate, with the rate of the last fit (the recent rows)."""
         a, b = self.clock[_A], self.clock[_B]
-        self.warnings.append(
+        self._warn(
             f"time stamps drift from the {self.rate:g} Hz grid: their step is {(b - 1.0) * 1e6:+.1f} ppm off the "
             f"run card's (a DAQ with its own clock): aligned with a fitted offset and rate (least squares of t_s "
             f"on the tick, refitted every {CLOCK_REFIT_ROWS} rows on the recent ones (weights exp(-age / "
@@ -400,9 +407,13 @@ class Validator:
             if count < TICK_LOOKAHEAD_ROWS and not final:
                 break
             n = len(head["ticks"])
-            ticks = np.concatenate([head["ticks"], *look]) if look else head["ticks"]
             status, segment = np.zeros(n, dtype=np.int8), np.zeros(n, dtype=np.int32)
-            _judge_ticks(ticks, self.tick_state, TICK_LOOKAHEAD_ROWS, n, status, segment)
+            # the rows whose look-ahead lies in the head are judged on its own ticks, the last ones on their
+            # tail and the next chunks' first ticks (no copy of the chunk's ticks)
+            inner = max(n - TICK_LOOKAHEAD_ROWS, 0)
+            _judge_ticks(head["ticks"], self.tick_state, TICK_LOOKAHEAD_ROWS, inner, status, segment)
+            tail = np.concatenate([head["ticks"][inner:], *look])
+            _judge_ticks(tail, self.tick_state, TICK_LOOKAHEAD_ROWS, n - inner, status[inner:], segment[inner:])
             bad = np.flatnonzero(status != _KEEP)
             for k in bad.tolist():
                 records.append((int(head["lines"][k]), _TICK_REASON[int(status[k])], tick_field,
@@ -422,9 +433,27 @@ class Validator:
     def feed(self, chunk: Chunk) -> tuple[dict, list]:
         self.rows_in += chunk.rows_in
         reason, fld, ticks = self._reasons(chunk)
+        if not chunk.restarts:
+            return self._feed_recording(chunk, reason, fld, ticks)
+        kept, records, lo = [], [], 0
+        for p, part in enumerate(chunk.split_at_restarts()):
+            if p:
+                k, r = self._restart()
+                kept.append(k)
+                records.extend(r)
+            hi = lo + len(part.lines)
+            k, r = self._feed_recording(part, reason[lo:hi], fld[lo:hi], ticks[lo:hi])
+            kept.append(k)
+            records.extend(r)
+            lo = hi
+        return concat_kept(kept), records
+
+    def _feed_recording(self, chunk: Chunk, reason: np.ndarray, fld: np.ndarray,
+                        ticks: np.ndarray) -> tuple[dict, list]:
+        """Rows of one recording (no restart among them)."""
         if self.phase is not None:
-            return self._process(chunk, reason, fld, ticks)
-        # a physical-unit log: its clock is fitted on its first CLOCK_FIT_ROWS good rows, whatever the chunks
+            return self._process_part(chunk, reason, fld, ticks)
+        # a physical-unit recording: its clock is fitted on its first CLOCK_FIT_ROWS good rows, whatever the chunks
         self.waiting.append((chunk, reason, fld, ticks))
         self.waiting_good += int(np.count_nonzero(reason == 0))
         if self.waiting_good < CLOCK_FIT_ROWS:
@@ -439,50 +468,43 @@ class Validator:
         return concat_kept([head, kept]), head_records + self._flush(records)
 
     def _fit_and_drain(self) -> tuple[dict, list]:
-        first_run, first_lines = [], []  # the good stamps of the first recording (a restart's start again)
+        """Fit the clock on the waiting rows of the recording (its first good ones), then check them all."""
+        first_run, first_lines = [], []
+        need = CLOCK_FIT_ROWS
         for c, r, _, _ in self.waiting:
-            end = c.restarts[0] if c.restarts else len(r)
-            good = r[:end] == 0
-            first_run.append(c.values[:end][good, 0])
-            first_lines.append(c.lines[:end][good])
-            if c.restarts:
+            good = np.flatnonzero(r == 0)[:need]  # only the rows the fit uses are copied
+            first_run.append(c.values[good, 0])
+            first_lines.append(c.lines[good])
+            need -= len(good)
+            if need == 0:
                 break
-        t_s = np.concatenate([np.zeros(0)] + first_run)[:CLOCK_FIT_ROWS]
-        lines = np.concatenate([np.zeros(0, np.int64)] + first_lines)[:CLOCK_FIT_ROWS]
+        t_s = np.concatenate([np.zeros(0)] + first_run)
+        lines = np.concatenate([np.zeros(0, np.int64)] + first_lines)
         self._fit_clock(t_s * self.rate, t_s, lines)
         parts, records = [], []
         for chunk, reason, fld, ticks in self.waiting:
-            kept, flushed = self._process(chunk, reason, fld, ticks)
+            kept, flushed = self._process_part(chunk, reason, fld, ticks)
             parts.append(kept)
             records.extend(flushed)
-        self.waiting = []
+        self.waiting, self.waiting_good = [], 0
         return concat_kept(parts), records
-
-    def _process(self, chunk: Chunk, reason: np.ndarray, fld: np.ndarray, ticks: np.ndarray) -> tuple[dict, list]:
-        if not chunk.restarts:
-            return self._process_part(chunk, reason, fld, ticks)
-        kept, records, lo = [], [], 0
-        for p, part in enumerate(chunk.split_at_restarts()):
-            if p:
-                k, r = self._restart()
-                kept.append(k)
-                records.extend(r)
-            hi = lo + len(part.lines)
-            k, r = self._process_part(part, reason[lo:hi], fld[lo:hi], ticks[lo:hi])
-            kept.append(k)
-            records.extend(r)
-            lo = hi
-        return concat_kept(kept), records
 
     def _restart(self) -> tuple[dict, list]:
         """A repeated header: the logger restarted. The rows so far are judged without look-ahead past it; the
-        new recording's counter is judged afresh (it may start again from 0), in a new segment."""
+        new recording's counter is judged afresh (it may start again from 0), in a new segment; a physical-unit
+        recording's clock is fitted afresh on its own first rows (a DAQ started again puts its first stamp
+        anywhere on the grid: one recording's offset would put every row of the next off the grid)."""
+        head, head_records = self._fit_and_drain() if self.phase is None else (concat_kept([]), [])
         kept, records = self._judge(final=True)
         if self.tick_state[1]:
             self.tick_state[1] = 0
             self.tick_state[2] += 1
-        self.clock[_HAS_PREV] = 0.0
-        return kept, self._flush(records)
+        if self.fmt.variant == "physical":
+            if self.clock[_FIT_RATE] and abs(self.clock[_B] - 1.0) >= 0.05e-6:
+                self._clock_warning()
+            self.clock[:] = 0.0
+            self.phase = None
+        return concat_kept([head, kept]), head_records + self._flush(records)
 
     def _process_part(self, chunk: Chunk, reason: np.ndarray, fld: np.ndarray,
                       ticks: np.ndarray) -> tuple[dict, list]:
