@@ -14,7 +14,9 @@ venv: $(STAMP)
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	@# --no-compile: Python compiles the modules a stage imports on first use instead of every installed file
+	@# (benchmarks/bench_venv.sh: install + first import about twice as fast)
+	$(BIN)/python -m pip install --quiet --no-compile -e '.[dev]'
 	@touch $(STAMP)
 
 ## run: the whole pipeline on the simulated rig (profile from params.yaml, default full)
