@@ -37,6 +37,7 @@ profile:
     - noise_x2
     - preload_120
     duration_scale: 1.0
+    inverse_steps: 3000
   aggregate:
     rounds: 1
     run_s: 300
@@ -525,6 +526,7 @@ controllers:
     hidden:
     - 4
     - 5
+    inverse_steps: 3000
     reference:
       current_max_mA: 90.0
       stroke_mm: 3.1

@@ -5,7 +5,7 @@
 # params.yaml (.dvc/config: hydra.enabled); each DVC stage reads its sections from there
 # (paths.params_file=params.yaml) and dvc.yaml lists the sections each stage depends on.
 #   dvc exp run -S train.lr=3e-3                       # the sweep and what follows it rerun
-#   dvc exp run -S controllers.pi_feedforward.kp=30    # only the closed loop and the report rerun
+#   dvc exp run -S controllers.pi_feedforward.kp=30    # tune, aggregate, the closed loop and the report rerun
 #   dvc exp run -S models.nn10.h1.units=24             # an architecture of Table 1 (models/: the sweep's)
 #   dvc exp run -S profile=smoke                       # the whole pipeline in about a minute
 defaults:

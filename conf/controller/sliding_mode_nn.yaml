@@ -10,4 +10,5 @@ a_per_mm: 0.5
 k_f: 5.0         # mA/mm  (0.25 V/mm)
 T_s: 0.5         # first-order time constant of the wire-spring response
 hidden: [4, 5]
+inverse_steps: ${profile.closedloop.inverse_steps}   # Adam steps of the inverse network's fit (annealed rate)
 reference: {current_max_mA: 90.0, stroke_mm: 3.1}

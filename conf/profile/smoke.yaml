@@ -24,8 +24,9 @@ calibrate:
 closedloop:
   scenarios: [paper_multisine, step]
   duration_scale: 0.15
+  inverse_steps: 300
 aggregate:
-  rounds: 1
+  rounds: 0      # round 0 only (evaluation, the model passed on): the retraining round is tested on its own
   run_s: 10
 tune:
   n_trials: 3

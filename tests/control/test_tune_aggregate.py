@@ -69,7 +69,7 @@ def test_aggregation_adds_closed_loop_logs_that_pass_ingest_and_change_the_train
 
     root, common = smoke_models
     export(compose_config("export", [*common, "export.mcu.enabled=false", "export.models=[nn10]"]))
-    cfg = compose_config("aggregate", [*common, "profile=smoke", "aggregate.run_s=6",
+    cfg = compose_config("aggregate", [*common, "profile=smoke", "aggregate.rounds=1", "aggregate.run_s=6",
                                        "aggregate.controllers=[pi_feedforward,nn_direct_online]",
                                        "closedloop.scenarios=[paper_multisine]", "closedloop.duration_scale=0.05"])
     result = run_stage(cfg)
@@ -95,7 +95,7 @@ def test_aggregation_adds_closed_loop_logs_that_pass_ingest_and_change_the_train
     assert json.loads((root / "reports" / "aggregate.json").read_text()) == json.loads(json.dumps(result))
 
 
-AGGREGATE_SMOKE = ["profile=smoke", "aggregate.run_s=6", "aggregate.controllers=[pi_feedforward]",
+AGGREGATE_SMOKE = ["profile=smoke", "aggregate.rounds=1", "aggregate.run_s=6", "aggregate.controllers=[pi_feedforward]",
                    "closedloop.scenarios=[paper_multisine]", "closedloop.duration_scale=0.05"]
 
 

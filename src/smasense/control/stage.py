@@ -70,8 +70,8 @@ def build_controller(name: str, c: DictConfig, wire, dt: float, characterization
         return PIFeedforward(c.kp * g, c.ki * g, c.ka, once("feedforward", lambda: fit_cubic_feedforward(i_char, d_char)),
                              i_min_mA, i_max, dt)
     if name == "sliding_mode_nn":
-        inverse = once(("nn_inverse", tuple(c.hidden)), lambda: train_inverse_model(i_char, d_char, hidden=tuple(c.hidden),
-                                                                                   dt_s=dt))
+        inverse = once(("nn_inverse", tuple(c.hidden)), lambda: train_inverse_model(
+            i_char, d_char, hidden=tuple(c.hidden), max_steps=int(c.inverse_steps), dt_s=dt))
         return SlidingModeNNInverse(inverse, c.lam_per_s, c.k_d * g, c.rho_mA * current_scale, c.a_per_mm / stroke_scale,
                                     c.k_f * g, c.T_s, i_min_mA, i_max, dt)
     if name == "preisach_mrac":
