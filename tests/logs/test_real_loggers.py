@@ -426,3 +426,20 @@ def test_a_restarted_daq_clock_is_aligned_afresh(tmp_path, monkeypatch, first_ms
     np.testing.assert_array_equal(result.sample, np.r_[np.arange(30), np.arange(1200)])
     np.testing.assert_array_equal(result.segment, np.r_[np.zeros(30), np.ones(1200)])
     warned(entry, f"{first_ms or second_ms:+.4g} ms off the 1000 Hz grid")
+
+
+# ---------------------------------------------------------------- the review of issue 14 (round 5)
+
+@pytest.mark.parametrize("lines", [adc_lines, physical_lines])
+def test_a_repeated_header_in_another_column_order_takes_its_own_mapping(tmp_path, lines):
+    # exports of two loggers joined: the second header's columns in another order were read with the first
+    # mapping (v and i swapped, kept silently)
+    first, second = lines(30), lines(40)
+    order = [0, 2, 1, 3]
+    swapped = [",".join(line.split(",")[k] for k in order) for line in second]
+    result, entry = ingest(write(tmp_path, first + swapped))
+    expected, _ = ingest(write(tmp_path / "same", first + second))
+    same_rows(result, expected)
+    np.testing.assert_array_equal(result.segment, expected.segment)
+    assert entry["rows_kept"] == 70, entry["reasons"]
+    warned(entry, "a repeated header in another column order")

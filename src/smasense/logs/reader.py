@@ -586,7 +586,8 @@ def _is_data_row(text: str, fmt: LogFormat) -> bool:
 
 
 def _parse_line(raw: bytes, fmt: LogFormat) -> tuple[str, object]:
-    """One line the scanner left alone: ('row', fields) | ('malformed', why) | ('blank'|'comment'|'header'|'sep',
+    """One line the scanner left alone: ('row', fields) | ('malformed', why) | ('remap', its LogFormat: a header
+    in another column order) | ('blank'|'comment'|'header'|'sep',
     None)."""
     text = raw.decode("utf-8", errors="replace")
     if text.endswith("\r"):
@@ -609,9 +610,24 @@ def _parse_line(raw: bytes, fmt: LogFormat) -> tuple[str, object]:
         names, fields = names[:-1], fields[:-1]
     if names == fmt.header:
         return "header", None
+    remapped = _remapped_header(names, fmt)
+    if remapped is not None:
+        return "remap", remapped
     if len(fields) != len(fmt.header):
         return "malformed", f"{len(fields)} fields where the header has {len(fmt.header)}: {text[:80]!r}"
     return "row", [fields[k] for k in fmt.field_of]
+
+
+def _remapped_header(names: list[str], fmt: LogFormat) -> LogFormat | None:
+    """The format of a repeated header whose columns are another order (or other extra columns) of the same
+    variant (exports of two loggers joined), else None: the rows after it follow its own mapping."""
+    if fmt.columns[0] not in names:  # fast: a data row never holds the tick's column name
+        return None
+    try:
+        other = format_from_header(fmt.path, names, [], fmt.delimiter, fmt.decimal)
+    except IngestError:
+        return None
+    return other if other.variant == fmt.variant else None
 
 
 class _ChunkBuilder:
@@ -639,15 +655,20 @@ class _ChunkBuilder:
             n, end = self.scan(block, pos, self.delimiter, self.decimal, self.fmt.slot, values, flags, spans,
                            self.flag_lines)
             any_slow = self.flag_lines[7] > slow_before
-            chunk = self._chunk(block, self.line, cut_last and end == len(block), values[:n], flags[:n], spans,
-                                any_slow)
-            pos, self.line = end, self.line + n
+            chunk, remap_at = self._chunk(block, self.line, cut_last and end == len(block), values[:n], flags[:n],
+                                          spans, any_slow)
+            if remap_at is None:
+                pos, self.line = end, self.line + n
+            else:  # a header of another column order: the lines after it are scanned again with its mapping
+                pos, self.line = int(spans[remap_at, 1]), self.line + remap_at + 1
             yield chunk
         for bit, count in enumerate(self.flag_lines[:4].tolist()):
             self.notes.flag_lines[1 << bit] = count
 
     def _chunk(self, block: np.ndarray, first_line: int, cut_last: bool, values: np.ndarray, flags: np.ndarray,
-               spans: np.ndarray, any_slow: bool) -> Chunk:
+               spans: np.ndarray, any_slow: bool) -> tuple[Chunk, int | None]:
+        """The chunk of the scanned lines, and the position of a header that changes the column mapping (the
+        chunk then ends there), or None."""
         n = len(flags)
         lines = np.arange(first_line, first_line + n, dtype=np.int64)
         state = np.zeros((n, 4), dtype=np.uint8)
@@ -657,14 +678,19 @@ class _ChunkBuilder:
         if cut_last and n and flags[n - 1] != _SLOW:
             slow = np.append(slow, n - 1)
         if len(slow) == 0:
-            return Chunk(lines, values, state, text, malformed)
+            return Chunk(lines, values, state, text, malformed), None
         keep = np.ones(n, dtype=bool)
         headers: list[int] = []
+        remap_at = None
         for k in slow.tolist():
             raw = block[spans[k, 0]:spans[k, 1]].tobytes().rstrip(b"\n")
             kind, content = _parse_line(raw, self.fmt)
             if kind == "row" and raw[:1] in (_UTF8_BOM[:1], b"\x00"):
-                kind = self._header_behind(raw, int(lines[k]), malformed)
+                kind, content = self._header_behind(raw, int(lines[k]), malformed, content)
+            if kind == "remap":
+                self._remap(content, int(lines[k]))
+                kind, remap_at = "header", k
+                keep[k + 1:] = False  # read again with the new mapping
             if cut_last and k == n - 1 and kind in ("row", "malformed"):
                 kind, content = "malformed", f"last line has no line end (it may be cut off): {raw[:80]!r}"
             if kind == "row":
@@ -681,29 +707,42 @@ class _ChunkBuilder:
                     headers.append(k)
                 self.notes.skip({"blank": "blank", "comment": "comment", "sep": "Excel 'sep=' (of exports joined?)",
                                  "header": "repeated header (logger restart: a new segment)"}[kind], int(lines[k]))
+            if remap_at is not None:
+                break
         restarts = [int(np.count_nonzero(keep[:k])) for k in headers]  # rows kept before each header
         if not keep.all():
             index = np.cumsum(keep) - 1  # row positions after dropping the non-rows
             text = {(int(index[r]), c): t for (r, c), t in text.items()}
             lines, values, state = lines[keep], values[keep], state[keep]
-        return Chunk(lines, values, state, text, malformed, restarts)
+        return Chunk(lines, values, state, text, malformed, restarts), remap_at
 
-    def _header_behind(self, raw: bytes, line: int, malformed: list[tuple[int, str]]) -> str:
+    def _remap(self, other: LogFormat, line: int) -> None:
+        """Take the column mapping of a repeated header in another column order (the variant is the same)."""
+        self.notes.repair(f"a repeated header in another column order ({','.join(other.header)[:80]}) read with "
+                          "its own mapping", line)
+        self.fmt.header, self.fmt.slot, self.fmt.extra_columns = other.header, other.slot, other.extra_columns
+
+    def _header_behind(self, raw: bytes, line: int, malformed: list[tuple[int, str]],
+                       fields: object) -> tuple[str, object]:
         """'header' for a repeated header behind bytes that explain it, else 'row' (the line stays a row with a
         field that is not a number: such bytes before a data row are damage). Exports joined (``cat a.csv
         b.csv``) put a UTF-8 byte-order mark before the second header: removed with a warning. A logger that lost
         power in a zero-filled (preallocated) file and restarted after it puts NUL bytes before its new header:
         they are quarantined, one malformed row (whatever rows they replaced are lost), and the header starts
         the new recording (its counter from 0 was otherwise quarantined, row by row, as out of order)."""
-        if raw.startswith(_UTF8_BOM) and _parse_line(raw[len(_UTF8_BOM):], self.fmt)[0] == "header":
-            self.notes.repair("UTF-8 byte-order mark inside the file (exports joined?) removed", line)
-            return "header"
+        if raw.startswith(_UTF8_BOM):
+            behind = _parse_line(raw[len(_UTF8_BOM):], self.fmt)
+            if behind[0] in ("header", "remap"):
+                self.notes.repair("UTF-8 byte-order mark inside the file (exports joined?) removed", line)
+                return behind
         header = raw.lstrip(b"\x00")
-        if len(header) < len(raw) and _parse_line(header, self.fmt)[0] == "header":
-            malformed.append((line, f"{len(raw) - len(header)} NUL bytes before a repeated header (a logger "
-                                    "restarted after a power loss in a zero-filled file?)"))
-            return "header"
-        return "row"
+        if len(header) < len(raw):
+            behind = _parse_line(header, self.fmt)
+            if behind[0] in ("header", "remap"):
+                malformed.append((line, f"{len(raw) - len(header)} NUL bytes before a repeated header (a logger "
+                                        "restarted after a power loss in a zero-filled file?)"))
+                return behind
+        return "row", fields
 
 
 # The read buffer of the last file, kept for the next one: a new buffer is zeroed page by page when it is made,
