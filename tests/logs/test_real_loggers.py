@@ -105,7 +105,9 @@ def test_one_corrupt_tick_is_one_bad_row(tmp_path):
     assert entry["rows_kept"] == N - 1 and entry["gaps"]["count"] == 1 and entry["gaps"]["missing_ticks"] == 1
 
 
-@pytest.mark.parametrize("wild_row, wild", [(0, 900), (1, 900), (10, 5), (25, -7), (48, 10 ** 9)])
+@pytest.mark.parametrize("wild_row, wild", [(0, 900), (1, 900), (10, 5), (25, -7), (48, 10 ** 9),
+                                             # one digit flipped upwards (+2..+5), at the first row too
+                                             (21, 26), (21, 23), (21, 24), (0, 5), (0, 2), (47, 49)])
 def test_a_wild_tick_anywhere_loses_only_its_row(tmp_path, wild_row, wild):
     lines = adc_lines()
     fields = lines[wild_row + 1].split(",")
@@ -443,3 +445,12 @@ def test_a_repeated_header_in_another_column_order_takes_its_own_mapping(tmp_pat
     np.testing.assert_array_equal(result.segment, expected.segment)
     assert entry["rows_kept"] == 70, entry["reasons"]
     warned(entry, "a repeated header in another column order")
+
+
+@pytest.mark.parametrize("wild_stamp", ["0.026", "0.023"])
+def test_a_time_stamp_flipped_upwards_loses_only_its_row(tmp_path, wild_stamp):
+    lines = physical_lines()
+    lines[22] = wild_stamp + lines[22][len("0.021"):]
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[:2] for r in result.quarantine] == [(23, "tick_jump")]
+    np.testing.assert_array_equal(result.sample, np.delete(np.arange(N), 21))

@@ -14,8 +14,9 @@ Reasons, in the order they are checked:
 - ``off_sampling_grid``: a physical-unit time stamp more than ``GRID_TOLERANCE_SAMPLES`` from the grid, after
   the grid is aligned to the log's own clock (a DAQ with its own clock: its offset, and its rate where the
   stamps show one; see ``Validator._fit_clock`` and ``_align_clock``)
-- ``tick_jump``: a tick out of line with the rows around it: above the rows that follow while those continue
-  from the rows before it (one corrupt counter value is one bad row, not a jump of the whole log)
+- ``tick_jump``: a tick out of line with the rows around it: keeping it would put more than one of the
+  ``TICK_LOOKAHEAD_ROWS`` rows that follow out of order (one corrupt counter value, wild or one digit flipped
+  upwards, is one bad row, not a jump of the whole log)
 - ``tick_out_of_order``: a tick below the last kept one
 - ``duplicate_tick``: a tick equal to the last kept one (the first is kept)
 
@@ -119,13 +120,19 @@ def _judge_ticks(ticks, state, lookahead, decide, status, segment):
         while rising + 1 < n and ticks[rising] < ticks[rising + 1]:
             rising += 1
         if rising < min(n - 1, k + lookahead):
+            # keeping x loses every row of the look-ahead that it would put out of order (between the last kept
+            # tick and x, or equal to x); dropping x loses x alone: x is a jump where keeping it costs more (so a
+            # digit flipped upwards, 21 -> 26, costs its own row only, at the first row too), or, on a tie, where
+            # most of the rows seen are below it (the log's last rows: little look-ahead)
             seen = 0
-            between = 0
+            lost = 0
+            below = 0  # of the lost, those below x (a duplicate of x is not evidence against x)
             for j in range(k + 1, min(n, k + 1 + lookahead)):
                 seen += 1
-                if ticks[j] < x and (not has_last or ticks[j] > last):
-                    between += 1
-            if 2 * between > seen:
+                if ticks[j] <= x and (not has_last or ticks[j] > last):
+                    lost += 1
+                    below += ticks[j] < x
+            if lost > 1 or 2 * below > seen:
                 status[k] = 1
                 continue
         status[k] = 0
