@@ -454,3 +454,30 @@ def test_a_time_stamp_flipped_upwards_loses_only_its_row(tmp_path, wild_stamp):
     result, entry = ingest(write(tmp_path, lines))
     assert [r[:2] for r in result.quarantine] == [(23, "tick_jump")]
     np.testing.assert_array_equal(result.sample, np.delete(np.arange(N), 21))
+
+
+def _adc_rows(ticks):
+    return [f"{k},{10000 + k % 1000},{20000 + k % 1000},{13000 + k % 1000}" for k in ticks]
+
+
+@pytest.mark.parametrize("before, after", [
+    (range(2 ** 16 - 20, 2 ** 16), range(0, 30)),        # a 16-bit counter wrapped
+    (range(2 ** 32 - 20, 2 ** 32), range(0, 30)),        # a 32-bit one
+    (range(0, 100), range(0, 100)),                      # a logger restarted without writing a header
+    (range(0, 5), range(1, 100)),                        # ... after a short first recording, counting from 1
+])
+def test_a_counter_started_again_near_zero_is_a_new_segment(tmp_path, before, after):
+    # the rows after the fall were quarantined one by one as out of order (the rest of the log lost)
+    result, entry = ingest(write(tmp_path, adc_lines(0)[:1] + _adc_rows(before) + _adc_rows(after)))
+    assert entry["rows_quarantined"] == 0, entry["reasons"]
+    np.testing.assert_array_equal(result.sample, np.r_[np.array(before), np.array(after)])
+    np.testing.assert_array_equal(result.segment, np.r_[np.zeros(len(before)), np.ones(len(after))])
+    warned(entry, f"the counter started again near 0 without a header on 1 line(s) (line {len(before) + 2})")
+
+
+def test_a_block_sent_again_stays_out_of_order(tmp_path):
+    # a fall to anywhere but near 0 is not a restart: those rows are already kept
+    result, entry = ingest(write(tmp_path, adc_lines(0)[:1] + _adc_rows(range(0, 50)) + _adc_rows(range(30, 50))
+                                 + _adc_rows(range(50, 80))))
+    assert entry["reasons"] == {"tick_out_of_order": 19, "duplicate_tick": 1}
+    np.testing.assert_array_equal(result.sample, np.arange(80))

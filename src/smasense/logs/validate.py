@@ -17,7 +17,9 @@ Reasons, in the order they are checked:
 - ``tick_jump``: a tick out of line with the rows around it: keeping it would put more than one of the
   ``TICK_LOOKAHEAD_ROWS`` rows that follow out of order (one corrupt counter value, wild or one digit flipped
   upwards, is one bad row, not a jump of the whole log)
-- ``tick_out_of_order``: a tick below the last kept one
+- ``tick_out_of_order``: a tick below the last kept one (unless the counter started again near 0 and counts on:
+  a logger restart without a header, or a counter wrapped at its width, 2^16 or 2^32: a new segment, with a
+  warning; see ``RESTART_MAX_TICK``)
 - ``duplicate_tick``: a tick equal to the last kept one (the first is kept)
 
 Gaps (missing ticks) lose no rows: they split the run into contiguous segments, and no filter or
@@ -57,7 +59,12 @@ CLOCK_MEMORY_ROWS = 10000.0
 # sampling at the pipeline's rate: the file is rejected.
 MAX_CLOCK_RATE_ERROR = 1e-3
 MAX_TICK = float(2 ** 53)       # beyond this a float64 no longer holds every integer
-_KEEP, _JUMP, _OUT_OF_ORDER, _DUPLICATE = 0, 1, 2, 3
+# A counter that falls back to within this many ticks of 0 and counts on from there, row after row, is a logger
+# restarted without writing a header, or a counter wrapped (at 2^16, 2^32: whatever its width): a new recording,
+# in a new segment (its rows are kept). A logger counts from 0 or 1; the margin allows for a few first rows lost.
+# A fall to anywhere else (a block of rows sent again) stays out of order: those rows are already kept.
+RESTART_MAX_TICK = 16
+_KEEP, _JUMP, _OUT_OF_ORDER, _DUPLICATE, _RESTART = 0, 1, 2, 3, 4
 _TICK_REASON = {_JUMP: "tick_jump", _OUT_OF_ORDER: "tick_out_of_order", _DUPLICATE: "duplicate_tick"}
 _OUTPUTS = ("sample", "v_V", "i_mA", "d_mm", "segment", "line")
 
@@ -98,11 +105,25 @@ def _shown(x: float) -> str:
 
 
 @njit(cache=True)
+def _counts_on_from(ticks, k, lookahead):
+    """Whether the (at least two) rows after ``ticks[k]`` in the look-ahead count on from it: rising, within two
+    ticks a row (a gap or two allowed), as a counter that started again at ``ticks[k]`` does."""
+    end = min(len(ticks), k + 1 + lookahead)
+    if end - k - 1 < 2:
+        return False
+    for j in range(k + 1, end):
+        if not (ticks[j - 1] < ticks[j] <= ticks[k] + 2 * (j - k)):
+            return False
+    return True
+
+
+@njit(cache=True)
 def _judge_ticks(ticks, state, lookahead, decide, status, segment):
     """Decide each tick against the last kept one and the ``lookahead`` ticks after it (see module doc);
     number the segments of the kept rows (a new one after each gap).
 
-    ``state``: int64 [last kept tick, whether there is one, segment, gaps, missing ticks, largest gap],
+    ``state``: int64 [last kept tick, whether there is one, segment, gaps, missing ticks, largest gap, restarts
+    without a header],
     updated in place. Decides the first ``decide`` rows; the rest of ``ticks`` is their look-ahead."""
     n = len(ticks)
     last, has_last, seg = state[0], state[1] == 1, state[2]
@@ -110,6 +131,13 @@ def _judge_ticks(ticks, state, lookahead, decide, status, segment):
     for k in range(decide):
         x = ticks[k]
         if has_last and x < last:
+            if x <= RESTART_MAX_TICK and _counts_on_from(ticks, k, lookahead):
+                status[k] = 4
+                seg += 1
+                state[6] += 1
+                segment[k] = seg
+                last = x
+                continue
             status[k] = 2
             continue
         if has_last and x == last:
@@ -256,8 +284,9 @@ class Validator:
         self.phase: float | None = None if fmt.variant == "physical" else 0.0
         self.clock = np.zeros(11)  # see _align_clock: set by _fit_clock
         self.queue: list[dict] = []  # good rows of chunks waiting for the look-ahead of their last ticks
-        self.tick_state = np.zeros(6, dtype=np.int64)  # see _judge_ticks
+        self.tick_state = np.zeros(7, dtype=np.int64)  # see _judge_ticks
         self.pending: list[tuple[int, str, str, str]] = []
+        self.restart_lines: list[int] = []  # rows where the counter started again without a header
         self.waiting: list = []  # physical-unit chunks held until the clock is fitted
         self.waiting_good = 0
 
@@ -421,6 +450,10 @@ class Validator:
             _judge_ticks(head["ticks"], self.tick_state, TICK_LOOKAHEAD_ROWS, inner, status, segment)
             tail = np.concatenate([head["ticks"][inner:], *look])
             _judge_ticks(tail, self.tick_state, TICK_LOOKAHEAD_ROWS, n - inner, status[inner:], segment[inner:])
+            restarted = np.flatnonzero(status == _RESTART)
+            for k in restarted.tolist():
+                self.restart_lines.append(int(head["lines"][k]))
+            status[restarted] = _KEEP
             bad = np.flatnonzero(status != _KEEP)
             for k in bad.tolist():
                 records.append((int(head["lines"][k]), _TICK_REASON[int(status[k])], tick_field,
@@ -472,6 +505,10 @@ class Validator:
         kept, records = self._judge(final=True)
         if self.clock[_FIT_RATE] and abs(self.clock[_B] - 1.0) >= 0.05e-6:  # a rate shown as +0.0 ppm is none
             self._clock_warning()
+        if self.restart_lines:
+            shown = ", ".join(str(x) for x in self.restart_lines[:5]) + (", ..." if len(self.restart_lines) > 5 else "")
+            self._warn(f"the counter started again near 0 without a header on {len(self.restart_lines)} line(s) "
+                       f"(line {shown}): a logger restart or a counter wrapped; a new segment each")
         return concat_kept([head, kept]), head_records + self._flush(records)
 
     def _fit_and_drain(self) -> tuple[dict, list]:
