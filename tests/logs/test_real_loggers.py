@@ -481,3 +481,14 @@ def test_a_block_sent_again_stays_out_of_order(tmp_path):
                                  + _adc_rows(range(50, 80))))
     assert entry["reasons"] == {"tick_out_of_order": 19, "duplicate_tick": 1}
     np.testing.assert_array_equal(result.sample, np.arange(80))
+
+
+def test_a_header_on_the_line_of_a_row_cut_off_starts_the_new_recording(tmp_path):
+    # power lost mid-line, the logger restarted and wrote its header on the same line
+    data = text(adc_lines(30)).rstrip(b"\n")[:-4] + text(adc_lines(20))
+    result, entry = ingest(write_bytes(tmp_path, data))
+    assert entry["rows_kept"] == 49 and entry["reasons"] == {"malformed_row": 1}, entry["reasons"]
+    assert result.quarantine[0][:2] == (31, "malformed_row") and "cut off by a repeated header" in result.quarantine[0][3]
+    np.testing.assert_array_equal(result.sample, np.r_[np.arange(29), np.arange(20)])
+    np.testing.assert_array_equal(result.segment, np.r_[np.zeros(29), np.ones(20)])
+    assert not any("without a header" in w for w in entry["warnings"])

@@ -687,6 +687,8 @@ class _ChunkBuilder:
             kind, content = _parse_line(raw, self.fmt)
             if kind == "row" and raw[:1] in (_UTF8_BOM[:1], b"\x00"):
                 kind, content = self._header_behind(raw, int(lines[k]), malformed, content)
+            if kind == "malformed":
+                kind, content = self._header_after(raw, int(lines[k]), malformed, content)
             if kind == "remap":
                 self._remap(content, int(lines[k]))
                 kind, remap_at = "header", k
@@ -721,6 +723,20 @@ class _ChunkBuilder:
         self.notes.repair(f"a repeated header in another column order ({','.join(other.header)[:80]}) read with "
                           "its own mapping", line)
         self.fmt.header, self.fmt.slot, self.fmt.extra_columns = other.header, other.slot, other.extra_columns
+
+    def _header_after(self, raw: bytes, line: int, malformed: list[tuple[int, str]],
+                      why: object) -> tuple[str, object]:
+        """A repeated header at the end of a line cut off (power lost mid-line, the logger restarted and wrote its
+        header on the same line): the cut-off row is quarantined, the header starts the new recording; else
+        the line stays malformed."""
+        at = raw.rfind(self.fmt.header[0].encode(), 1)
+        if at > 0:
+            behind = _parse_line(raw[at:], self.fmt)
+            if behind[0] in ("header", "remap"):
+                malformed.append((line, f"a row cut off by a repeated header on its line (a logger restarted after "
+                                        f"a power loss?): {raw[:at][:80]!r}"))
+                return behind
+        return "malformed", why
 
     def _header_behind(self, raw: bytes, line: int, malformed: list[tuple[int, str]],
                        fields: object) -> tuple[str, object]:
