@@ -492,3 +492,26 @@ def test_a_header_on_the_line_of_a_row_cut_off_starts_the_new_recording(tmp_path
     np.testing.assert_array_equal(result.sample, np.r_[np.arange(29), np.arange(20)])
     np.testing.assert_array_equal(result.segment, np.r_[np.zeros(29), np.ones(20)])
     assert not any("without a header" in w for w in entry["warnings"])
+
+
+def test_a_physical_log_short_of_good_rows_is_held_in_bounded_memory(tmp_path, monkeypatch):
+    # every chunk was held until 1000 good rows came (a 41 MB log of few good rows: 695 MB)
+    from smasense.logs import validate
+    from logfiles import CARD, SETTINGS
+
+    lines = physical_lines(600)
+    for k in range(1, len(lines)):
+        if k % 10 >= 3:  # seven rows in ten out of range
+            lines[k] = lines[k].split(",")[0] + ",99,50,0.1"
+    path = write(tmp_path, lines)
+    expected, _ = ingest(path)
+    monkeypatch.setattr(reader, "BLOCK_BYTES", 256)
+    monkeypatch.setattr(validate, "CLOCK_WAIT_MAX_ROWS", 64, raising=False)
+    fmt, _, chunks = reader.open_log(path)
+    v = validate.Validator(fmt, CARD, SETTINGS.sample_rate_Hz, SETTINGS.physical_range)
+    sample = []
+    for chunk in chunks:
+        sample.append(v.feed(chunk)[0]["sample"])
+        assert sum(len(c[1]) for c in v.waiting) < 64 + 20, "rows held past the bound"
+    sample.append(v.finish()[0]["sample"])
+    np.testing.assert_array_equal(np.concatenate(sample), expected.sample)

@@ -44,6 +44,9 @@ REASONS = ("malformed_row", "missing_value", "non_numeric", "non_integer", "tick
 GRID_TOLERANCE_SAMPLES = 0.25   # a time stamp within a quarter sample of the (aligned) grid is that tick
 TICK_LOOKAHEAD_ROWS = 8         # rows after a tick that judge it (bursts of up to 3 wild ticks are caught)
 CLOCK_FIT_ROWS = 1000          # a physical-unit log's step and grid offset come from its first good rows
+# ... found among the recording's first CLOCK_WAIT_MAX_ROWS rows: a log with fewer good rows there is fitted on
+# those it has (its rows are held in memory until the fit: this bounds that memory, about 50 bytes a row)
+CLOCK_WAIT_MAX_ROWS = 1 << 18
 CLOCK_REFIT_ROWS = 1000        # a drifting clock's offset and rate are refitted on the recent rows, this often
 # The refit weighs each row by exp(-age / CLOCK_MEMORY_ROWS) (exponential forgetting): a rate that changes
 # (a crystal warming, tens of ppm over minutes) is followed, where one line through all rows so far bends away
@@ -289,6 +292,7 @@ class Validator:
         self.restart_lines: list[int] = []  # rows where the counter started again without a header
         self.waiting: list = []  # physical-unit chunks held until the clock is fitted
         self.waiting_good = 0
+        self.waiting_rows = 0
 
     # ------------------------------------------------------------------ row-level checks
     def _reasons(self, chunk: Chunk) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -496,7 +500,8 @@ class Validator:
         # a physical-unit recording: its clock is fitted on its first CLOCK_FIT_ROWS good rows, whatever the chunks
         self.waiting.append((chunk, reason, fld, ticks))
         self.waiting_good += int(np.count_nonzero(reason == 0))
-        if self.waiting_good < CLOCK_FIT_ROWS:
+        self.waiting_rows += len(reason)
+        if self.waiting_good < CLOCK_FIT_ROWS and self.waiting_rows < CLOCK_WAIT_MAX_ROWS:
             return concat_kept([]), []
         return self._fit_and_drain()
 
@@ -514,9 +519,12 @@ class Validator:
     def _fit_and_drain(self) -> tuple[dict, list]:
         """Fit the clock on the waiting rows of the recording (its first good ones), then check them all."""
         first_run, first_lines = [], []
-        need = CLOCK_FIT_ROWS
+        need, rows_left = CLOCK_FIT_ROWS, CLOCK_WAIT_MAX_ROWS
         for c, r, _, _ in self.waiting:
-            good = np.flatnonzero(r == 0)[:need]  # only the rows the fit uses are copied
+            # only the rows the fit uses are copied; those of the first CLOCK_WAIT_MAX_ROWS rows, however the
+            # chunks fell
+            good = np.flatnonzero(r[:rows_left] == 0)[:need]
+            rows_left -= min(len(r), rows_left)
             first_run.append(c.values[good, 0])
             first_lines.append(c.lines[good])
             need -= len(good)
@@ -530,7 +538,7 @@ class Validator:
             kept, flushed = self._process_part(chunk, reason, fld, ticks)
             parts.append(kept)
             records.extend(flushed)
-        self.waiting, self.waiting_good = [], 0
+        self.waiting, self.waiting_good, self.waiting_rows = [], 0, 0
         return concat_kept(parts), records
 
     def _restart(self) -> tuple[dict, list]:
