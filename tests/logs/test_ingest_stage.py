@@ -178,3 +178,31 @@ def test_a_log_named_in_capitals_is_read_and_other_files_are_reported(tmp_path):
     folder = data / "raw" / "type1"
     assert report["ignored_files"] == [str(folder / "run02.run.yaml"), str(folder / "run02.txt")]
     assert report["totals"]["files_ignored"] == 2
+
+
+@pytest.mark.parametrize("name, card_run_id, message", [
+    (b"run\xb0C.csv", None, r"run\\xb0C.csv: the file name is not UTF-8 text"),
+    (b"run\xb0C.csv", "good", r"run\\xb0C.csv: the file name is not UTF-8 text"),
+    (b"a" * 220 + b".csv", None, "run_id of 220 bytes: at most 200"),
+    (b"run.csv", "b" * 300, "run_id of 300 bytes: at most 200"),
+])
+def test_a_name_that_cannot_name_an_output_is_a_clear_error(tmp_path, name, card_run_id, message):
+    # a file name not UTF-8 escaped as UnicodeEncodeError (ParquetWriter, logging), a long run_id as OSError
+    import logging
+
+    card = {**CARD, "run_id": card_run_id} if card_run_id else {k: v for k, v in CARD.items() if k != "run_id"}
+    folder = tmp_path / "data" / "raw" / "type1"
+    folder.mkdir(parents=True)
+    path = os.fsdecode(os.fsencode(folder) + b"/" + name)
+    with open(path, "w") as f:
+        f.write("\n".join(adc_lines(20)) + "\n")
+    with open(path[:-4] + ".run.yaml", "w") as f:
+        f.write(yaml.safe_dump(card))
+    overrides = [f"paths.root={tmp_path}", "tracking.enabled=false"]
+    with pytest.raises(IngestError, match=message) as err:
+        run_stage(compose_config("ingest", overrides))
+    str(err.value).encode("utf-8")  # printable
+    logging.getLogger("test").warning("%s", err.value)
+    report = run_stage(compose_config("ingest", [*overrides, "ingest.on_file_error=skip"]))
+    assert report["totals"]["files_rejected"] == 1
+    json.dumps(report).encode("utf-8")

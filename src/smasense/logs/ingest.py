@@ -8,9 +8,11 @@ For every file: rows in = rows kept + rows quarantined.
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import logging
+import os
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,9 +26,9 @@ from tqdm.auto import tqdm
 from smasense.config import stage_params
 from smasense.errors import ConfigError
 from smasense.paths import conf_dir
-from smasense.logs.errors import IngestError
+from smasense.logs.errors import IngestError, shown_path
 from smasense.logs.reader import log_kind, open_log
-from smasense.logs.runcard import card_path_for, load_run_card, run_id_of
+from smasense.logs.runcard import card_path_for, load_run_card, run_id_of, usable_file_name
 from smasense.logs.schema import PHYSICAL_COLUMNS
 from smasense.logs.validate import REASONS, Validated, Validator, concat_kept
 from smasense.util.io import PendingFile, atomic_write_bytes
@@ -231,7 +233,7 @@ def _stream_log(path: Path, wire: str, settings: IngestSettings, card: dict, sin
         warnings.append(f"{gaps['count']} gap(s), {gaps['missing_ticks']} missing ticks: "
                         f"split into {gaps['count'] + 1} segments")
     entry = {
-        "file": str(path), "wire": wire, "run_id": run_id_of(card, path), "split": card["split"],
+        "file": shown_path(path), "wire": wire, "run_id": run_id_of(card, path), "split": card["split"],
         "variant": fmt.variant, "rows_in": validator.rows_in, "rows_kept": kept, "rows_quarantined": sum(reasons.values()),
         "reasons": {k: reasons[k] for k in REASONS if reasons[k]}, "gaps": dict(gaps), "warnings": warnings,
     }
@@ -307,8 +309,8 @@ def run_stage(cfg: DictConfig) -> dict:
     report: dict = {"files": [], "rejected_files": [], "ignored_files": []}
     for wire in wires:
         for other in ignored_files(raw_root / wire):
-            log.warning("%s: not a log (.csv, .parquet) nor the run card of one: ignored", other)
-            report["ignored_files"].append(str(other))
+            log.warning("%s: not a log (.csv, .parquet) nor the run card of one: ignored", shown_path(other))
+            report["ignored_files"].append(shown_path(other))
     errors: list[IngestError] = []
     written: dict[str, set[str]] = {}
     runs: dict[str, dict[str, Path]] = {}  # wire -> run id -> its log
@@ -318,16 +320,18 @@ def run_stage(cfg: DictConfig) -> dict:
         except IngestError as exc:
             errors.append(exc)
             rows = _count_data_lines(path)
-            report["rejected_files"].append({"file": str(path), "wire": wire, "error": str(exc), "rows_in": rows,
+            report["rejected_files"].append({"file": shown_path(path), "wire": wire, "error": str(exc), "rows_in": rows,
                                              "rows_kept": 0, "rows_quarantined": rows})
             if settings.on_file_error == "skip":
                 # named by the log's stem, or by its whole name where a run of that id was ingested (its records)
                 name = path.name if path.stem in runs[wire] else path.stem
+                if not usable_file_name(name):  # not UTF-8, or too long: the error says which
+                    name = f"rejected-{hashlib.sha1(os.fsencode(path)).hexdigest()[:12]}"
                 atomic_write_bytes(interim_root / "quarantine" / wire / f"{name}.csv",
                                    quarantine_csv_bytes([(0, "file_rejected", exc.field or "", exc.reason)]))
             continue
         for warning in entry["warnings"]:
-            log.warning("%s: %s", path, warning)
+            log.warning("%s: %s", shown_path(path), warning)
         written.setdefault(wire, set()).add(f"{entry['run_id']}.parquet")
         report["files"].append(entry)
     if errors and settings.on_file_error == "fail":

@@ -25,6 +25,17 @@ def _line_of(data: bytes, offset: int) -> int:
     return data.count(b"\n", 0, offset) + 1
 
 
+MAX_RUN_ID_BYTES = 200  # a file name may hold 255 bytes: room for ".parquet" and a temporary name's affixes
+
+
+def usable_file_name(name: str) -> bool:
+    """Whether ``name`` can name an output file: UTF-8 text of at most MAX_RUN_ID_BYTES."""
+    try:
+        return len(name.encode("utf-8")) <= MAX_RUN_ID_BYTES
+    except UnicodeEncodeError:
+        return False
+
+
 def run_id_of(card: dict, data_path: Path) -> str:
     """The run's id (the log's file stem where the card gives none), checked: it names the run's output files
     (``data/interim/<wire>/<run_id>.parquet``), so it must be a plain file name."""
@@ -34,6 +45,16 @@ def run_id_of(card: dict, data_path: Path) -> str:
         raise IngestError(card_path_for(data_path), f"run card run_id {run_id!r} must be a plain file name (text, "
                           "not starting with '.', without '/', '\\' or NUL; quote a number: run_id: '0042')",
                           field="run_id")
+    for text, where in ((Path(data_path).name, data_path), (run_id, card_path_for(data_path))):
+        try:
+            text.encode("utf-8")
+        except UnicodeEncodeError:
+            raise IngestError(where, f"{'the file name' if where == data_path else 'run_id'} is not UTF-8 text (it "
+                              "names the run's outputs, reports and logs): rename it",
+                              field="file name" if where == data_path else "run_id") from None
+    if len(run_id.encode("utf-8")) > MAX_RUN_ID_BYTES:
+        raise IngestError(card_path_for(data_path), f"run_id of {len(run_id.encode())} bytes: at most "
+                          f"{MAX_RUN_ID_BYTES} (it names the run's output files: {run_id[:40]!r}...)", field="run_id")
     return run_id
 
 
