@@ -515,3 +515,12 @@ def test_a_physical_log_short_of_good_rows_is_held_in_bounded_memory(tmp_path, m
         assert sum(len(c[1]) for c in v.waiting) < 64 + 20, "rows held past the bound"
     sample.append(v.finish()[0]["sample"])
     np.testing.assert_array_equal(np.concatenate(sample), expected.sample)
+
+
+@pytest.mark.parametrize("wild", [2 ** 53 + 1, 2 ** 53])
+def test_a_tick_at_or_beyond_2_53_is_out_of_range_however_it_rounds(tmp_path, wild):
+    # 2^53 + 1 is read as the float 2^53: it was kept as the tick 2^53
+    good = [2 ** 53 - 4, 2 ** 53 - 3, 2 ** 53 - 2, 2 ** 53 - 1]
+    result, entry = ingest(write(tmp_path, adc_lines(0) + _adc_rows(good) + [f"{wild},10000,20000,13000"]))
+    assert [r[:2] for r in result.quarantine] == [(6, "tick_out_of_range")]
+    assert result.sample.tolist() == good

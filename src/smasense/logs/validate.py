@@ -7,7 +7,8 @@ Reasons, in the order they are checked:
 - ``missing_value``: an empty or NaN field (``nan``, ``+nan``, ``-nan``, ``NA``, ``null``, ...)
 - ``non_numeric``: a field that is not a number
 - ``non_integer``: an ADC count (or tick) with a fraction
-- ``tick_out_of_range``: a tick (or ``t_s`` x rate) that is infinite or beyond 2^53 (not a counter value)
+- ``tick_out_of_range``: a tick (or ``t_s`` x rate) that is infinite or at or beyond 2^53 (not a counter value:
+  2^53 + 1 is read as the float 2^53, so 2^53 itself cannot be told from a larger tick)
 - ``adc_out_of_range``: an ADC count outside ``[0, 2^bits - 1]`` (or infinite)
 - ``adc_saturated``: a channel at full scale (any channel) or at zero (laser: beam out of range)
 - ``out_of_physical_range``: a physical-unit value outside ``ingest.physical_range`` (or infinite)
@@ -61,7 +62,7 @@ CLOCK_MEMORY_ROWS = 10000.0
 # 0.9 ms (under one sample) from its nominal time. A larger rate error is a wrong run card or a DAQ not
 # sampling at the pipeline's rate: the file is rejected.
 MAX_CLOCK_RATE_ERROR = 1e-3
-MAX_TICK = float(2 ** 53)       # beyond this a float64 no longer holds every integer
+MAX_TICK = float(2 ** 53)       # from this on a float64 no longer holds every integer: a tick must be below it
 # A counter that falls back to within this many ticks of 0 and counts on from there, row after row, is a logger
 # restarted without writing a header, or a counter wrapped (at 2^16, 2^32: whatever its width): a new recording,
 # in a new segment (its rows are kept). A logger counts from 0 or 1; the margin allows for a few first rows lost.
@@ -247,7 +248,7 @@ def _row_reasons(values, state, adc, full_scale, tick_scale, lo, hi, reason, fie
                 if np.isfinite(x) and x != np.round(x):
                     r, f = 4, c
                     break
-        if r == 0 and not abs(values[k, 0] * tick_scale) <= MAX_TICK:
+        if r == 0 and not abs(values[k, 0] * tick_scale) < MAX_TICK:
             r, f = 5, 0
         if r == 0 and adc:
             for c in range(1, 4):
