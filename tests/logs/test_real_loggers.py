@@ -524,3 +524,16 @@ def test_a_tick_at_or_beyond_2_53_is_out_of_range_however_it_rounds(tmp_path, wi
     result, entry = ingest(write(tmp_path, adc_lines(0) + _adc_rows(good) + [f"{wild},10000,20000,13000"]))
     assert [r[:2] for r in result.quarantine] == [(6, "tick_out_of_range")]
     assert result.sample.tolist() == good
+
+
+@pytest.mark.parametrize("rows, end", [(300, b""), (300, b"\r\n"), (60000, b"")])
+def test_rows_ended_by_cr_alone_behind_the_header_are_rejected(tmp_path, rows, end):
+    # the rows were one line: one malformed row counted (rows_in = 1), the others counted nowhere
+    data = b"sample,v_adc,i_adc,laser_adc\r\n" + text(_adc_rows(range(rows)), "\r").rstrip(b"\r") + end
+    with pytest.raises(IngestError, match="line 2: lines end in CR only"):
+        ingest(write_bytes(tmp_path, data))
+    # one lost LF of a CRLF file (two rows on a line) is one malformed row, not a rejected file
+    lines = text(adc_lines(), "\r\n")
+    at = lines.index(b"\r\n", 200)
+    result, entry = ingest(write_bytes(tmp_path / "one", lines[:at + 1] + lines[at + 2:]))
+    assert entry["reasons"] == {"malformed_row": 1} and entry["rows_kept"] == N - 2

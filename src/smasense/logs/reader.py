@@ -630,6 +630,16 @@ def _remapped_header(names: list[str], fmt: LogFormat) -> LogFormat | None:
     return other if other.variant == fmt.variant else None
 
 
+def _reject_cr_only(raw: bytes, fmt: LogFormat, line: int) -> None:
+    """Rows ended by CR alone behind a header ended by LF or CRLF (an editor that saved part of the file in the
+    classic Mac form): the reader would see one line; rejected as a file. Three rows at least, so that one lost
+    LF of a CRLF file (two rows on one line: a local damage) stays one malformed row."""
+    parts = raw.rstrip(b"\r").split(b"\r", 3)
+    if len(parts) >= 3 and all(_parse_line(p, fmt)[0] == "row" for p in parts[:3]):
+        raise IngestError(fmt.path, "lines end in CR only (classic Mac) from this line on: convert the file to LF "
+                          "or CRLF line ends", line=line)
+
+
 class _ChunkBuilder:
     """Turns one block of lines into Chunks, the scanner's rows and the reference path's merged in order."""
 
@@ -684,6 +694,7 @@ class _ChunkBuilder:
         remap_at = None
         for k in slow.tolist():
             raw = block[spans[k, 0]:spans[k, 1]].tobytes().rstrip(b"\n")
+            _reject_cr_only(raw, self.fmt, int(lines[k]))
             kind, content = _parse_line(raw, self.fmt)
             if kind == "row" and raw[:1] in (_UTF8_BOM[:1], b"\x00"):
                 kind, content = self._header_behind(raw, int(lines[k]), malformed, content)
@@ -819,6 +830,7 @@ class _LineBlocks:
             cut = self.buffer.rfind(b"\n", 0, end) + 1
             if cut == 0:  # no line end yet: a long line so far; over MAX_LINE_BYTES it is damage
                 if end > MAX_LINE_BYTES:
+                    self.long_line_head = bytes(self.buffer[:4096])  # what the line starts with
                     why, found = self._skip_long_line(end)
                     yield _EMPTY_BLOCK, False, why
                     if found is None:
@@ -868,8 +880,11 @@ def iter_csv(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
 
     def chunks() -> Iterator[Chunk]:
         with f:
-            for block, cut_last, long_line in _LineBlocks(f, os.fstat(f.fileno()).st_size - fmt.data_offset):
+            blocks = _LineBlocks(f, os.fstat(f.fileno()).st_size - fmt.data_offset)
+            for block, cut_last, long_line in blocks:
                 if long_line:
+                    # its start up to its last CR (a row there may be cut): rows ended by CR alone?
+                    _reject_cr_only(blocks.long_line_head.rsplit(b"\r", 1)[0] + b"\r", fmt, builder.line)
                     yield Chunk(np.zeros(0, np.int64), np.zeros((0, 4)), np.zeros((0, 4), np.uint8), {},
                                 [(builder.line, long_line)])
                     builder.line += 1
