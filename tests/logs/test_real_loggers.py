@@ -537,3 +537,16 @@ def test_rows_ended_by_cr_alone_behind_the_header_are_rejected(tmp_path, rows, e
     at = lines.index(b"\r\n", 200)
     result, entry = ingest(write_bytes(tmp_path / "one", lines[:at + 1] + lines[at + 2:]))
     assert entry["reasons"] == {"malformed_row": 1} and entry["rows_kept"] == N - 2
+
+
+def test_repairs_on_the_reference_path_are_warnings_as_on_the_scanner(tmp_path):
+    # tabs after the delimiters, spaces in the header's names, quoted fields with inner spaces and CRLF send a
+    # line to the reference path: its repairs were not counted
+    lines = ['"sample", v_adc ,i_adc,laser_adc'] + [f'{k},\t{10000 + k},"  {20000 + k} ",{13000 + k}'
+                                                  for k in range(N)]
+    result, entry = ingest(write_bytes(tmp_path, text(lines, "\r\n")))
+    same_rows(result, clean(tmp_path))
+    for words in ("spaces or quotes around the header's names removed", f"tabs around fields stripped on {N}",
+                  f"spaces around fields stripped on {N} line(s)", f"CRLF line ends on {N + 0} line(s)",
+                  f"quotes around fields removed on {N} line(s)"):
+        warned(entry, words)

@@ -250,8 +250,11 @@ def _read_header(path: Path, f) -> LogFormat:
     candidates = []
     for delimiter in (forced,) if forced else _DELIMITERS:
         names = _split_header(text, delimiter)
+        tried = list(repairs)
+        if any(part != _unquote(part) for part in text.split(delimiter)):
+            tried.append("spaces or quotes around the header's names removed")
         try:
-            fmt = format_from_header(path, names, list(repairs), delimiter, ".", data_offset, header_line)
+            fmt = format_from_header(path, names, tried, delimiter, ".", data_offset, header_line)
         except IngestError as exc:
             candidates.append(exc)
             continue
@@ -707,6 +710,7 @@ class _ChunkBuilder:
             if cut_last and k == n - 1 and kind in ("row", "malformed"):
                 kind, content = "malformed", f"last line has no line end (it may be cut off): {raw[:80]!r}"
             if kind == "row":
+                self._count_repairs(raw, int(lines[k]))
                 v, s = parse_tokens(content, self.fmt.decimal)
                 values[k], state[k] = v, s
                 for c in np.flatnonzero(s == NON_NUMERIC).tolist():
@@ -728,6 +732,18 @@ class _ChunkBuilder:
             text = {(int(index[r]), c): t for (r, c), t in text.items()}
             lines, values, state = lines[keep], values[keep], state[keep]
         return Chunk(lines, values, state, text, malformed, restarts), remap_at
+
+    def _count_repairs(self, raw: bytes, line: int) -> None:
+        """The repairs of a row the reference path read, counted as the scanner counts its own (a line with
+        the same habits gives the same warnings on either path)."""
+        delimiter = self.fmt.delimiter.encode()
+        body = raw[:-1] if raw.endswith(b"\r") else raw
+        seen = [b" " in body, body is not raw, b'"' in body,
+                body.rstrip(b" \t").endswith(delimiter) and body.count(delimiter) >= len(self.fmt.header)]
+        for bit, found in enumerate(seen):
+            self.flag_lines[bit] += found
+        if delimiter != b"\t" and b"\t" in body:
+            self.notes.repair("tabs around fields stripped", line)
 
     def _remap(self, other: LogFormat, line: int) -> None:
         """Take the column mapping of a repeated header in another column order (the variant is the same)."""
