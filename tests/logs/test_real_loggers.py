@@ -550,3 +550,16 @@ def test_repairs_on_the_reference_path_are_warnings_as_on_the_scanner(tmp_path):
                   f"spaces around fields stripped on {N} line(s)", f"CRLF line ends on {N + 0} line(s)",
                   f"quotes around fields removed on {N} line(s)"):
         warned(entry, words)
+
+
+@pytest.mark.parametrize("long_line", [b"\x00" * (3 << 20), b"1" * (3 << 19), b"0, " + b" " * (3 << 19) + b"1,2,3"])
+@pytest.mark.parametrize("block_bytes", [4096, 1 << 16, reader.BLOCK_BYTES])
+def test_a_line_too_long_is_one_malformed_row_in_any_blocks(tmp_path, monkeypatch, long_line, block_bytes):
+    # after a long line skipped, the complete last row was flagged cut off; a 1.5 MB line was read as a line
+    # in an 8 MB block and skipped in smaller ones (another result)
+    monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes)
+    lines = adc_lines()
+    result, entry = ingest(write_bytes(tmp_path, text(lines[:21]) + long_line + b"\n" + text(lines[21:])))
+    assert result.quarantine == [(22, "malformed_row", "", f"a line of over {reader.MAX_LINE_BYTES} bytes (a lost "
+                                                           "line end?)")]
+    assert entry["rows_kept"] == N

@@ -534,6 +534,8 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
                 p += 1
             ok = (p == n or buf[p] == 10) and col >= ncols
             break
+        if ok and p - pos > MAX_LINE_BYTES:  # damage whatever it holds (the reference path says so)
+            ok = False
         if ok:
             flags[line] = fl
             for b in range(4):
@@ -698,16 +700,19 @@ class _ChunkBuilder:
         for k in slow.tolist():
             raw = block[spans[k, 0]:spans[k, 1]].tobytes().rstrip(b"\n")
             _reject_cr_only(raw, self.fmt, int(lines[k]))
-            kind, content = _parse_line(raw, self.fmt)
+            if len(raw) > MAX_LINE_BYTES:  # damage, as a line too long to be read in blocks is
+                kind, content = "malformed", _LONG_LINE_AT_END if cut_last and k == n - 1 else _LONG_LINE
+            else:
+                kind, content = _parse_line(raw, self.fmt)
             if kind == "row" and raw[:1] in (_UTF8_BOM[:1], b"\x00"):
                 kind, content = self._header_behind(raw, int(lines[k]), malformed, content)
-            if kind == "malformed":
+            if kind == "malformed" and len(raw) <= MAX_LINE_BYTES:
                 kind, content = self._header_after(raw, int(lines[k]), malformed, content)
             if kind == "remap":
                 self._remap(content, int(lines[k]))
                 kind, remap_at = "header", k
                 keep[k + 1:] = False  # read again with the new mapping
-            if cut_last and k == n - 1 and kind in ("row", "malformed"):
+            if cut_last and k == n - 1 and kind in ("row", "malformed") and content != _LONG_LINE_AT_END:
                 kind, content = "malformed", f"last line has no line end (it may be cut off): {raw[:80]!r}"
             if kind == "row":
                 self._count_repairs(raw, int(lines[k]))
@@ -861,22 +866,26 @@ class _LineBlocks:
             rest = bytes(self.buffer[cut:end])  # the partial last line goes to the front
             self.buffer[:len(rest)] = rest
             have = len(rest)
-        if have:
-            yield np.frombuffer(self.buffer, dtype=np.uint8, count=have), True, None
+        if have:  # after a long line skipped, the bytes kept may end in a line end: then no line is cut
+            yield np.frombuffer(self.buffer, dtype=np.uint8, count=have), self.buffer[have - 1] != 10, None
 
     def _skip_long_line(self, skipped: int) -> tuple[str, bytes | None]:
         """Read on to the next line end: (what the line was, the bytes after it, or None at the end of file)."""
         while True:
             data = self.f.read(BLOCK_BYTES)
             if not data:
-                return f"a line of over {skipped} bytes without a line end", None
+                return _LONG_LINE_AT_END, None
             nl = data.find(b"\n")
             if nl >= 0:
-                return f"a line of over {skipped} bytes (a lost line end?)", data[nl + 1:]
+                return _LONG_LINE, data[nl + 1:]
             skipped += len(data)
 
 
 _EMPTY_BLOCK = np.zeros(0, dtype=np.uint8)
+# the same words whether the line was skipped unread or came whole in a block (the result must not depend on
+# the block size)
+_LONG_LINE = f"a line of over {MAX_LINE_BYTES} bytes (a lost line end?)"
+_LONG_LINE_AT_END = f"a line of over {MAX_LINE_BYTES} bytes without a line end"
 
 
 def iter_csv(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
