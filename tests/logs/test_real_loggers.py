@@ -563,3 +563,19 @@ def test_a_line_too_long_is_one_malformed_row_in_any_blocks(tmp_path, monkeypatc
     assert result.quarantine == [(22, "malformed_row", "", f"a line of over {reader.MAX_LINE_BYTES} bytes (a lost "
                                                            "line end?)")]
     assert entry["rows_kept"] == N
+
+
+@pytest.mark.parametrize("first_lines, hint", [
+    (["SAMPLE,V_ADC,I_ADC,LASER_ADC"], "case-sensitive"),
+    (["Sample,V_adc,I_adc,Laser_adc"], "case-sensitive"),
+    (["sample,v_adc [counts],i_adc [counts],laser_adc [counts]"], "units belong in the run card"),
+    (["t_s [s],v_V [V],i_mA (mA),laser_mm [mm]"], "units belong in the run card"),
+    (["sample|v_adc|i_adc|laser_adc"], "delimiter '|' is not read"),
+    (["# Logger XYZ v2", "sample,v_adc,i_adc,laser_adc"], "a preamble before it"),
+    (["Rate: 1000 Hz", "sample,v_adc,i_adc,laser_adc"], "a preamble before it"),
+])
+def test_rejected_header_habits_say_what_to_change(tmp_path, first_lines, hint):
+    # README "Raw-log format" documents each of these with its error
+    with pytest.raises(IngestError, match="line 1: missing column") as exc:
+        ingest(write(tmp_path, first_lines + adc_lines()[1:]))
+    assert hint in str(exc.value)

@@ -184,7 +184,23 @@ def _resolve_variant(path: Path, header: list[str], line: int = 1) -> tuple[str,
     shown = ",".join(header)[:200] or "nothing"
     raise IngestError(path, f"missing column(s) {', '.join(missing)}: the header must hold "
                       f"{','.join(ADC_COLUMNS)} (ADC counts) or {','.join(PHYSICAL_COLUMNS)} (physical units); "
-                      f"found {shown!r}", line=line, field=missing[0])
+                      f"found {shown!r}{_header_hint(header)}", line=line, field=missing[0])
+
+
+def _header_hint(header: list[str]) -> str:
+    """What a rejected header most likely did wrong (README "Raw-log format": the habits rejected)."""
+    lower = {h.lower() for h in header}
+    if any({c.lower() for c in cols} <= lower for cols in (ADC_COLUMNS, PHYSICAL_COLUMNS)):
+        return " (the names are case-sensitive: write them as shown)"
+    names = set(ADC_COLUMNS) | set(PHYSICAL_COLUMNS)
+    if any(h.split(" ")[0].split("[")[0].split("(")[0] in names and h not in names for h in header):
+        return " (units belong in the run card, not in the header's names)"
+    if len(header) == 1 and "|" in header[0]:
+        return " (delimiter '|' is not read: use ',', ';' or tab)"
+    if len(header) < len(ADC_COLUMNS):
+        return (" (the header must be the first line, after an optional 'sep=' line: a preamble before it, "
+                "e.g. '# Logger ...' or 'Rate: 1000 Hz', must go)")
+    return ""
 
 
 def format_from_header(path: Path, header: list[str], repairs: list[str], delimiter: str = ",",
