@@ -439,8 +439,9 @@ def test_a_repeated_header_in_another_column_order_takes_its_own_mapping(tmp_pat
     first, second = lines(30), lines(40)
     order = [0, 2, 1, 3]
     swapped = [",".join(line.split(",")[k] for k in order) for line in second]
-    result, entry = ingest(write(tmp_path, first + swapped))
+    result, entry = ingest(write_bytes(tmp_path, text(first + swapped, "\r\n")))
     expected, _ = ingest(write(tmp_path / "same", first + second))
+    warned(entry, "CRLF line ends on 70 line(s)")  # the lines read again after the header counted once
     same_rows(result, expected)
     np.testing.assert_array_equal(result.segment, expected.segment)
     assert entry["rows_kept"] == 70, entry["reasons"]

@@ -727,7 +727,8 @@ class _ChunkBuilder:
             if kind == "remap":
                 self._remap(content, int(lines[k]))
                 kind, remap_at = "header", k
-                keep[k + 1:] = False  # read again with the new mapping
+                keep[k + 1:] = False  # read again with the new mapping: their counts too
+                self._uncount(flags[k + 1:])
             if cut_last and k == n - 1 and kind in ("row", "malformed") and content != _LONG_LINE_AT_END:
                 kind, content = "malformed", f"last line has no line end (it may be cut off): {raw[:80]!r}"
             if kind == "row":
@@ -753,6 +754,13 @@ class _ChunkBuilder:
             text = {(int(index[r]), c): t for (r, c), t in text.items()}
             lines, values, state = lines[keep], values[keep], state[keep]
         return Chunk(lines, values, state, text, malformed, restarts), remap_at
+
+    def _uncount(self, flags: np.ndarray) -> None:
+        """Take back the scanner's counts of lines that will be scanned again."""
+        fast = flags != _SLOW
+        for bit in range(4):
+            self.flag_lines[bit] -= int(np.count_nonzero(fast & ((flags & (1 << bit)) != 0)))
+        self.flag_lines[7] -= int(np.count_nonzero(~fast))
 
     def _count_repairs(self, raw: bytes, line: int) -> None:
         """The repairs of a row the reference path read, counted as the scanner counts its own (a line with
