@@ -105,7 +105,9 @@ def test_one_corrupt_tick_is_one_bad_row(tmp_path):
     assert entry["rows_kept"] == N - 1 and entry["gaps"]["count"] == 1 and entry["gaps"]["missing_ticks"] == 1
 
 
-@pytest.mark.parametrize("wild_row, wild", [(0, 900), (1, 900), (10, 5), (25, -7), (48, 10 ** 9)])
+@pytest.mark.parametrize("wild_row, wild", [(0, 900), (1, 900), (10, 5), (25, -7), (48, 10 ** 9),
+                                             # one digit flipped upwards (+2..+5), at the first row too
+                                             (21, 26), (21, 23), (21, 24), (0, 5), (0, 2), (47, 49)])
 def test_a_wild_tick_anywhere_loses_only_its_row(tmp_path, wild_row, wild):
     lines = adc_lines()
     fields = lines[wild_row + 1].split(",")
@@ -426,3 +428,155 @@ def test_a_restarted_daq_clock_is_aligned_afresh(tmp_path, monkeypatch, first_ms
     np.testing.assert_array_equal(result.sample, np.r_[np.arange(30), np.arange(1200)])
     np.testing.assert_array_equal(result.segment, np.r_[np.zeros(30), np.ones(1200)])
     warned(entry, f"{first_ms or second_ms:+.4g} ms off the 1000 Hz grid")
+
+
+# ---------------------------------------------------------------- the review of issue 14 (round 5)
+
+@pytest.mark.parametrize("lines", [adc_lines, physical_lines])
+def test_a_repeated_header_in_another_column_order_takes_its_own_mapping(tmp_path, lines):
+    # exports of two loggers joined: the second header's columns in another order were read with the first
+    # mapping (v and i swapped, kept silently)
+    first, second = lines(30), lines(40)
+    order = [0, 2, 1, 3]
+    swapped = [",".join(line.split(",")[k] for k in order) for line in second]
+    result, entry = ingest(write_bytes(tmp_path, text(first + swapped, "\r\n")))
+    expected, _ = ingest(write(tmp_path / "same", first + second))
+    warned(entry, "CRLF line ends on 70 line(s)")  # the lines read again after the header counted once
+    same_rows(result, expected)
+    np.testing.assert_array_equal(result.segment, expected.segment)
+    assert entry["rows_kept"] == 70, entry["reasons"]
+    warned(entry, "a repeated header in another column order")
+
+
+@pytest.mark.parametrize("wild_stamp", ["0.026", "0.023"])
+def test_a_time_stamp_flipped_upwards_loses_only_its_row(tmp_path, wild_stamp):
+    lines = physical_lines()
+    lines[22] = wild_stamp + lines[22][len("0.021"):]
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[:2] for r in result.quarantine] == [(23, "tick_jump")]
+    np.testing.assert_array_equal(result.sample, np.delete(np.arange(N), 21))
+
+
+def _adc_rows(ticks):
+    return [f"{k},{10000 + k % 1000},{20000 + k % 1000},{13000 + k % 1000}" for k in ticks]
+
+
+@pytest.mark.parametrize("before, after", [
+    (range(2 ** 16 - 20, 2 ** 16), range(0, 30)),        # a 16-bit counter wrapped
+    (range(2 ** 32 - 20, 2 ** 32), range(0, 30)),        # a 32-bit one
+    (range(0, 100), range(0, 100)),                      # a logger restarted without writing a header
+    (range(0, 5), range(1, 100)),                        # ... after a short first recording, counting from 1
+])
+def test_a_counter_started_again_near_zero_is_a_new_segment(tmp_path, before, after):
+    # the rows after the fall were quarantined one by one as out of order (the rest of the log lost)
+    result, entry = ingest(write(tmp_path, adc_lines(0)[:1] + _adc_rows(before) + _adc_rows(after)))
+    assert entry["rows_quarantined"] == 0, entry["reasons"]
+    np.testing.assert_array_equal(result.sample, np.r_[np.array(before), np.array(after)])
+    np.testing.assert_array_equal(result.segment, np.r_[np.zeros(len(before)), np.ones(len(after))])
+    warned(entry, f"the counter started again near 0 without a header on 1 line(s) (line {len(before) + 2})")
+
+
+def test_a_block_sent_again_stays_out_of_order(tmp_path):
+    # a fall to anywhere but near 0 is not a restart: those rows are already kept
+    result, entry = ingest(write(tmp_path, adc_lines(0)[:1] + _adc_rows(range(0, 50)) + _adc_rows(range(30, 50))
+                                 + _adc_rows(range(50, 80))))
+    assert entry["reasons"] == {"tick_out_of_order": 19, "duplicate_tick": 1}
+    np.testing.assert_array_equal(result.sample, np.arange(80))
+
+
+def test_a_header_on_the_line_of_a_row_cut_off_starts_the_new_recording(tmp_path):
+    # power lost mid-line, the logger restarted and wrote its header on the same line
+    data = text(adc_lines(30)).rstrip(b"\n")[:-4] + text(adc_lines(20))
+    result, entry = ingest(write_bytes(tmp_path, data))
+    assert entry["rows_kept"] == 49 and entry["reasons"] == {"malformed_row": 1}, entry["reasons"]
+    assert result.quarantine[0][:2] == (31, "malformed_row") and "cut off by a repeated header" in result.quarantine[0][3]
+    np.testing.assert_array_equal(result.sample, np.r_[np.arange(29), np.arange(20)])
+    np.testing.assert_array_equal(result.segment, np.r_[np.zeros(29), np.ones(20)])
+    assert not any("without a header" in w for w in entry["warnings"])
+
+
+def test_a_physical_log_short_of_good_rows_is_held_in_bounded_memory(tmp_path, monkeypatch):
+    # every chunk was held until 1000 good rows came (a 41 MB log of few good rows: 695 MB)
+    from smasense.logs import validate
+    from logfiles import CARD, SETTINGS
+
+    lines = physical_lines(600)
+    for k in range(1, len(lines)):
+        if k % 10 >= 3:  # seven rows in ten out of range
+            lines[k] = lines[k].split(",")[0] + ",99,50,0.1"
+    path = write(tmp_path, lines)
+    expected, _ = ingest(path)
+    monkeypatch.setattr(reader, "BLOCK_BYTES", 256)
+    monkeypatch.setattr(validate, "CLOCK_WAIT_MAX_ROWS", 64, raising=False)
+    fmt, _, chunks = reader.open_log(path)
+    v = validate.Validator(fmt, CARD, SETTINGS.sample_rate_Hz, SETTINGS.physical_range)
+    sample = []
+    for chunk in chunks:
+        sample.append(v.feed(chunk)[0]["sample"])
+        assert sum(len(c[1]) for c in v.waiting) < 64 + 20, "rows held past the bound"
+    sample.append(v.finish()[0]["sample"])
+    np.testing.assert_array_equal(np.concatenate(sample), expected.sample)
+
+
+@pytest.mark.parametrize("wild", [2 ** 53 + 1, 2 ** 53])
+def test_a_tick_at_or_beyond_2_53_is_out_of_range_however_it_rounds(tmp_path, wild):
+    # 2^53 + 1 is read as the float 2^53: it was kept as the tick 2^53
+    good = [2 ** 53 - 4, 2 ** 53 - 3, 2 ** 53 - 2, 2 ** 53 - 1]
+    result, entry = ingest(write(tmp_path, adc_lines(0) + _adc_rows(good) + [f"{wild},10000,20000,13000"]))
+    assert [r[:2] for r in result.quarantine] == [(6, "tick_out_of_range")]
+    assert result.sample.tolist() == good
+
+
+@pytest.mark.parametrize("rows, end", [(300, b""), (300, b"\r\n"), (60000, b"")])
+def test_rows_ended_by_cr_alone_behind_the_header_are_rejected(tmp_path, rows, end):
+    # the rows were one line: one malformed row counted (rows_in = 1), the others counted nowhere
+    data = b"sample,v_adc,i_adc,laser_adc\r\n" + text(_adc_rows(range(rows)), "\r").rstrip(b"\r") + end
+    with pytest.raises(IngestError, match="line 2: lines end in CR only"):
+        ingest(write_bytes(tmp_path, data))
+    # one lost LF of a CRLF file (two rows on a line) is one malformed row, not a rejected file
+    lines = text(adc_lines(), "\r\n")
+    at = lines.index(b"\r\n", 200)
+    result, entry = ingest(write_bytes(tmp_path / "one", lines[:at + 1] + lines[at + 2:]))
+    assert entry["reasons"] == {"malformed_row": 1} and entry["rows_kept"] == N - 2
+
+
+def test_repairs_on_the_reference_path_are_warnings_as_on_the_scanner(tmp_path):
+    # tabs after the delimiters, spaces in the header's names, quoted fields with inner spaces and CRLF send a
+    # line to the reference path: its repairs were not counted
+    lines = ['"sample", v_adc ,i_adc,laser_adc'] + [f'{k},\t{10000 + k},"  {20000 + k} ",{13000 + k}'
+                                                  for k in range(N)]
+    result, entry = ingest(write_bytes(tmp_path, text(lines, "\r\n")))
+    same_rows(result, clean(tmp_path))
+    for words in ("spaces or quotes around the header's names removed", f"tabs around fields stripped on {N}",
+                  f"spaces around fields stripped on {N} line(s)", f"CRLF line ends on {N + 0} line(s)",
+                  f"quotes around fields removed on {N} line(s)"):
+        warned(entry, words)
+
+
+@pytest.mark.parametrize("long_line", [b"\x00" * (3 << 20), b"1" * (3 << 19), b"0, " + b" " * (3 << 19) + b"1,2,3"])
+@pytest.mark.parametrize("block_bytes", [4096, 1 << 16, reader.BLOCK_BYTES])
+def test_a_line_too_long_is_one_malformed_row_in_any_blocks(tmp_path, monkeypatch, long_line, block_bytes):
+    # after a long line skipped, the complete last row was flagged cut off; a 1.5 MB line was read as a line
+    # in an 8 MB block and skipped in smaller ones (another result)
+    monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes)
+    lines = adc_lines()
+    result, entry = ingest(write_bytes(tmp_path, text(lines[:21]) + long_line + b"\n" + text(lines[21:])))
+    assert result.quarantine == [(22, "malformed_row", "", f"a line of over {reader.MAX_LINE_BYTES} bytes (a lost "
+                                                           "line end?)")]
+    assert entry["rows_kept"] == N
+
+
+@pytest.mark.parametrize("first_lines, hint", [
+    (["SAMPLE,V_ADC,I_ADC,LASER_ADC"], "case-sensitive"),
+    (["Sample,V_adc,I_adc,Laser_adc"], "case-sensitive"),
+    (["sample,v_adc [counts],i_adc [counts],laser_adc [counts]"], "units belong in the run card"),
+    (["t_s [s],v_V [V],i_mA (mA),laser_mm [mm]"], "units belong in the run card"),
+    (["sample|v_adc|i_adc|laser_adc"], "delimiter '|' is not read"),
+    (["# Logger XYZ v2", "sample,v_adc,i_adc,laser_adc"], "a preamble before it"),
+    (["Rate: 1000 Hz", "sample,v_adc,i_adc,laser_adc"], "a preamble before it"),
+])
+def test_rejected_header_habits_say_what_to_change(tmp_path, first_lines, hint):
+    # README "Raw-log format" documents each of these with its error
+    with pytest.raises(IngestError, match="line 1: missing column") as exc:
+        ingest(write(tmp_path, first_lines + adc_lines()[1:]))
+    assert hint in str(exc.value)

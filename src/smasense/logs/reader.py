@@ -184,7 +184,23 @@ def _resolve_variant(path: Path, header: list[str], line: int = 1) -> tuple[str,
     shown = ",".join(header)[:200] or "nothing"
     raise IngestError(path, f"missing column(s) {', '.join(missing)}: the header must hold "
                       f"{','.join(ADC_COLUMNS)} (ADC counts) or {','.join(PHYSICAL_COLUMNS)} (physical units); "
-                      f"found {shown!r}", line=line, field=missing[0])
+                      f"found {shown!r}{_header_hint(header)}", line=line, field=missing[0])
+
+
+def _header_hint(header: list[str]) -> str:
+    """What a rejected header most likely did wrong (README "Raw-log format": the habits rejected)."""
+    lower = {h.lower() for h in header}
+    if any({c.lower() for c in cols} <= lower for cols in (ADC_COLUMNS, PHYSICAL_COLUMNS)):
+        return " (the names are case-sensitive: write them as shown)"
+    names = set(ADC_COLUMNS) | set(PHYSICAL_COLUMNS)
+    if any(h.split(" ")[0].split("[")[0].split("(")[0] in names and h not in names for h in header):
+        return " (units belong in the run card, not in the header's names)"
+    if len(header) == 1 and "|" in header[0]:
+        return " (delimiter '|' is not read: use ',', ';' or tab)"
+    if len(header) < len(ADC_COLUMNS):
+        return (" (the header must be the first line, after an optional 'sep=' line: a preamble before it, "
+                "e.g. '# Logger ...' or 'Rate: 1000 Hz', must go)")
+    return ""
 
 
 def format_from_header(path: Path, header: list[str], repairs: list[str], delimiter: str = ",",
@@ -250,8 +266,11 @@ def _read_header(path: Path, f) -> LogFormat:
     candidates = []
     for delimiter in (forced,) if forced else _DELIMITERS:
         names = _split_header(text, delimiter)
+        tried = list(repairs)
+        if any(part != _unquote(part) for part in text.split(delimiter)):
+            tried.append("spaces or quotes around the header's names removed")
         try:
-            fmt = format_from_header(path, names, list(repairs), delimiter, ".", data_offset, header_line)
+            fmt = format_from_header(path, names, tried, delimiter, ".", data_offset, header_line)
         except IngestError as exc:
             candidates.append(exc)
             continue
@@ -531,6 +550,8 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
                 p += 1
             ok = (p == n or buf[p] == 10) and col >= ncols
             break
+        if ok and p - pos > MAX_LINE_BYTES:  # damage whatever it holds (the reference path says so)
+            ok = False
         if ok:
             flags[line] = fl
             for b in range(4):
@@ -586,7 +607,8 @@ def _is_data_row(text: str, fmt: LogFormat) -> bool:
 
 
 def _parse_line(raw: bytes, fmt: LogFormat) -> tuple[str, object]:
-    """One line the scanner left alone: ('row', fields) | ('malformed', why) | ('blank'|'comment'|'header'|'sep',
+    """One line the scanner left alone: ('row', fields) | ('malformed', why) | ('remap', its LogFormat: a header
+    in another column order) | ('blank'|'comment'|'header'|'sep',
     None)."""
     text = raw.decode("utf-8", errors="replace")
     if text.endswith("\r"):
@@ -609,9 +631,34 @@ def _parse_line(raw: bytes, fmt: LogFormat) -> tuple[str, object]:
         names, fields = names[:-1], fields[:-1]
     if names == fmt.header:
         return "header", None
+    remapped = _remapped_header(names, fmt)
+    if remapped is not None:
+        return "remap", remapped
     if len(fields) != len(fmt.header):
         return "malformed", f"{len(fields)} fields where the header has {len(fmt.header)}: {text[:80]!r}"
     return "row", [fields[k] for k in fmt.field_of]
+
+
+def _remapped_header(names: list[str], fmt: LogFormat) -> LogFormat | None:
+    """The format of a repeated header whose columns are another order (or other extra columns) of the same
+    variant (exports of two loggers joined), else None: the rows after it follow its own mapping."""
+    if fmt.columns[0] not in names:  # fast: a data row never holds the tick's column name
+        return None
+    try:
+        other = format_from_header(fmt.path, names, [], fmt.delimiter, fmt.decimal)
+    except IngestError:
+        return None
+    return other if other.variant == fmt.variant else None
+
+
+def _reject_cr_only(raw: bytes, fmt: LogFormat, line: int) -> None:
+    """Rows ended by CR alone behind a header ended by LF or CRLF (an editor that saved part of the file in the
+    classic Mac form): the reader would see one line; rejected as a file. Three rows at least, so that one lost
+    LF of a CRLF file (two rows on one line: a local damage) stays one malformed row."""
+    parts = raw.rstrip(b"\r").split(b"\r", 3)
+    if len(parts) >= 3 and all(_parse_line(p, fmt)[0] == "row" for p in parts[:3]):
+        raise IngestError(fmt.path, "lines end in CR only (classic Mac) from this line on: convert the file to LF "
+                          "or CRLF line ends", line=line)
 
 
 class _ChunkBuilder:
@@ -639,15 +686,20 @@ class _ChunkBuilder:
             n, end = self.scan(block, pos, self.delimiter, self.decimal, self.fmt.slot, values, flags, spans,
                            self.flag_lines)
             any_slow = self.flag_lines[7] > slow_before
-            chunk = self._chunk(block, self.line, cut_last and end == len(block), values[:n], flags[:n], spans,
-                                any_slow)
-            pos, self.line = end, self.line + n
+            chunk, remap_at = self._chunk(block, self.line, cut_last and end == len(block), values[:n], flags[:n],
+                                          spans, any_slow)
+            if remap_at is None:
+                pos, self.line = end, self.line + n
+            else:  # a header of another column order: the lines after it are scanned again with its mapping
+                pos, self.line = int(spans[remap_at, 1]), self.line + remap_at + 1
             yield chunk
         for bit, count in enumerate(self.flag_lines[:4].tolist()):
             self.notes.flag_lines[1 << bit] = count
 
     def _chunk(self, block: np.ndarray, first_line: int, cut_last: bool, values: np.ndarray, flags: np.ndarray,
-               spans: np.ndarray, any_slow: bool) -> Chunk:
+               spans: np.ndarray, any_slow: bool) -> tuple[Chunk, int | None]:
+        """The chunk of the scanned lines, and the position of a header that changes the column mapping (the
+        chunk then ends there), or None."""
         n = len(flags)
         lines = np.arange(first_line, first_line + n, dtype=np.int64)
         state = np.zeros((n, 4), dtype=np.uint8)
@@ -657,17 +709,30 @@ class _ChunkBuilder:
         if cut_last and n and flags[n - 1] != _SLOW:
             slow = np.append(slow, n - 1)
         if len(slow) == 0:
-            return Chunk(lines, values, state, text, malformed)
+            return Chunk(lines, values, state, text, malformed), None
         keep = np.ones(n, dtype=bool)
         headers: list[int] = []
+        remap_at = None
         for k in slow.tolist():
             raw = block[spans[k, 0]:spans[k, 1]].tobytes().rstrip(b"\n")
-            kind, content = _parse_line(raw, self.fmt)
+            _reject_cr_only(raw, self.fmt, int(lines[k]))
+            if len(raw) > MAX_LINE_BYTES:  # damage, as a line too long to be read in blocks is
+                kind, content = "malformed", _LONG_LINE_AT_END if cut_last and k == n - 1 else _LONG_LINE
+            else:
+                kind, content = _parse_line(raw, self.fmt)
             if kind == "row" and raw[:1] in (_UTF8_BOM[:1], b"\x00"):
-                kind = self._header_behind(raw, int(lines[k]), malformed)
-            if cut_last and k == n - 1 and kind in ("row", "malformed"):
+                kind, content = self._header_behind(raw, int(lines[k]), malformed, content)
+            if kind == "malformed" and len(raw) <= MAX_LINE_BYTES:
+                kind, content = self._header_after(raw, int(lines[k]), malformed, content)
+            if kind == "remap":
+                self._remap(content, int(lines[k]))
+                kind, remap_at = "header", k
+                keep[k + 1:] = False  # read again with the new mapping: their counts too
+                self._uncount(flags[k + 1:])
+            if cut_last and k == n - 1 and kind in ("row", "malformed") and content != _LONG_LINE_AT_END:
                 kind, content = "malformed", f"last line has no line end (it may be cut off): {raw[:80]!r}"
             if kind == "row":
+                self._count_repairs(raw, int(lines[k]))
                 v, s = parse_tokens(content, self.fmt.decimal)
                 values[k], state[k] = v, s
                 for c in np.flatnonzero(s == NON_NUMERIC).tolist():
@@ -681,29 +746,75 @@ class _ChunkBuilder:
                     headers.append(k)
                 self.notes.skip({"blank": "blank", "comment": "comment", "sep": "Excel 'sep=' (of exports joined?)",
                                  "header": "repeated header (logger restart: a new segment)"}[kind], int(lines[k]))
+            if remap_at is not None:
+                break
         restarts = [int(np.count_nonzero(keep[:k])) for k in headers]  # rows kept before each header
         if not keep.all():
             index = np.cumsum(keep) - 1  # row positions after dropping the non-rows
             text = {(int(index[r]), c): t for (r, c), t in text.items()}
             lines, values, state = lines[keep], values[keep], state[keep]
-        return Chunk(lines, values, state, text, malformed, restarts)
+        return Chunk(lines, values, state, text, malformed, restarts), remap_at
 
-    def _header_behind(self, raw: bytes, line: int, malformed: list[tuple[int, str]]) -> str:
+    def _uncount(self, flags: np.ndarray) -> None:
+        """Take back the scanner's counts of lines that will be scanned again."""
+        fast = flags != _SLOW
+        for bit in range(4):
+            self.flag_lines[bit] -= int(np.count_nonzero(fast & ((flags & (1 << bit)) != 0)))
+        self.flag_lines[7] -= int(np.count_nonzero(~fast))
+
+    def _count_repairs(self, raw: bytes, line: int) -> None:
+        """The repairs of a row the reference path read, counted as the scanner counts its own (a line with
+        the same habits gives the same warnings on either path)."""
+        delimiter = self.fmt.delimiter.encode()
+        body = raw[:-1] if raw.endswith(b"\r") else raw
+        seen = [b" " in body, body is not raw, b'"' in body,
+                body.rstrip(b" \t").endswith(delimiter) and body.count(delimiter) >= len(self.fmt.header)]
+        for bit, found in enumerate(seen):
+            self.flag_lines[bit] += found
+        if delimiter != b"\t" and b"\t" in body:
+            self.notes.repair("tabs around fields stripped", line)
+
+    def _remap(self, other: LogFormat, line: int) -> None:
+        """Take the column mapping of a repeated header in another column order (the variant is the same)."""
+        self.notes.repair(f"a repeated header in another column order ({','.join(other.header)[:80]}) read with "
+                          "its own mapping", line)
+        self.fmt.header, self.fmt.slot, self.fmt.extra_columns = other.header, other.slot, other.extra_columns
+
+    def _header_after(self, raw: bytes, line: int, malformed: list[tuple[int, str]],
+                      why: object) -> tuple[str, object]:
+        """A repeated header at the end of a line cut off (power lost mid-line, the logger restarted and wrote its
+        header on the same line): the cut-off row is quarantined, the header starts the new recording; else
+        the line stays malformed."""
+        at = raw.rfind(self.fmt.header[0].encode(), 1)
+        if at > 0:
+            behind = _parse_line(raw[at:], self.fmt)
+            if behind[0] in ("header", "remap"):
+                malformed.append((line, f"a row cut off by a repeated header on its line (a logger restarted after "
+                                        f"a power loss?): {raw[:at][:80]!r}"))
+                return behind
+        return "malformed", why
+
+    def _header_behind(self, raw: bytes, line: int, malformed: list[tuple[int, str]],
+                       fields: object) -> tuple[str, object]:
         """'header' for a repeated header behind bytes that explain it, else 'row' (the line stays a row with a
         field that is not a number: such bytes before a data row are damage). Exports joined (``cat a.csv
         b.csv``) put a UTF-8 byte-order mark before the second header: removed with a warning. A logger that lost
         power in a zero-filled (preallocated) file and restarted after it puts NUL bytes before its new header:
         they are quarantined, one malformed row (whatever rows they replaced are lost), and the header starts
         the new recording (its counter from 0 was otherwise quarantined, row by row, as out of order)."""
-        if raw.startswith(_UTF8_BOM) and _parse_line(raw[len(_UTF8_BOM):], self.fmt)[0] == "header":
-            self.notes.repair("UTF-8 byte-order mark inside the file (exports joined?) removed", line)
-            return "header"
+        if raw.startswith(_UTF8_BOM):
+            behind = _parse_line(raw[len(_UTF8_BOM):], self.fmt)
+            if behind[0] in ("header", "remap"):
+                self.notes.repair("UTF-8 byte-order mark inside the file (exports joined?) removed", line)
+                return behind
         header = raw.lstrip(b"\x00")
-        if len(header) < len(raw) and _parse_line(header, self.fmt)[0] == "header":
-            malformed.append((line, f"{len(raw) - len(header)} NUL bytes before a repeated header (a logger "
-                                    "restarted after a power loss in a zero-filled file?)"))
-            return "header"
-        return "row"
+        if len(header) < len(raw):
+            behind = _parse_line(header, self.fmt)
+            if behind[0] in ("header", "remap"):
+                malformed.append((line, f"{len(raw) - len(header)} NUL bytes before a repeated header (a logger "
+                                        "restarted after a power loss in a zero-filled file?)"))
+                return behind
+        return "row", fields
 
 
 # The read buffer of the last file, kept for the next one: a new buffer is zeroed page by page when it is made,
@@ -764,6 +875,7 @@ class _LineBlocks:
             cut = self.buffer.rfind(b"\n", 0, end) + 1
             if cut == 0:  # no line end yet: a long line so far; over MAX_LINE_BYTES it is damage
                 if end > MAX_LINE_BYTES:
+                    self.long_line_head = bytes(self.buffer[:4096])  # what the line starts with
                     why, found = self._skip_long_line(end)
                     yield _EMPTY_BLOCK, False, why
                     if found is None:
@@ -778,22 +890,26 @@ class _LineBlocks:
             rest = bytes(self.buffer[cut:end])  # the partial last line goes to the front
             self.buffer[:len(rest)] = rest
             have = len(rest)
-        if have:
-            yield np.frombuffer(self.buffer, dtype=np.uint8, count=have), True, None
+        if have:  # after a long line skipped, the bytes kept may end in a line end: then no line is cut
+            yield np.frombuffer(self.buffer, dtype=np.uint8, count=have), self.buffer[have - 1] != 10, None
 
     def _skip_long_line(self, skipped: int) -> tuple[str, bytes | None]:
         """Read on to the next line end: (what the line was, the bytes after it, or None at the end of file)."""
         while True:
             data = self.f.read(BLOCK_BYTES)
             if not data:
-                return f"a line of over {skipped} bytes without a line end", None
+                return _LONG_LINE_AT_END, None
             nl = data.find(b"\n")
             if nl >= 0:
-                return f"a line of over {skipped} bytes (a lost line end?)", data[nl + 1:]
+                return _LONG_LINE, data[nl + 1:]
             skipped += len(data)
 
 
 _EMPTY_BLOCK = np.zeros(0, dtype=np.uint8)
+# the same words whether the line was skipped unread or came whole in a block (the result must not depend on
+# the block size)
+_LONG_LINE = f"a line of over {MAX_LINE_BYTES} bytes (a lost line end?)"
+_LONG_LINE_AT_END = f"a line of over {MAX_LINE_BYTES} bytes without a line end"
 
 
 def iter_csv(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
@@ -813,8 +929,11 @@ def iter_csv(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
 
     def chunks() -> Iterator[Chunk]:
         with f:
-            for block, cut_last, long_line in _LineBlocks(f, os.fstat(f.fileno()).st_size - fmt.data_offset):
+            blocks = _LineBlocks(f, os.fstat(f.fileno()).st_size - fmt.data_offset)
+            for block, cut_last, long_line in blocks:
                 if long_line:
+                    # its start up to its last CR (a row there may be cut): rows ended by CR alone?
+                    _reject_cr_only(blocks.long_line_head.rsplit(b"\r", 1)[0] + b"\r", fmt, builder.line)
                     yield Chunk(np.zeros(0, np.int64), np.zeros((0, 4)), np.zeros((0, 4), np.uint8), {},
                                 [(builder.line, long_line)])
                     builder.line += 1

@@ -7,16 +7,20 @@ Reasons, in the order they are checked:
 - ``missing_value``: an empty or NaN field (``nan``, ``+nan``, ``-nan``, ``NA``, ``null``, ...)
 - ``non_numeric``: a field that is not a number
 - ``non_integer``: an ADC count (or tick) with a fraction
-- ``tick_out_of_range``: a tick (or ``t_s`` x rate) that is infinite or beyond 2^53 (not a counter value)
+- ``tick_out_of_range``: a tick (or ``t_s`` x rate) that is infinite or at or beyond 2^53 (not a counter value:
+  2^53 + 1 is read as the float 2^53, so 2^53 itself cannot be told from a larger tick)
 - ``adc_out_of_range``: an ADC count outside ``[0, 2^bits - 1]`` (or infinite)
 - ``adc_saturated``: a channel at full scale (any channel) or at zero (laser: beam out of range)
 - ``out_of_physical_range``: a physical-unit value outside ``ingest.physical_range`` (or infinite)
 - ``off_sampling_grid``: a physical-unit time stamp more than ``GRID_TOLERANCE_SAMPLES`` from the grid, after
   the grid is aligned to the log's own clock (a DAQ with its own clock: its offset, and its rate where the
   stamps show one; see ``Validator._fit_clock`` and ``_align_clock``)
-- ``tick_jump``: a tick out of line with the rows around it: above the rows that follow while those continue
-  from the rows before it (one corrupt counter value is one bad row, not a jump of the whole log)
-- ``tick_out_of_order``: a tick below the last kept one
+- ``tick_jump``: a tick out of line with the rows around it: keeping it would put more than one of the
+  ``TICK_LOOKAHEAD_ROWS`` rows that follow out of order (one corrupt counter value, wild or one digit flipped
+  upwards, is one bad row, not a jump of the whole log)
+- ``tick_out_of_order``: a tick below the last kept one (unless the counter started again near 0 and counts on:
+  a logger restart without a header, or a counter wrapped at its width, 2^16 or 2^32: a new segment, with a
+  warning; see ``RESTART_MAX_TICK``)
 - ``duplicate_tick``: a tick equal to the last kept one (the first is kept)
 
 Gaps (missing ticks) lose no rows: they split the run into contiguous segments, and no filter or
@@ -41,6 +45,9 @@ REASONS = ("malformed_row", "missing_value", "non_numeric", "non_integer", "tick
 GRID_TOLERANCE_SAMPLES = 0.25   # a time stamp within a quarter sample of the (aligned) grid is that tick
 TICK_LOOKAHEAD_ROWS = 8         # rows after a tick that judge it (bursts of up to 3 wild ticks are caught)
 CLOCK_FIT_ROWS = 1000          # a physical-unit log's step and grid offset come from its first good rows
+# ... found among the recording's first CLOCK_WAIT_MAX_ROWS rows: a log with fewer good rows there is fitted on
+# those it has (its rows are held in memory until the fit: this bounds that memory, about 50 bytes a row)
+CLOCK_WAIT_MAX_ROWS = 1 << 18
 CLOCK_REFIT_ROWS = 1000        # a drifting clock's offset and rate are refitted on the recent rows, this often
 # The refit weighs each row by exp(-age / CLOCK_MEMORY_ROWS) (exponential forgetting): a rate that changes
 # (a crystal warming, tens of ppm over minutes) is followed, where one line through all rows so far bends away
@@ -55,8 +62,13 @@ CLOCK_MEMORY_ROWS = 10000.0
 # 0.9 ms (under one sample) from its nominal time. A larger rate error is a wrong run card or a DAQ not
 # sampling at the pipeline's rate: the file is rejected.
 MAX_CLOCK_RATE_ERROR = 1e-3
-MAX_TICK = float(2 ** 53)       # beyond this a float64 no longer holds every integer
-_KEEP, _JUMP, _OUT_OF_ORDER, _DUPLICATE = 0, 1, 2, 3
+MAX_TICK = float(2 ** 53)       # from this on a float64 no longer holds every integer: a tick must be below it
+# A counter that falls back to within this many ticks of 0 and counts on from there, row after row, is a logger
+# restarted without writing a header, or a counter wrapped (at 2^16, 2^32: whatever its width): a new recording,
+# in a new segment (its rows are kept). A logger counts from 0 or 1; the margin allows for a few first rows lost.
+# A fall to anywhere else (a block of rows sent again) stays out of order: those rows are already kept.
+RESTART_MAX_TICK = 16
+_KEEP, _JUMP, _OUT_OF_ORDER, _DUPLICATE, _RESTART = 0, 1, 2, 3, 4
 _TICK_REASON = {_JUMP: "tick_jump", _OUT_OF_ORDER: "tick_out_of_order", _DUPLICATE: "duplicate_tick"}
 _OUTPUTS = ("sample", "v_V", "i_mA", "d_mm", "segment", "line")
 
@@ -97,11 +109,25 @@ def _shown(x: float) -> str:
 
 
 @njit(cache=True)
+def _counts_on_from(ticks, k, lookahead):
+    """Whether the (at least two) rows after ``ticks[k]`` in the look-ahead count on from it: rising, within two
+    ticks a row (a gap or two allowed), as a counter that started again at ``ticks[k]`` does."""
+    end = min(len(ticks), k + 1 + lookahead)
+    if end - k - 1 < 2:
+        return False
+    for j in range(k + 1, end):
+        if not (ticks[j - 1] < ticks[j] <= ticks[k] + 2 * (j - k)):
+            return False
+    return True
+
+
+@njit(cache=True)
 def _judge_ticks(ticks, state, lookahead, decide, status, segment):
     """Decide each tick against the last kept one and the ``lookahead`` ticks after it (see module doc);
     number the segments of the kept rows (a new one after each gap).
 
-    ``state``: int64 [last kept tick, whether there is one, segment, gaps, missing ticks, largest gap],
+    ``state``: int64 [last kept tick, whether there is one, segment, gaps, missing ticks, largest gap, restarts
+    without a header],
     updated in place. Decides the first ``decide`` rows; the rest of ``ticks`` is their look-ahead."""
     n = len(ticks)
     last, has_last, seg = state[0], state[1] == 1, state[2]
@@ -109,6 +135,13 @@ def _judge_ticks(ticks, state, lookahead, decide, status, segment):
     for k in range(decide):
         x = ticks[k]
         if has_last and x < last:
+            if x <= RESTART_MAX_TICK and _counts_on_from(ticks, k, lookahead):
+                status[k] = 4
+                seg += 1
+                state[6] += 1
+                segment[k] = seg
+                last = x
+                continue
             status[k] = 2
             continue
         if has_last and x == last:
@@ -119,13 +152,19 @@ def _judge_ticks(ticks, state, lookahead, decide, status, segment):
         while rising + 1 < n and ticks[rising] < ticks[rising + 1]:
             rising += 1
         if rising < min(n - 1, k + lookahead):
+            # keeping x loses every row of the look-ahead that it would put out of order (between the last kept
+            # tick and x, or equal to x); dropping x loses x alone: x is a jump where keeping it costs more (so a
+            # digit flipped upwards, 21 -> 26, costs its own row only, at the first row too), or, on a tie, where
+            # most of the rows seen are below it (the log's last rows: little look-ahead)
             seen = 0
-            between = 0
+            lost = 0
+            below = 0  # of the lost, those below x (a duplicate of x is not evidence against x)
             for j in range(k + 1, min(n, k + 1 + lookahead)):
                 seen += 1
-                if ticks[j] < x and (not has_last or ticks[j] > last):
-                    between += 1
-            if 2 * between > seen:
+                if ticks[j] <= x and (not has_last or ticks[j] > last):
+                    lost += 1
+                    below += ticks[j] < x
+            if lost > 1 or 2 * below > seen:
                 status[k] = 1
                 continue
         status[k] = 0
@@ -209,7 +248,7 @@ def _row_reasons(values, state, adc, full_scale, tick_scale, lo, hi, reason, fie
                 if np.isfinite(x) and x != np.round(x):
                     r, f = 4, c
                     break
-        if r == 0 and not abs(values[k, 0] * tick_scale) <= MAX_TICK:
+        if r == 0 and not abs(values[k, 0] * tick_scale) < MAX_TICK:
             r, f = 5, 0
         if r == 0 and adc:
             for c in range(1, 4):
@@ -249,10 +288,12 @@ class Validator:
         self.phase: float | None = None if fmt.variant == "physical" else 0.0
         self.clock = np.zeros(11)  # see _align_clock: set by _fit_clock
         self.queue: list[dict] = []  # good rows of chunks waiting for the look-ahead of their last ticks
-        self.tick_state = np.zeros(6, dtype=np.int64)  # see _judge_ticks
+        self.tick_state = np.zeros(7, dtype=np.int64)  # see _judge_ticks
         self.pending: list[tuple[int, str, str, str]] = []
+        self.restart_lines: list[int] = []  # rows where the counter started again without a header
         self.waiting: list = []  # physical-unit chunks held until the clock is fitted
         self.waiting_good = 0
+        self.waiting_rows = 0
 
     # ------------------------------------------------------------------ row-level checks
     def _reasons(self, chunk: Chunk) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -414,6 +455,10 @@ class Validator:
             _judge_ticks(head["ticks"], self.tick_state, TICK_LOOKAHEAD_ROWS, inner, status, segment)
             tail = np.concatenate([head["ticks"][inner:], *look])
             _judge_ticks(tail, self.tick_state, TICK_LOOKAHEAD_ROWS, n - inner, status[inner:], segment[inner:])
+            restarted = np.flatnonzero(status == _RESTART)
+            for k in restarted.tolist():
+                self.restart_lines.append(int(head["lines"][k]))
+            status[restarted] = _KEEP
             bad = np.flatnonzero(status != _KEEP)
             for k in bad.tolist():
                 records.append((int(head["lines"][k]), _TICK_REASON[int(status[k])], tick_field,
@@ -456,7 +501,8 @@ class Validator:
         # a physical-unit recording: its clock is fitted on its first CLOCK_FIT_ROWS good rows, whatever the chunks
         self.waiting.append((chunk, reason, fld, ticks))
         self.waiting_good += int(np.count_nonzero(reason == 0))
-        if self.waiting_good < CLOCK_FIT_ROWS:
+        self.waiting_rows += len(reason)
+        if self.waiting_good < CLOCK_FIT_ROWS and self.waiting_rows < CLOCK_WAIT_MAX_ROWS:
             return concat_kept([]), []
         return self._fit_and_drain()
 
@@ -465,14 +511,21 @@ class Validator:
         kept, records = self._judge(final=True)
         if self.clock[_FIT_RATE] and abs(self.clock[_B] - 1.0) >= 0.05e-6:  # a rate shown as +0.0 ppm is none
             self._clock_warning()
+        if self.restart_lines:
+            shown = ", ".join(str(x) for x in self.restart_lines[:5]) + (", ..." if len(self.restart_lines) > 5 else "")
+            self._warn(f"the counter started again near 0 without a header on {len(self.restart_lines)} line(s) "
+                       f"(line {shown}): a logger restart or a counter wrapped; a new segment each")
         return concat_kept([head, kept]), head_records + self._flush(records)
 
     def _fit_and_drain(self) -> tuple[dict, list]:
         """Fit the clock on the waiting rows of the recording (its first good ones), then check them all."""
         first_run, first_lines = [], []
-        need = CLOCK_FIT_ROWS
+        need, rows_left = CLOCK_FIT_ROWS, CLOCK_WAIT_MAX_ROWS
         for c, r, _, _ in self.waiting:
-            good = np.flatnonzero(r == 0)[:need]  # only the rows the fit uses are copied
+            # only the rows the fit uses are copied; those of the first CLOCK_WAIT_MAX_ROWS rows, however the
+            # chunks fell
+            good = np.flatnonzero(r[:rows_left] == 0)[:need]
+            rows_left -= min(len(r), rows_left)
             first_run.append(c.values[good, 0])
             first_lines.append(c.lines[good])
             need -= len(good)
@@ -486,7 +539,7 @@ class Validator:
             kept, flushed = self._process_part(chunk, reason, fld, ticks)
             parts.append(kept)
             records.extend(flushed)
-        self.waiting, self.waiting_good = [], 0
+        self.waiting, self.waiting_good, self.waiting_rows = [], 0, 0
         return concat_kept(parts), records
 
     def _restart(self) -> tuple[dict, list]:
