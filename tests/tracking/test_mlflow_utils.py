@@ -32,6 +32,29 @@ def test_the_job_that_loses_the_create_race_reads_the_winners_experiment(tmp_pat
     assert got == real.get_experiment_by_name("crosswire").experiment_id
 
 
+class _LosesTheTagRace:
+    """A client that, like a parallel job, finds the new experiment unmarked, but the other job marks it first:
+    its own insert of the tag then hits the store's unique constraint (as crosswire's two trainings did)."""
+
+    def __init__(self, real: MlflowClient):
+        self.real = real
+
+    def set_experiment_tag(self, experiment_id, key, value):
+        self.real.set_experiment_tag(experiment_id, key, value)  # the other job wins ...
+        raise MlflowException("(sqlite3.IntegrityError) UNIQUE constraint failed: experiment_tags.key")
+
+    def __getattr__(self, name):
+        return getattr(self.real, name)
+
+
+def test_the_job_that_loses_the_tag_race_finds_the_experiment_marked(tmp_path):
+    from smasense.tracking.mlflow_utils import EXPERIMENT_KIND_TAG, MODEL_TRAINING
+
+    real = MlflowClient(f"sqlite:///{tmp_path / 'mlflow.db'}")
+    got = experiment_id(_LosesTheTagRace(real), "crosswire")
+    assert real.get_experiment(got).tags[EXPERIMENT_KIND_TAG] == MODEL_TRAINING
+
+
 def test_config_hash_is_the_configuration_not_its_order():
     assert config_hash({"a": 1, "b": {"c": 2}}) == config_hash({"b": {"c": 2}, "a": 1})
     assert config_hash({"a": 1}) != config_hash({"a": 2})

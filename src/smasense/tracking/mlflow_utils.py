@@ -80,8 +80,8 @@ DATASET_CONTEXT_TAG = "mlflow.data.context"
 def experiment_id(client, name: str) -> str:
     """The id of experiment ``name``, created if missing, and marked as a model-training experiment.
 
-    Parallel jobs (crosswire's trainings, a sweep's) may both find it missing; the one whose create loses the
-    race reads the winner's.
+    Parallel jobs (crosswire's trainings, a sweep's) may both find it missing, or both find it unmarked: the one
+    whose create (or tag insert: the SQL store inserts, it does not upsert) loses the race reads the winner's.
     """
     from mlflow.exceptions import MlflowException
 
@@ -94,7 +94,11 @@ def experiment_id(client, name: str) -> str:
                 raise
         exp = client.get_experiment_by_name(name)
     if exp.tags.get(EXPERIMENT_KIND_TAG) != MODEL_TRAINING:  # also marks experiments of an older store
-        client.set_experiment_tag(exp.experiment_id, EXPERIMENT_KIND_TAG, MODEL_TRAINING)
+        try:
+            client.set_experiment_tag(exp.experiment_id, EXPERIMENT_KIND_TAG, MODEL_TRAINING)
+        except MlflowException:
+            if client.get_experiment(exp.experiment_id).tags.get(EXPERIMENT_KIND_TAG) != MODEL_TRAINING:
+                raise
     return exp.experiment_id
 
 
