@@ -239,3 +239,24 @@ def test_a_wire_without_a_test_run_is_a_clear_error(tmp_path, smoke_models):
     with pytest.raises(SmasenseError, match=f"{interim}: no test run"):
         export_model(root / "models" / "type1" / "nn01", tmp_path / "out", root / "data" / "processed" / "type1",
                      interim, cfg)
+
+
+def test_the_export_judges_the_trained_onnx_against_the_saved_weights(tmp_path, smoke_models):
+    """The stage reuses the graph the training exported: one that no longer matches the weights fails parity,
+    and a model directory without one is a clear error."""
+    import shutil
+
+    from smasense.export.stage import export_model
+
+    root, common = smoke_models
+    cfg = compose_config("export", common)
+    model_dir = tmp_path / "nn10"
+    shutil.copytree(root / "models" / "type1" / "nn10", model_dir)
+    weights = torch.load(model_dir / "model.pt")
+    torch.save({k: v + 0.05 for k, v in weights.items()}, model_dir / "model.pt")  # retrained, graph stale
+    data = (root / "data" / "processed" / "type1", root / "data" / "interim" / "type1")
+    with pytest.raises(SmasenseError, match="'onnx_parity': False"):
+        export_model(model_dir, tmp_path / "out", *data, cfg)
+    (model_dir / "model.onnx").unlink()
+    with pytest.raises(SmasenseError, match="no model.onnx beside the weights"):
+        export_model(model_dir, tmp_path / "out2", *data, cfg)

@@ -2,8 +2,8 @@
 
 Per model (``models/<wire>/<arch>/``) into ``models/exports/<wire>/<arch>/``:
 
-1. ONNX with the normalization inside (``model.onnx``), ``onnx.checker``, onnxruntime against torch on
-   every test window (max |diff| <= 1e-5 mm), logged with ``mlflow.onnx`` once every check below passed
+1. ONNX with the normalization inside (``model.onnx``, the graph the training exported and ``onnx.checker``
+   passed), onnxruntime against the saved weights in torch on every test window (``export.tolerance_mm``), logged with ``mlflow.onnx`` once every check below passed
    (the chosen model of each wire, ``export.register``, then becomes a registered version with the alias
    ``champion``: a model that fails a check never does);
 2. C99 (``c/sma_<arch>.{c,h}``) built with ``-std=c99 -Wall -Wextra -Werror``; the network against
@@ -31,7 +31,7 @@ from smasense import targets
 from smasense.errors import SmasenseError
 from smasense.export.c_build import HostModel, compile_shared
 from smasense.export.c_codegen import generate_c
-from smasense.export.onnx_export import NormalizedNet, export_onnx, onnx_session
+from smasense.export.onnx_export import NormalizedNet, onnx_session
 from smasense.features.normalization import Normalization
 from smasense.features.preprocess import FeatureSettings, features_from_signals
 from smasense.features.windows import WindowSpec, gather, valid_window_ends
@@ -109,6 +109,19 @@ def export_model(model_dir: Path, out_dir: Path, processed_wire: Path, interim_w
     return publish(check_model(model_dir, out_dir, processed_wire, interim_wire, cfg), mlf, cfg)
 
 
+def trained_onnx(model_dir: Path, out_dir: Path) -> Path:
+    """The ONNX graph the training wrote beside the weights (``nets.train.export_and_time``: the same
+    ``export_onnx`` of the same network), copied to ``out_dir``: exporting it again would cost seconds per model
+    (dynamo) for the same file, and the parity checks below judge it against the saved weights either way."""
+    source = model_dir / "model.onnx"
+    if not source.is_file():
+        raise SmasenseError(f"{model_dir}: no model.onnx beside the weights (train the model with "
+                            "pipelines/train.py or the sweep, which write it)")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(out_dir / "model.onnx", source.read_bytes())
+    return out_dir / "model.onnx"
+
+
 def check_model(model_dir: Path, out_dir: Path, processed_wire: Path, interim_wire: Path, cfg: DictConfig) -> dict:
     """ONNX and C of one model with every parity and edge-input check (no MLflow: the work of a parallel job);
     ``{"result": the report's row, "example": (windows, outputs) for the signature, "card", "c_dir", "onnx"}``."""
@@ -121,7 +134,7 @@ def check_model(model_dir: Path, out_dir: Path, processed_wire: Path, interim_wi
     tol = cfg.export.tolerance_mm
     result: dict = {"wire": card["wire"], "model": card["name"]}
 
-    onnx_path = export_onnx(net, norm, window.n_samples, out_dir / "model.onnx")
+    onnx_path = trained_onnx(model_dir, out_dir)
     windows = test_windows(processed_wire, inputs, window)
     ort = onnx_session(onnx_path)
     ort_out = np.concatenate([ort.run(None, {"window": windows[k:k + 65536]})[0]
