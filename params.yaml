@@ -36,6 +36,10 @@ profile:
     - ambient_28C
     - noise_x2
     - preload_120
+    plot_scenarios:
+    - paper_multisine
+    - step
+    - staircase_load
     duration_scale: 1.0
     inverse_steps: 3000
   aggregate:

@@ -177,7 +177,7 @@ closedloop:
   warmup_s: 2.0
   seed: 11
   n_jobs: 2                                    # runs in parallel, one core each (the same results)
-  plot_scenarios: [paper_multisine, step, staircase_load]
+  plot_scenarios: ${profile.closedloop.plot_scenarios}   # runs on these get a tracking figure (reports/figures/closedloop/)
   gain_sets: [seed, tuned]                        # seed: the papers' gains (conf/controller/); tuned: the tune stage's
   seed_gain_scenarios: [paper_multisine, step, staircase_load]   # with tuned gains too: where the seeds' run
   tuned_gains_file: models/tuned/gains.yaml     # relative to paths.root

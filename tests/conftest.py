@@ -112,6 +112,8 @@ class MlflowRest:
 def mlflow_server():
     """``start(backend_store_uri, cwd, env=None)``: a real ``mlflow server`` on a free 127.0.0.1 port, up and
     answering, as a :class:`MlflowRest`; stopped after the test."""
+    import os
+    import signal
     import socket
     import subprocess
     import sys
@@ -125,7 +127,7 @@ def mlflow_server():
             port = s.getsockname()[1]
         server = subprocess.Popen([sys.executable, "-m", "mlflow", "server", "--backend-store-uri", backend_store_uri,
                                    "--host", "127.0.0.1", "--port", str(port), "--workers", "1"], cwd=cwd, env=env,
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
         servers.append(server)
         rest = MlflowRest(f"http://127.0.0.1:{port}/api/2.0/mlflow")
         deadline = time.monotonic() + 300  # a loaded 2-core machine takes a minute to start it
@@ -139,10 +141,14 @@ def mlflow_server():
                 time.sleep(1.0)
 
     yield start
-    for server in servers:
-        server.terminate()
+    for server in servers:  # the server and its workers (their own process group); a graceful shutdown
+        os.killpg(server.pid, signal.SIGTERM)  # waits for idle keep-alive connections: give it 3 s
         try:
-            server.wait(timeout=30)
+            server.wait(timeout=3)
         except subprocess.TimeoutExpired:
-            server.kill()
-            server.wait()
+            pass
+        try:
+            os.killpg(server.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        server.wait()

@@ -28,6 +28,7 @@ calibrate:
   scratch_max_epochs: 40
 closedloop:
   scenarios: [paper_multisine, sine_15s, sine_30s, sine_60s, sine_120s, staircase_load, step, ambient_18C, ambient_28C, noise_x2, preload_120]
+  plot_scenarios: [paper_multisine, step, staircase_load]
   duration_scale: 1.0
   inverse_steps: 3000       # the sliding-mode controller's inverse network (control/controllers.py)
 aggregate:

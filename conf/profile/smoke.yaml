@@ -23,6 +23,7 @@ calibrate:
   scratch_max_epochs: 2
 closedloop:
   scenarios: [paper_multisine, step]
+  plot_scenarios: [paper_multisine]   # the figure REPORT.md shows; each costs ~0.3 s
   duration_scale: 0.15
   inverse_steps: 300
 aggregate:

@@ -18,8 +18,8 @@ import yaml
 
 from smasense.paths import repo_root
 
-STAGES = ("simulate", "ingest", "preprocess", "sweep", "crosswire", "export", "table1", "tune", "aggregate", "closedloop",
-          "report")
+STAGES = ("simulate", "ingest", "preprocess", "sweep", "crosswire", "export", "table1", "tune", "aggregate", "calibrate",
+          "closedloop", "report")
 
 
 def _tracked_files(root: Path) -> list[str]:
@@ -154,30 +154,25 @@ def test_dvc_metrics_and_plots(pipeline):
 
 
 def test_an_experiment_on_a_hydra_key_reruns_only_the_stages_that_read_it(pipeline):
-    """Last in this module: it changes the pipeline's outputs (the closed loop's)."""
-    from mlflow import MlflowClient
-
+    """Last in this module: it changes the reported model. The key is read by one stage, so the experiment
+    costs seconds; which stage reads which section is tested for every stage in tests/test_pipeline_config.py."""
     root, env, *_ = pipeline
     # -S overrides compose from conf/, not from the last params.yaml: profile=smoke is repeated
-    result = _dvc(root, env, "exp", "run", "-S", "profile=smoke", "-S", "controllers.pi_feedforward.kp=30")
+    result = _dvc(root, env, "exp", "run", "-S", "profile=smoke", "-S", "report.model=nn08")
     ran = {stage for stage in STAGES if f"Running stage '{stage}'" in result.stdout}
-    # a controller gain is read by the closed loop, the tuning (its first trial) and the data aggregation only
-    assert ran == {"tune", "aggregate", "closedloop", "report"}, ran
-    assert yaml.safe_load((root / "params.yaml").read_text())["controllers"]["pi_feedforward"]["kp"] == 30
-    client = MlflowClient(env["MLFLOW_TRACKING_URI"])
-    runs = client.search_runs([client.get_experiment_by_name("closedloop").experiment_id],
-                              order_by=["attributes.start_time DESC"])
-    assert float(runs[0].data.params["controllers.pi_feedforward.kp"]) == 30  # the value reached the stage
-    assert float(runs[1].data.params["controllers.pi_feedforward.kp"]) == 27
+    assert ran == {"report"}, ran  # the reported model is read by the report stage only
+    assert yaml.safe_load((root / "params.yaml").read_text())["report"]["model"] == "nn08"
+    cards = {m: json.loads((root / "models" / "type1" / m / "model_card.json").read_text())["metrics"]["val_rmse_mm"]
+             for m in ("nn08", "nn10")}
+    assert cards["nn08"] != cards["nn10"]
+    reported = json.loads((root / "reports" / "report.json").read_text())["reported_model"]
+    onnx = root / "models" / "exports" / "type1" / "nn08" / "model.onnx"
+    assert reported["model"] == "nn08" and reported["val_rmse_mm"] == cards["nn08"]  # the value reached the stage
+    assert reported["onnx_sha256"] == hashlib.sha256(onnx.read_bytes()).hexdigest()
     shown = json.loads(_dvc(root, env, "exp", "show", "--json").stdout)
     runs = [run["data"] for rev in shown for exp in rev.get("experiments") or [] for run in exp["revs"]]
-    kps = {run["params"]["params.yaml"]["data"]["controllers"]["pi_feedforward"]["kp"] for run in runs}
-    assert {27, 30} <= kps, kps  # both experiments, side by side in `dvc exp show` ...
-    key = "type1.paper_multisine.pi_feedforward.self_sensing"
-    shown_rmse = {}  # ... each with the metrics its own closed loop wrote, not a copy or a stale file
+    shown_val = {}  # both experiments side by side in `dvc exp show`, each with the metric its own report wrote
     for run in runs:
-        kp = run["params"]["params.yaml"]["data"]["controllers"]["pi_feedforward"]["kp"]
-        shown_rmse.setdefault(kp, set()).add(run["metrics"]["reports/closed_loop.json"]["data"]["rmse_mm"][key])
-    written = json.loads((root / "reports" / "closed_loop.json").read_text())["rmse_mm"][key]
-    assert shown_rmse[30] == {written}, shown_rmse
-    assert written not in shown_rmse[27] and len(shown_rmse[27]) == 1, shown_rmse  # another gain, another result
+        model = run["params"]["params.yaml"]["data"]["report"]["model"]
+        shown_val.setdefault(model, set()).add(run["metrics"]["reports/report.json"]["data"]["reported_model"]["val_rmse_mm"])
+    assert shown_val == {"nn08": {cards["nn08"]}, "nn10": {cards["nn10"]}}, shown_val
