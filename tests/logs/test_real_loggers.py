@@ -580,3 +580,28 @@ def test_rejected_header_habits_say_what_to_change(tmp_path, first_lines, hint):
     with pytest.raises(IngestError, match="line 1: missing column") as exc:
         ingest(write(tmp_path, first_lines + adc_lines()[1:]))
     assert hint in str(exc.value)
+
+
+# ---------------------------------------------------------------- the review of issue 14 (round 6)
+
+@pytest.mark.parametrize("first", [b"20,abc", b"20,10020,200", b"sample,v_adc,i_adc,laser_adc", b"# resumed", b""])
+@pytest.mark.parametrize("rows", [300, 60000])
+def test_a_cr_only_section_is_rejected_whatever_its_first_part(tmp_path, first, rows):
+    # only a section whose first three parts were clean rows was seen: behind a damaged row, a header, a comment or
+    # an empty part the section was one malformed row, its hundreds of rows counted nowhere
+    data = text(adc_lines(20)) + first + b"\r" + text(_adc_rows(range(21, 21 + rows)), "\r")
+    with pytest.raises(IngestError, match="line 22: lines end in CR only"):
+        ingest(write_bytes(tmp_path, data))
+
+
+@pytest.mark.parametrize("glued", [[10, 11], [10, 12]])
+def test_lost_line_ends_of_a_crlf_file_cost_their_lines_only(tmp_path, glued):
+    # two adjacent lost LFs (three rows on one line; or two lines of two rows, one after the other) rejected the
+    # whole file as a CR-only section
+    lines = text(adc_lines(), "\r\n")
+    for row in sorted(glued, reverse=True):  # the LF after data row `row` (line row + 2) lost
+        at = lines.index(b"\r\n", lines.index(f"\n{row},".encode()) + 1)
+        lines = lines[:at + 1] + lines[at + 2:]
+    result, entry = ingest(write_bytes(tmp_path, lines))
+    assert set(entry["reasons"]) == {"malformed_row"} and entry["rows_kept"] == N - 2 * len(glued) + (glued == [10, 11])
+    assert all("rows on one line between CRs alone" in r[3] for r in result.quarantine)

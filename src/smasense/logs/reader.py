@@ -651,14 +651,29 @@ def _remapped_header(names: list[str], fmt: LogFormat) -> LogFormat | None:
     return other if other.variant == fmt.variant else None
 
 
-def _reject_cr_only(raw: bytes, fmt: LogFormat, line: int) -> None:
-    """Rows ended by CR alone behind a header ended by LF or CRLF (an editor that saved part of the file in the
-    classic Mac form): the reader would see one line; rejected as a file. Three rows at least, so that one lost
-    LF of a CRLF file (two rows on one line: a local damage) stays one malformed row."""
-    parts = raw.rstrip(b"\r").split(b"\r", 3)
-    if len(parts) >= 3 and all(_parse_line(p, fmt)[0] == "row" for p in parts[:3]):
-        raise IngestError(fmt.path, "lines end in CR only (classic Mac) from this line on: convert the file to LF "
-                          "or CRLF line ends", line=line)
+# Rows ended by CR alone on one line: up to this many are lost line ends of a CRLF file (one deleted byte each: two
+# adjacent ones are already two damages), quarantined as one malformed row; more are a CR-only section (an editor
+# or a second logger's export in the classic Mac form, hundreds of rows): the file is rejected rather than those
+# rows lost in one record
+MAX_ROWS_GLUED_BY_CR = 3
+
+
+def _rows_glued_by_cr(raw: bytes, fmt: LogFormat, line: int) -> int:
+    """How many data rows ``raw`` (one line, its LF removed) holds between CRs alone; raises on a CR-only section.
+
+    Every part is looked at, not the first ones only: the section's first part may be a damaged row, a repeated
+    header, a comment or empty, and the rows behind it must not go unseen."""
+    if b"\r" not in raw[:-1]:
+        return 1
+    rows = 0
+    for part in raw.rstrip(b"\r").split(b"\r"):
+        if _parse_line(part, fmt)[0] == "row":
+            rows += 1
+            if rows > MAX_ROWS_GLUED_BY_CR:
+                raise IngestError(fmt.path, "lines end in CR only (classic Mac) from this line on (over "
+                                  f"{MAX_ROWS_GLUED_BY_CR} rows between CRs on one line): convert the file to LF or "
+                                  "CRLF line ends", line=line)
+    return rows
 
 
 class _ChunkBuilder:
@@ -715,9 +730,12 @@ class _ChunkBuilder:
         remap_at = None
         for k in slow.tolist():
             raw = block[spans[k, 0]:spans[k, 1]].tobytes().rstrip(b"\n")
-            _reject_cr_only(raw, self.fmt, int(lines[k]))
+            glued = _rows_glued_by_cr(raw, self.fmt, int(lines[k]))
             if len(raw) > MAX_LINE_BYTES:  # damage, as a line too long to be read in blocks is
                 kind, content = "malformed", _LONG_LINE_AT_END if cut_last and k == n - 1 else _LONG_LINE
+            elif glued > 1:
+                kind, content = "malformed", (f"{glued} rows on one line between CRs alone (lost line ends?): "
+                                              f"{raw[:80]!r}")
             else:
                 kind, content = _parse_line(raw, self.fmt)
             if kind == "row" and raw[:1] in (_UTF8_BOM[:1], b"\x00"):
@@ -933,7 +951,7 @@ def iter_csv(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
             for block, cut_last, long_line in blocks:
                 if long_line:
                     # its start up to its last CR (a row there may be cut): rows ended by CR alone?
-                    _reject_cr_only(blocks.long_line_head.rsplit(b"\r", 1)[0] + b"\r", fmt, builder.line)
+                    _rows_glued_by_cr(blocks.long_line_head.rsplit(b"\r", 1)[0] + b"\r", fmt, builder.line)
                     yield Chunk(np.zeros(0, np.int64), np.zeros((0, 4)), np.zeros((0, 4), np.uint8), {},
                                 [(builder.line, long_line)])
                     builder.line += 1
