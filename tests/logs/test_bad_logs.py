@@ -59,13 +59,16 @@ def test_unknown_extra_column_is_ignored_with_a_warning(tmp_path):
     assert entry["rows_kept"] == N and entry["warnings"] == ["ignored unknown column(s): temp_C"]
 
 
-def test_duplicate_ticks_keep_the_first(tmp_path):
+def test_two_rows_of_one_tick_that_cannot_be_told_apart_are_both_quarantined(tmp_path):
     lines = adc_lines()
-    lines.insert(12, "10,11111,20010,13010")  # second row for tick 10
+    lines.insert(12, "10,11111,20010,13010")  # second row for tick 10, other values: which one is tick 10?
     result, entry = ingest(write(tmp_path, lines))
-    assert only_quarantined(result)[:3] == (13, "duplicate_tick", "sample")
-    assert entry["rows_in"] == N + 1 and entry["rows_kept"] == N
-    assert result.v_V[10] == pytest.approx(10010 * 3.0 / 65535 * 5.0)  # the first one
+    assert [r[:3] for r in result.quarantine] == [(12, "duplicate_tick", "sample"), (13, "duplicate_tick", "sample")]
+    assert entry["rows_in"] == N + 1 and entry["rows_kept"] == N - 1 and entry["gaps"]["missing_ticks"] == 1
+    # the same line twice: one is kept
+    lines[12] = lines[11]
+    result, entry = ingest(write(tmp_path / "same", lines))
+    assert only_quarantined(result)[:3] == (13, "duplicate_tick", "sample") and entry["rows_kept"] == N
 
 
 def test_out_of_order_ticks(tmp_path):

@@ -457,8 +457,8 @@ def test_a_time_stamp_flipped_upwards_loses_only_its_row(tmp_path, wild_stamp):
     np.testing.assert_array_equal(result.sample, np.delete(np.arange(N), 21))
 
 
-def _adc_rows(ticks):
-    return [f"{k},{10000 + k % 1000},{20000 + k % 1000},{13000 + k % 1000}" for k in ticks]
+def _adc_rows(ticks, base=10000):
+    return [f"{k},{base + k % 1000},{20000 + k % 1000},{13000 + k % 1000}" for k in ticks]
 
 
 @pytest.mark.parametrize("before, after", [
@@ -469,7 +469,8 @@ def _adc_rows(ticks):
 ])
 def test_a_counter_started_again_near_zero_is_a_new_segment(tmp_path, before, after):
     # the rows after the fall were quarantined one by one as out of order (the rest of the log lost)
-    result, entry = ingest(write(tmp_path, adc_lines(0)[:1] + _adc_rows(before) + _adc_rows(after)))
+    # (a restarted logger measures anew: v_adc 11000 on)
+    result, entry = ingest(write(tmp_path, adc_lines(0)[:1] + _adc_rows(before) + _adc_rows(after, 11000)))
     assert entry["rows_quarantined"] == 0, entry["reasons"]
     np.testing.assert_array_equal(result.sample, np.r_[np.array(before), np.array(after)])
     np.testing.assert_array_equal(result.segment, np.r_[np.zeros(len(before)), np.ones(len(after))])
@@ -605,3 +606,60 @@ def test_lost_line_ends_of_a_crlf_file_cost_their_lines_only(tmp_path, glued):
     result, entry = ingest(write_bytes(tmp_path, lines))
     assert set(entry["reasons"]) == {"malformed_row"} and entry["rows_kept"] == N - 2 * len(glued) + (glued == [10, 11])
     assert all("rows on one line between CRs alone" in r[3] for r in result.quarantine)
+
+
+@pytest.mark.parametrize("damaged_first", [False, True])
+def test_a_block_sent_again_near_zero_is_not_a_restart(tmp_path, damaged_first):
+    # ticks 5..20 sent again after 49 (same values): they were kept as a new recording, and 50.. joined to it
+    resent = _adc_rows(range(5, 21))
+    if damaged_first:  # one value of its first row damaged: the rows after it still show the resend
+        resent[0] = resent[0].replace("10005", "10095")
+    result, entry = ingest(write(tmp_path, adc_lines(0) + _adc_rows(range(50)) + resent + _adc_rows(range(50, 80))))
+    assert entry["reasons"] == {"tick_out_of_order": 16} and not entry["gaps"]["count"]
+    np.testing.assert_array_equal(result.sample, np.arange(80))
+    np.testing.assert_array_equal(result.segment, 0)
+
+
+@pytest.mark.parametrize("after, lost", [([0, 900, *range(2, 60)], [900]),  # one wild value
+                                         ([0, 1, *range(5, 60)], []),        # a real gap of 3
+                                         ([0, 1, 2, 40, *range(4, 60)], [40])])
+def test_a_wild_tick_or_a_gap_right_after_a_restart_costs_no_other_row(tmp_path, after, lost):
+    # the restart needed all 8 rows after its first within 2 ticks a row: its first rows were lost
+    result, entry = ingest(write(tmp_path, adc_lines(0) + _adc_rows(range(100)) + _adc_rows(after, 11000)))
+    assert [r[3] for r in result.quarantine] == [str(x) for x in lost], result.quarantine
+    kept = list(after)
+    for x in lost:
+        kept.remove(x)  # its first row only: the wild one
+    np.testing.assert_array_equal(result.sample, np.r_[np.arange(100), kept])
+    steps = np.diff(kept)
+    assert entry["gaps"]["missing_ticks"] == int(np.sum(steps[steps > 1] - 1))  # a wild row's own tick, or the gap
+    warned(entry, "the counter started again near 0 without a header on 1 line(s) (line 102)")
+
+
+@pytest.mark.parametrize("row, flipped", [(41, 42), (42, 41), (0, 1), (48, 49)])
+def test_a_tick_flipped_onto_its_neighbours_keeps_the_real_row(tmp_path, row, flipped):
+    # 41 -> 42 with 42 after it: the flipped row was kept as tick 42 and the real one quarantined as a duplicate
+    lines = adc_lines()
+    lines[row + 1] = f"{flipped}," + lines[row + 1].split(",", 1)[1]
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[:2] for r in result.quarantine] == [(row + 2, "duplicate_tick")]
+    real = result.lines[result.sample == flipped]
+    assert real.tolist() == [flipped + 2]  # the row of its own line, not the flipped one
+
+
+def test_a_line_repeated_three_times_keeps_one(tmp_path):
+    # its first copy was quarantined as a tick_jump
+    lines = adc_lines()
+    lines[21:21] = [lines[21]] * 2
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[:2] for r in result.quarantine] == [(23, "duplicate_tick"), (24, "duplicate_tick")]
+    np.testing.assert_array_equal(result.sample, np.arange(N))
+
+
+def test_a_wild_tick_before_a_restart_is_quarantined(tmp_path):
+    # kept as a gap of 4950 ticks, the last row of the first recording
+    result, entry = ingest(write(tmp_path, adc_lines(0) + _adc_rows(range(50)) + _adc_rows([5000])
+                                 + _adc_rows(range(50), 11000)))
+    assert result.quarantine == [(52, "tick_jump", "sample", "5000")]
+    np.testing.assert_array_equal(result.sample, np.r_[np.arange(50), np.arange(50)])
+    assert entry["gaps"]["count"] == 0

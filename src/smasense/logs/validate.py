@@ -17,11 +17,16 @@ Reasons, in the order they are checked:
   stamps show one; see ``Validator._fit_clock`` and ``_align_clock``)
 - ``tick_jump``: a tick out of line with the rows around it: keeping it would put more than one of the
   ``TICK_LOOKAHEAD_ROWS`` rows that follow out of order (one corrupt counter value, wild or one digit flipped
-  upwards, is one bad row, not a jump of the whole log)
-- ``tick_out_of_order``: a tick below the last kept one (unless the counter started again near 0 and counts on:
-  a logger restart without a header, or a counter wrapped at its width, 2^16 or 2^32: a new segment, with a
-  warning; see ``RESTART_MAX_TICK``)
-- ``duplicate_tick``: a tick equal to the last kept one (the first is kept)
+  upwards, is one bad row, not a jump of the whole log), or it opens a gap that none of the rows after it
+  continues (a wild tick before a counter restart)
+- ``tick_out_of_order``: a tick below the last kept one, unless the counter started again: within
+  ``RESTART_MAX_TICK`` of 0, with more of the rows after it counting on from it than from the last kept tick (two
+  at least), and not a block of rows sent again (ticks and values those of rows already kept): a logger restart
+  without a header, or a counter wrapped at its width, 2^16 or 2^32: a new segment, with a warning
+- ``duplicate_tick``: a tick equal to the last kept one; of rows with one tick in a row, the one that fits the
+  ticks on its side is kept (the first where the last kept tick is one below, the last where the next row is one
+  above: a tick flipped by one onto its neighbour's costs its own row), the first where they are one line
+  repeated, none where both or neither fit
 
 Gaps (missing ticks) lose no rows: they split the run into contiguous segments, and no filter or
 window crosses a segment boundary. The tick checks need ``TICK_LOOKAHEAD_ROWS`` rows of look-ahead, which a
@@ -63,14 +68,19 @@ CLOCK_MEMORY_ROWS = 10000.0
 # sampling at the pipeline's rate: the file is rejected.
 MAX_CLOCK_RATE_ERROR = 1e-3
 MAX_TICK = float(2 ** 53)       # from this on a float64 no longer holds every integer: a tick must be below it
-# A counter that falls back to within this many ticks of 0 and counts on from there, row after row, is a logger
-# restarted without writing a header, or a counter wrapped (at 2^16, 2^32: whatever its width): a new recording,
-# in a new segment (its rows are kept). A logger counts from 0 or 1; the margin allows for a few first rows lost.
-# A fall to anywhere else (a block of rows sent again) stays out of order: those rows are already kept.
+# A counter that falls back to within this many ticks of 0 and counts on from there (``_starts_again``) is a
+# logger restarted without writing a header, or a counter wrapped (at 2^16, 2^32: whatever its width): a new
+# recording, in a new segment (its rows are kept). A logger counts from 0 or 1; the margin allows for a few first
+# rows lost. A fall to anywhere else, or rows with the ticks and values of rows already kept (a block of rows sent
+# again, ``_resent``), stays out of order: those rows are already kept.
 RESTART_MAX_TICK = 16
+# the ticks a restart's look-ahead reaches (two a row): the rows of a recording kept at these ticks are remembered
+# (33 rows: bounded memory), so that a block sent again near 0 is told from a restart
+HISTORY_TICKS = RESTART_MAX_TICK + 2 * TICK_LOOKAHEAD_ROWS
 _KEEP, _JUMP, _OUT_OF_ORDER, _DUPLICATE, _RESTART = 0, 1, 2, 3, 4
 _TICK_REASON = {_JUMP: "tick_jump", _OUT_OF_ORDER: "tick_out_of_order", _DUPLICATE: "duplicate_tick"}
 _OUTPUTS = ("sample", "v_V", "i_mA", "d_mm", "segment", "line")
+_JUDGED = ("ticks", "v_V", "i_mA", "d_mm")  # what the tick order is judged on
 
 
 @dataclass
@@ -109,44 +119,83 @@ def _shown(x: float) -> str:
 
 
 @njit(cache=True)
-def _counts_on_from(ticks, k, lookahead):
-    """Whether the (at least two) rows after ``ticks[k]`` in the look-ahead count on from it: rising, within two
-    ticks a row (a gap or two allowed), as a counter that started again at ``ticks[k]`` does."""
-    end = min(len(ticks), k + 1 + lookahead)
-    if end - k - 1 < 2:
-        return False
-    for j in range(k + 1, end):
-        if not (ticks[j - 1] < ticks[j] <= ticks[k] + 2 * (j - k)):
-            return False
-    return True
+def _resent(ticks, v, i, d, k, end, early):
+    """Whether rows ``k:end`` are rows of this recording sent again (a logger re-sending what it already sent):
+    most of those whose tick is remembered (``early``: the recording's first ``HISTORY_TICKS`` ticks, where a
+    resend could pass for a restart) have that kept row's tick and values. A restarted logger measures anew: its
+    rows do not repeat the old ones' values."""
+    compared = 0
+    same = 0
+    for j in range(k, end):
+        t = ticks[j]
+        if 0 <= t <= HISTORY_TICKS and early[t, 0] == 1.0:
+            compared += 1
+            same += early[t, 1] == v[j] and early[t, 2] == i[j] and early[t, 3] == d[j]
+    return 2 * same > compared
 
 
 @njit(cache=True)
-def _judge_ticks(ticks, state, lookahead, decide, status, segment):
+def _starts_again(ticks, k, end, last):
+    """Whether the rows after ``ticks[k]`` (up to ``end``) count on from it rather than from ``last``, the last kept
+    tick: a counter started again at ``ticks[k]``. A row between the two (above the new start, at or below
+    ``last``) can only follow the new counter; a row above ``last`` and beyond two ticks a row from the new start
+    follows the old one; a row in reach of both is no evidence. Two rows at least must follow the new counter, and
+    more than follow the old one (so one wild value, or a real gap, after a restart does not undo it)."""
+    x = ticks[k]
+    new = 0
+    old = 0
+    for j in range(k + 1, end):
+        t = ticks[j]
+        if x < t <= last:
+            new += 1
+        elif t > last and t > x + 2 * (j - k):
+            old += 1
+    return new >= 2 and new > old
+
+
+@njit(cache=True)
+def _judge_ticks(ticks, v, i, d, state, early, lookahead, decide, status, segment):
     """Decide each tick against the last kept one and the ``lookahead`` ticks after it (see module doc);
     number the segments of the kept rows (a new one after each gap).
 
-    ``state``: int64 [last kept tick, whether there is one, segment, gaps, missing ticks, largest gap, restarts
-    without a header],
-    updated in place. Decides the first ``decide`` rows; the rest of ``ticks`` is their look-ahead."""
+    ``v, i, d``: the rows' values (a resend, and which of two rows with one tick is the real one, are told by
+    them). ``state``: int64 [last kept tick, whether there is one, segment, gaps, missing ticks, largest gap,
+    restarts without a header, a tick whose rows are all quarantined (two rows of it that cannot be told apart),
+    whether there is one], updated in place; ``early``: float64 (HISTORY_TICKS + 1, 4), [kept, v, i, d] of the
+    recording's rows by tick, updated in place. Decides the first ``decide`` rows; the rest of ``ticks`` is their
+    look-ahead (no decision looks further than ``lookahead`` rows: the same result however the log is cut)."""
     n = len(ticks)
     last, has_last, seg = state[0], state[1] == 1, state[2]
     rising = 0  # ticks[k:rising + 1] strictly increase: no later row in there is below ticks[k]
     for k in range(decide):
         x = ticks[k]
+        end = min(n, k + 1 + lookahead)
+        if state[8] == 1:
+            if x == state[7]:
+                status[k] = _DUPLICATE
+                continue
+            state[8] = 0
         if has_last and x < last:
-            if x <= RESTART_MAX_TICK and _counts_on_from(ticks, k, lookahead):
-                status[k] = 4
+            if x <= RESTART_MAX_TICK and not _resent(ticks, v, i, d, k, end, early) and _starts_again(
+                    ticks, k, end, last):
+                status[k] = _RESTART
                 seg += 1
                 state[6] += 1
                 segment[k] = seg
                 last = x
+                early[:, 0] = 0.0  # a new recording: the old one's rows are not its own
+                _remember(early, x, v, i, d, k)
                 continue
-            status[k] = 2
+            status[k] = _OUT_OF_ORDER
             continue
         if has_last and x == last:
-            status[k] = 3
+            status[k] = _DUPLICATE
             continue
+        # rows right after x with the same tick: which one is the real x is decided below, not by the order
+        run_end = k + 1
+        while run_end < end and ticks[run_end] == x:
+            run_end += 1
+        gap = has_last and x > last + 1
         if rising < k:
             rising = k
         while rising + 1 < n and ticks[rising] < ticks[rising + 1]:
@@ -155,20 +204,38 @@ def _judge_ticks(ticks, state, lookahead, decide, status, segment):
             # keeping x loses every row of the look-ahead that it would put out of order (between the last kept
             # tick and x, or equal to x); dropping x loses x alone: x is a jump where keeping it costs more (so a
             # digit flipped upwards, 21 -> 26, costs its own row only, at the first row too), or, on a tie, where
-            # most of the rows seen are below it (the log's last rows: little look-ahead)
+            # most of the rows seen are below it (the log's last rows: little look-ahead); and a gap that none of
+            # the rows after it continues (a wild tick before a counter restart) is not shown a gap (at the log's
+            # or a recording's very last row there is nothing to judge it by: it is kept, as its own segment)
             seen = 0
             lost = 0
             below = 0  # of the lost, those below x (a duplicate of x is not evidence against x)
-            for j in range(k + 1, min(n, k + 1 + lookahead)):
+            above = 0
+            for j in range(run_end, end):
                 seen += 1
                 if ticks[j] <= x and (not has_last or ticks[j] > last):
                     lost += 1
                     below += ticks[j] < x
-            if lost > 1 or 2 * below > seen:
-                status[k] = 1
+                above += ticks[j] > x
+            if lost > 1 or 2 * below > seen or (gap and seen > 0 and above == 0):
+                status[k] = _JUMP
                 continue
-        status[k] = 0
-        if has_last and x - last > 1:
+        if run_end > k + 1 and not _same_values(v, i, d, k, run_end):
+            # two rows or more with tick x, not one line repeated: the real x is the one whose tick fits its side
+            # (this first one: the last kept tick is x - 1; the last one: the row after the run is x + 1); where
+            # both fit, or neither where both sides are known, none can be shown right: all are quarantined
+            left = has_last and x == last + 1
+            right_known = run_end < end
+            right = right_known and ticks[run_end] == x + 1
+            if left == right and (left or right_known):
+                status[k] = _DUPLICATE
+                state[7], state[8] = x, 1
+                continue
+            if not left:  # a later row of the run is x (or, at the log's end, is judged on its own)
+                status[k] = _DUPLICATE
+                continue
+        status[k] = _KEEP
+        if gap:
             seg += 1
             state[3] += 1
             state[4] += x - last - 1
@@ -176,7 +243,22 @@ def _judge_ticks(ticks, state, lookahead, decide, status, segment):
         segment[k] = seg
         last = x
         has_last = True
+        _remember(early, x, v, i, d, k)
     state[0], state[1], state[2] = last, 1 if has_last else 0, seg
+
+
+@njit(cache=True)
+def _same_values(v, i, d, k, end):
+    for j in range(k + 1, end):
+        if not (v[j] == v[k] and i[j] == i[k] and d[j] == d[k]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _remember(early, x, v, i, d, k):
+    if 0 <= x <= HISTORY_TICKS:
+        early[x, 0], early[x, 1], early[x, 2], early[x, 3] = 1.0, v[k], i[k], d[k]
 
 
 _R = {name: k + 1 for k, name in enumerate(REASONS)}  # reason codes of the row kernel (0: none)
@@ -288,7 +370,8 @@ class Validator:
         self.phase: float | None = None if fmt.variant == "physical" else 0.0
         self.clock = np.zeros(11)  # see _align_clock: set by _fit_clock
         self.queue: list[dict] = []  # good rows of chunks waiting for the look-ahead of their last ticks
-        self.tick_state = np.zeros(7, dtype=np.int64)  # see _judge_ticks
+        self.tick_state = np.zeros(9, dtype=np.int64)  # see _judge_ticks
+        self.early = np.zeros((HISTORY_TICKS + 1, 4))  # see _judge_ticks
         self.pending: list[tuple[int, str, str, str]] = []
         self.restart_lines: list[int] = []  # rows where the counter started again without a header
         self.waiting: list = []  # physical-unit chunks held until the clock is fitted
@@ -441,8 +524,8 @@ class Validator:
         while self.queue:
             head, look, count = self.queue[0], [], 0
             for later in self.queue[1:]:
-                look.append(later["ticks"][:TICK_LOOKAHEAD_ROWS - count])
-                count += len(look[-1])
+                look.append((later, min(len(later["ticks"]), TICK_LOOKAHEAD_ROWS - count)))
+                count += look[-1][1]
                 if count >= TICK_LOOKAHEAD_ROWS:
                     break
             if count < TICK_LOOKAHEAD_ROWS and not final:
@@ -450,11 +533,13 @@ class Validator:
             n = len(head["ticks"])
             status, segment = np.zeros(n, dtype=np.int8), np.zeros(n, dtype=np.int32)
             # the rows whose look-ahead lies in the head are judged on its own ticks, the last ones on their
-            # tail and the next chunks' first ticks (no copy of the chunk's ticks)
+            # tail and the next chunks' first ticks (no copy of the chunk's rows)
             inner = max(n - TICK_LOOKAHEAD_ROWS, 0)
-            _judge_ticks(head["ticks"], self.tick_state, TICK_LOOKAHEAD_ROWS, inner, status, segment)
-            tail = np.concatenate([head["ticks"][inner:], *look])
-            _judge_ticks(tail, self.tick_state, TICK_LOOKAHEAD_ROWS, n - inner, status[inner:], segment[inner:])
+            judged = [head[k] for k in _JUDGED]
+            _judge_ticks(*judged, self.tick_state, self.early, TICK_LOOKAHEAD_ROWS, inner, status, segment)
+            tail = [np.concatenate([head[k][inner:], *(later[k][:m] for later, m in look)]) for k in _JUDGED]
+            _judge_ticks(*tail, self.tick_state, self.early, TICK_LOOKAHEAD_ROWS, n - inner, status[inner:],
+                         segment[inner:])
             restarted = np.flatnonzero(status == _RESTART)
             for k in restarted.tolist():
                 self.restart_lines.append(int(head["lines"][k]))
@@ -552,6 +637,8 @@ class Validator:
         if self.tick_state[1]:
             self.tick_state[1] = 0
             self.tick_state[2] += 1
+        self.tick_state[8] = 0
+        self.early[:, 0] = 0.0
         if self.fmt.variant == "physical":
             if self.clock[_FIT_RATE] and abs(self.clock[_B] - 1.0) >= 0.05e-6:
                 self._clock_warning()
