@@ -663,3 +663,15 @@ def test_a_wild_tick_before_a_restart_is_quarantined(tmp_path):
     assert result.quarantine == [(52, "tick_jump", "sample", "5000")]
     np.testing.assert_array_equal(result.sample, np.r_[np.arange(50), np.arange(50)])
     assert entry["gaps"]["count"] == 0
+
+
+@pytest.mark.parametrize("lines", [adc_lines, physical_lines])
+def test_a_repeated_header_in_another_delimiter_takes_its_delimiter(tmp_path, lines):
+    # a ';' export (decimal comma) joined behind a ',' one: every row after its header was a malformed row
+    other = [line.replace(",", ";").replace(".", ",") for line in lines(40)]
+    result, entry = ingest(write(tmp_path, lines(30) + other))
+    expected, _ = ingest(write(tmp_path / "same", lines(30) + lines(40)))
+    assert entry["rows_kept"] == 70, entry["reasons"]
+    same_rows(result, expected)
+    np.testing.assert_array_equal(result.segment, expected.segment)
+    warned(entry, "a repeated header with the delimiter ';'")

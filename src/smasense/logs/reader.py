@@ -276,14 +276,17 @@ def _read_header(path: Path, f) -> LogFormat:
             continue
         if delimiter != ",":
             fmt.repairs.append(f"delimiter {delimiter!r} instead of ','")
-            # a ';' or tab file from a locale with a decimal comma: commas outnumber points in the first data
-            # (a majority, so that one stray byte does not turn every number of the file into text)
-            sample = head[end + 1:end + 1 + 65536] if end >= 0 else b""
-            if sample.count(b",") > sample.count(b"."):
-                fmt.decimal = ","
+            fmt.decimal = _decimal_mark(head[end + 1:end + 1 + 65536] if end >= 0 else b"", delimiter)
+            if fmt.decimal == ",":
                 fmt.repairs.append("decimal comma read as a decimal point")
         return fmt
     raise candidates[0]
+
+
+def _decimal_mark(data: bytes, delimiter: str) -> str:
+    """',' for a ';' or tab file from a locale with a decimal comma: commas outnumber points in its first data
+    (a majority, so that one stray byte does not turn every number of the file into text); else '.'."""
+    return "," if delimiter != "," and data.count(b",") > data.count(b".") else "."
 
 
 # ------------------------------------------------------------------------------------------ the scanner
@@ -631,7 +634,7 @@ def _parse_line(raw: bytes, fmt: LogFormat) -> tuple[str, object]:
         names, fields = names[:-1], fields[:-1]
     if names == fmt.header:
         return "header", None
-    remapped = _remapped_header(names, fmt)
+    remapped = _remapped_header(names, fmt) or _header_in_another_delimiter(text, fmt)
     if remapped is not None:
         return "remap", remapped
     if len(fields) != len(fmt.header):
@@ -639,16 +642,29 @@ def _parse_line(raw: bytes, fmt: LogFormat) -> tuple[str, object]:
     return "row", [fields[k] for k in fmt.field_of]
 
 
-def _remapped_header(names: list[str], fmt: LogFormat) -> LogFormat | None:
+def _remapped_header(names: list[str], fmt: LogFormat, delimiter: str | None = None) -> LogFormat | None:
     """The format of a repeated header whose columns are another order (or other extra columns) of the same
-    variant (exports of two loggers joined), else None: the rows after it follow its own mapping."""
+    variant, or (``delimiter``) the header of the same variant in another delimiter (exports of two loggers
+    joined), else None: the rows after it follow its own mapping (and delimiter: its decimal mark is found from
+    the rows after it, ``_ChunkBuilder._remap``)."""
     if fmt.columns[0] not in names:  # fast: a data row never holds the tick's column name
         return None
     try:
-        other = format_from_header(fmt.path, names, [], fmt.delimiter, fmt.decimal)
+        other = format_from_header(fmt.path, names, [], delimiter or fmt.delimiter, fmt.decimal)
     except IngestError:
         return None
     return other if other.variant == fmt.variant else None
+
+
+def _header_in_another_delimiter(text: str, fmt: LogFormat) -> LogFormat | None:
+    if fmt.columns[0] not in text:  # fast: a data row never holds the tick's column name
+        return None
+    for delimiter in _DELIMITERS:
+        if delimiter != fmt.delimiter and delimiter in text:
+            other = _remapped_header(_split_header(text, delimiter), fmt, delimiter)
+            if other is not None:
+                return other
+    return None
 
 
 # Rows ended by CR alone on one line: up to this many are lost line ends of a CRLF file (one deleted byte each: two
@@ -743,7 +759,7 @@ class _ChunkBuilder:
             if kind == "malformed" and len(raw) <= MAX_LINE_BYTES:
                 kind, content = self._header_after(raw, int(lines[k]), malformed, content)
             if kind == "remap":
-                self._remap(content, int(lines[k]))
+                self._remap(content, int(lines[k]), block[spans[k, 1]:spans[k, 1] + 65536].tobytes())
                 kind, remap_at = "header", k
                 keep[k + 1:] = False  # read again with the new mapping: their counts too
                 self._uncount(flags[k + 1:])
@@ -792,11 +808,19 @@ class _ChunkBuilder:
         if delimiter != b"\t" and b"\t" in body:
             self.notes.repair("tabs around fields stripped", line)
 
-    def _remap(self, other: LogFormat, line: int) -> None:
-        """Take the column mapping of a repeated header in another column order (the variant is the same)."""
-        self.notes.repair(f"a repeated header in another column order ({','.join(other.header)[:80]}) read with "
-                          "its own mapping", line)
+    def _remap(self, other: LogFormat, line: int, after: bytes) -> None:
+        """Take the column mapping of a repeated header in another column order or delimiter (the variant is the
+        same); ``after``: the first bytes after it, which show its decimal mark."""
+        shown = other.delimiter.join(other.header)[:80]
+        if other.delimiter == self.fmt.delimiter:
+            self.notes.repair(f"a repeated header in another column order ({shown}) read with its own mapping", line)
+        else:
+            other.decimal = _decimal_mark(after, other.delimiter)
+            self.notes.repair(f"a repeated header with the delimiter {other.delimiter!r} ({shown}): the rows after it "
+                              f"read with it (decimal mark {other.decimal!r})", line)
         self.fmt.header, self.fmt.slot, self.fmt.extra_columns = other.header, other.slot, other.extra_columns
+        self.fmt.delimiter, self.fmt.decimal = other.delimiter, other.decimal
+        self.delimiter, self.decimal = ord(other.delimiter), ord(other.decimal)
 
     def _header_after(self, raw: bytes, line: int, malformed: list[tuple[int, str]],
                       why: object) -> tuple[str, object]:
