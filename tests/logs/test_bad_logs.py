@@ -136,6 +136,9 @@ def test_missing_run_card(tmp_path):
     ({"run_id": "../../escaped"}, r"run card run_id '../../escaped' must be a plain file name", "run_id"),
     ({"run_id": 42}, r"run card run_id 42 must be a plain file name .*quote a number", "run_id"),
     ({"run_id": ""}, r"run card run_id '' must be a plain file name", "run_id"),
+    # its counts were converted to inf (i_mA: 66.7 x 1e308) and kept
+    ({"adc": {"bits": 16, "reference_V": 1e308}}, r"reference_V = 1e\+308 with calibration.v.gain_per_V = 5 .*"
+                                                   "overflows", "adc.reference_V"),
 ])
 def test_run_card_inconsistent_with_data_or_pipeline(tmp_path, change, message, field):
     with pytest.raises(IngestError, match=message) as exc:

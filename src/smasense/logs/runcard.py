@@ -111,8 +111,13 @@ def load_run_card(data_path: Path, folder_wire: str, known_wires: set[str], samp
     bits = _number(card, path, "adc", "bits", positive=True)
     if bits != int(bits) or not 8 <= bits <= 24:
         raise IngestError(path, f"run card adc.bits must be an integer in 8..24, got {bits}", field="adc.bits")
-    _number(card, path, "adc", "reference_V", positive=True)
+    reference_V = _number(card, path, "adc", "reference_V", positive=True)
     for channel in CHANNELS:
-        _number(card, path, "calibration", channel, "gain_per_V")
-        _number(card, path, "calibration", channel, "offset")
+        gain = _number(card, path, "calibration", channel, "gain_per_V")
+        offset = _number(card, path, "calibration", channel, "offset")
+        # counts convert to gain * [0, reference_V] + offset: finite at full scale, or every value would be inf
+        if not math.isfinite(gain * reference_V + offset) or not math.isfinite(gain * reference_V):
+            raise IngestError(path, f"run card adc.reference_V = {reference_V:g} with calibration.{channel}."
+                              f"gain_per_V = {gain:g} and offset {offset:g} overflows at full scale: not a finite "
+                              f"value (check the card's units)", field="adc.reference_V")
     return card
