@@ -675,3 +675,11 @@ def test_a_repeated_header_in_another_delimiter_takes_its_delimiter(tmp_path, li
     same_rows(result, expected)
     np.testing.assert_array_equal(result.segment, expected.segment)
     warned(entry, "a repeated header with the delimiter ';'")
+
+
+@pytest.mark.parametrize("after, kept", [([0, 1], True), ([0], False)])
+def test_a_restart_in_the_last_two_rows_is_kept_a_single_low_tick_is_not(tmp_path, after, kept):
+    # a restart needed two rows after its first: one in the log's last two rows was quarantined
+    result, entry = ingest(write(tmp_path, adc_lines(0) + _adc_rows(range(50)) + _adc_rows(after, 11000)))
+    assert entry["rows_kept"] == 50 + kept * len(after)
+    assert entry["reasons"] == ({} if kept else {"tick_out_of_order": 1})

@@ -20,7 +20,7 @@ Reasons, in the order they are checked:
   upwards, is one bad row, not a jump of the whole log), or it opens a gap that none of the rows after it
   continues (a wild tick before a counter restart)
 - ``tick_out_of_order``: a tick below the last kept one, unless the counter started again: within
-  ``RESTART_MAX_TICK`` of 0, with more of the rows after it counting on from it than from the last kept tick (two
+  ``RESTART_MAX_TICK`` of 0, with more of the rows after it counting on from it than from the last kept tick (one
   at least), and not a block of rows sent again (ticks and values those of rows already kept): a logger restart
   without a header, or a counter wrapped at its width, 2^16 or 2^32: a new segment, with a warning
 - ``duplicate_tick``: a tick equal to the last kept one; of rows with one tick in a row, the one that fits the
@@ -139,8 +139,9 @@ def _starts_again(ticks, k, end, last):
     """Whether the rows after ``ticks[k]`` (up to ``end``) count on from it rather than from ``last``, the last kept
     tick: a counter started again at ``ticks[k]``. A row between the two (above the new start, at or below
     ``last``) can only follow the new counter; a row above ``last`` and beyond two ticks a row from the new start
-    follows the old one; a row in reach of both is no evidence. Two rows at least must follow the new counter, and
-    more than follow the old one (so one wild value, or a real gap, after a restart does not undo it)."""
+    follows the old one; a row in reach of both is no evidence. More rows must follow the new counter than the old
+    one (so one wild value, or a real gap, after a restart does not undo it), one at least (a restart in the log's
+    last two rows is kept; a single low tick at its end is not shown a restart)."""
     x = ticks[k]
     new = 0
     old = 0
@@ -150,7 +151,7 @@ def _starts_again(ticks, k, end, last):
             new += 1
         elif t > last and t > x + 2 * (j - k):
             old += 1
-    return new >= 2 and new > old
+    return new >= 1 and new > old
 
 
 @njit(cache=True)
