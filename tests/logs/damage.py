@@ -3,7 +3,8 @@
 
 The promise checked: ingest ends either with the project's own ``IngestError`` (naming the file) or with
 rows where rows in = kept + quarantined, every quarantined row has a line and a known reason, no line is
-counted twice, every kept row is exactly what its line says (read by an independent parse), ticks only go
+counted twice, no copy of a row is kept (a line repeated, a block sent again), every kept row is exactly what its
+line says (read by an independent parse), ticks only go
 up, a segment starts at each gap, and the result does not depend on how the file is cut into blocks.
 One local damage (a byte, a line) loses at most the two rows it touches.
 """
@@ -79,10 +80,14 @@ def _byte_op(draw, data: bytes) -> bytes:
 def _line_op(draw, lines: list[bytes]) -> list[bytes]:
     if len(lines) < 3:
         return lines
-    kind = draw(st.sampled_from(["cut", "duplicate", "swap", "drop"]))
+    kind = draw(st.sampled_from(["cut", "duplicate", "swap", "drop", "resend"]))
     k = draw(st.integers(1, len(lines) - 2))
     lines = list(lines)
-    if kind == "cut":
+    if kind == "resend":  # a logger sending a block of rows again, a few rows after it (or at once)
+        block = lines[k:k + draw(st.integers(1, 8))]
+        at = min(k + len(block) + draw(st.integers(0, 3)), len(lines) - 1)
+        lines[at:at] = block
+    elif kind == "cut":
         lines[k] = lines[k][:draw(st.integers(0, max(0, len(lines[k]) - 1)))]
     elif kind == "duplicate":
         lines.insert(k, lines[k])
@@ -212,18 +217,27 @@ def check_damaged_log(folder: Path, data: bytes, valid, local_only: bool, block_
     assert all(2 <= line <= len(file_lines) for line in q_lines + kept_lines)
     assert len(set(q_lines) | set(kept_lines)) == entry["rows_in"], "a line counted twice"
     header = _header_of(data, delimiter)
+    # the valid log's clock holds for the stamps only where the t_s column is still the valid log's
+    valid_header = _header_of(lines[0].encode(), delimiter)
+    stamps_moved = "t_s" in header and "t_s" in valid_header and header.index("t_s") != valid_header.index("t_s")
     for k, line in enumerate(kept_lines):  # every kept row is exactly what its line says
         tick, v, i, laser = _oracle_fields(file_lines[line - 1], header, delimiter, decimal)
         if set(ADC_HEADER) <= set(header):
             assert result.sample[k] == tick
             expected = [card_to_physical(CARD, ch, np.array([x]))[0] for ch, x in (("v", v), ("i", i),
                                                                                 ("laser", laser))]
+        elif stamps_moved:  # a header altered so that t_s names another column: whatever offset was fitted to it
+            assert abs(tick * 1000 - result.sample[k]) <= 1.0, (line, file_lines[line - 1], result.sample[k])
+            expected = [v, i, laser]
         else:  # the tick the stamp is on, its clock's offset and rate taken out
             start, ppm, offset_ms = (clock["start"], clock["ppm"], clock["offset_s"] * 1000) if clock else (0, 0, 0)
             on_grid = start + (tick * 1000 - offset_ms - start) / (1 + ppm * 1e-6)
             assert abs(on_grid - result.sample[k]) <= 0.5, (line, file_lines[line - 1], result.sample[k])
             expected = [v, i, laser]
         assert [result.v_V[k], result.i_mA[k], result.d_mm[k]] == expected, (line, file_lines[line - 1])
+    # the valid logs' rows are all different: a row kept twice is a copy kept (a line repeated, a block sent again)
+    kept_text = [file_lines[line - 1].rstrip(b"\r") for line in kept_lines]
+    assert len(set(kept_text)) == len(kept_text), "a copy of a row kept"
     if local_only:
         assert entry["rows_kept"] >= len(lines) - 1 - 2, (entry, result.quarantine)
     saved = reader.BLOCK_BYTES
