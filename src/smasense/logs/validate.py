@@ -167,15 +167,27 @@ def _judge_ticks(ticks, v, i, d, state, early, lookahead, decide, status, segmen
     look-ahead (no decision looks further than ``lookahead`` rows: the same result however the log is cut)."""
     n = len(ticks)
     last, has_last, seg = state[0], state[1] == 1, state[2]
+    poison, has_poison = state[7], state[8] == 1
     rising = 0  # ticks[k:rising + 1] strictly increase: no later row in there is below ticks[k]
     for k in range(decide):
         x = ticks[k]
-        end = min(n, k + 1 + lookahead)
-        if state[8] == 1:
-            if x == state[7]:
+        if rising < k:
+            rising = k
+        while rising + 1 < n and ticks[rising] < ticks[rising + 1]:
+            rising += 1
+        if has_last and x == last + 1 and rising >= min(n - 1, k + lookahead) and not has_poison:
+            # the common row: the next tick, the look-ahead rising after it: nothing to judge (as below, faster)
+            status[k] = _KEEP
+            segment[k] = seg
+            last = x
+            _remember(early, x, v, i, d, k)
+            continue
+        if has_poison:
+            if x == poison:
                 status[k] = _DUPLICATE
                 continue
-            state[8] = 0
+            has_poison = False
+        end = min(n, k + 1 + lookahead)  # the look-ahead: ticks[k + 1:end]
         if has_last and x < last:
             if x <= RESTART_MAX_TICK and not _resent(ticks, v, i, d, k, end, early) and _starts_again(
                     ticks, k, end, last):
@@ -194,13 +206,10 @@ def _judge_ticks(ticks, v, i, d, state, early, lookahead, decide, status, segmen
             continue
         # rows right after x with the same tick: which one is the real x is decided below, not by the order
         run_end = k + 1
-        while run_end < end and ticks[run_end] == x:
-            run_end += 1
+        if run_end < end and ticks[run_end] == x:
+            while run_end < end and ticks[run_end] == x:
+                run_end += 1
         gap = has_last and x > last + 1
-        if rising < k:
-            rising = k
-        while rising + 1 < n and ticks[rising] < ticks[rising + 1]:
-            rising += 1
         if rising < min(n - 1, k + lookahead):
             # keeping x loses every row of the look-ahead that it would put out of order (between the last kept
             # tick and x, or equal to x); dropping x loses x alone: x is a jump where keeping it costs more (so a
@@ -230,7 +239,7 @@ def _judge_ticks(ticks, v, i, d, state, early, lookahead, decide, status, segmen
             right = right_known and ticks[run_end] == x + 1
             if left == right and (left or right_known):
                 status[k] = _DUPLICATE
-                state[7], state[8] = x, 1
+                poison, has_poison = x, True
                 continue
             if not left:  # a later row of the run is x (or, at the log's end, is judged on its own)
                 status[k] = _DUPLICATE
@@ -246,6 +255,7 @@ def _judge_ticks(ticks, v, i, d, state, early, lookahead, decide, status, segmen
         has_last = True
         _remember(early, x, v, i, d, k)
     state[0], state[1], state[2] = last, 1 if has_last else 0, seg
+    state[7], state[8] = poison, 1 if has_poison else 0
 
 
 @njit(cache=True)
@@ -256,7 +266,7 @@ def _same_values(v, i, d, k, end):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _remember(early, x, v, i, d, k):
     if 0 <= x <= HISTORY_TICKS:
         early[x, 0], early[x, 1], early[x, 2], early[x, 3] = 1.0, v[k], i[k], d[k]
