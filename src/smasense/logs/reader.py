@@ -13,7 +13,8 @@ the scanner accepts, so speed never changes a result (``tests/logs/test_fuzz_ing
 The habits of real loggers and spreadsheet exports, and what happens to each (README "Raw-log format"):
 repaired with a warning: a UTF-8 byte-order mark (also inside the file: exports joined), CRLF line ends, ``;`` or tab delimiters, a decimal comma
 (``;``/tab files), spaces around fields, quoted fields, a trailing delimiter, blank lines, ``#`` comment
-lines, a repeated header line (a logger restart: a new segment), Excel's ``sep=;`` first line; quarantined row by row: NaN tokens (``nan``, ``+nan``, ``-nan``, ``NA``, ...)
+lines, a repeated header line (a logger restart: a new segment; one in another column order or delimiter is
+read with its own), Excel's ``sep=;`` first line; quarantined row by row: NaN tokens (``nan``, ``+nan``, ``-nan``, ``NA``, ...)
 as missing values, infinities (out of range), a last line without a line end (it may be cut off);
 rejected as a file: UTF-16/32 text, CR-only line ends, a header without the columns.
 """
