@@ -666,11 +666,14 @@ def test_a_wild_tick_before_a_restart_is_quarantined(tmp_path):
 
 
 @pytest.mark.parametrize("lines", [adc_lines, physical_lines])
-def test_a_repeated_header_in_another_delimiter_takes_its_delimiter(tmp_path, lines):
+@pytest.mark.parametrize("block_bytes", [None, 37, 135])  # 37, 135: the header the last line of its block
+def test_a_repeated_header_in_another_delimiter_takes_its_delimiter(tmp_path, monkeypatch, lines, block_bytes):
     # a ';' export (decimal comma) joined behind a ',' one: every row after its header was a malformed row
     other = [line.replace(",", ";").replace(".", ",") for line in lines(40)]
-    result, entry = ingest(write(tmp_path, lines(30) + other))
     expected, _ = ingest(write(tmp_path / "same", lines(30) + lines(40)))
+    if block_bytes:  # its decimal mark found from the same bytes in any blocks
+        monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes)
+    result, entry = ingest(write(tmp_path, lines(30) + other))
     assert entry["rows_kept"] == 70, entry["reasons"]
     same_rows(result, expected)
     np.testing.assert_array_equal(result.segment, expected.segment)

@@ -703,6 +703,10 @@ class _ChunkBuilder:
         self.scan = _scan_decimals_first if fmt.variant == "physical" else _scan
         self.flag_lines = np.zeros(8, dtype=np.int64)  # the scanner's counts, per flag bit, over the whole file
         self.line = fmt.header_line + 1  # the file line of the next line read
+        # the file's bytes at an offset (set by iter_csv), and the file offset of the block being read: what
+        # follows a repeated header is read from the file, the same bytes whatever the block size
+        self.peek = lambda offset, size: b""
+        self.block_offset = 0
 
     def chunks(self, block: np.ndarray, cut_last: bool) -> Iterator[Chunk]:
         """The rows of ``block`` (whole lines, or one line without its end if ``cut_last``), in chunks of at
@@ -760,7 +764,7 @@ class _ChunkBuilder:
             if kind == "malformed" and len(raw) <= MAX_LINE_BYTES:
                 kind, content = self._header_after(raw, int(lines[k]), malformed, content)
             if kind == "remap":
-                self._remap(content, int(lines[k]), block[spans[k, 1]:spans[k, 1] + 65536].tobytes())
+                self._remap(content, int(lines[k]), self.peek(self.block_offset + int(spans[k, 1]), 65536))
                 kind, remap_at = "header", k
                 keep[k + 1:] = False  # read again with the new mapping: their counts too
                 self._uncount(flags[k + 1:])
@@ -893,6 +897,7 @@ class _LineBlocks:
         self.read_bytes = max(1, min(BLOCK_BYTES, size_bytes + 1))  # +1: the read that finds the end
         room = MAX_LINE_BYTES if self.read_bytes == BLOCK_BYTES else 0  # for a read after a partial line kept
         self.buffer = _take_buffer(self.read_bytes + room)
+        self.offset = 0  # the file offset of the block last given
 
     def _room(self, have: int) -> memoryview:
         """Space for one more read after the ``have`` bytes kept at the front (a partial line)."""
@@ -929,11 +934,13 @@ class _LineBlocks:
                 have = end
                 continue
             block = np.frombuffer(self.buffer, dtype=np.uint8, count=cut)
+            self.offset = self.f.tell() - end  # the buffer holds the file's bytes up to where it was read
             yield block, False, None
             rest = bytes(self.buffer[cut:end])  # the partial last line goes to the front
             self.buffer[:len(rest)] = rest
             have = len(rest)
         if have:  # after a long line skipped, the bytes kept may end in a line end: then no line is cut
+            self.offset = self.f.tell() - have
             yield np.frombuffer(self.buffer, dtype=np.uint8, count=have), self.buffer[have - 1] != 10, None
 
     def _skip_long_line(self, skipped: int) -> tuple[str, bytes | None]:
@@ -969,6 +976,7 @@ def iter_csv(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
         raise
     notes = ReadNotes()
     builder = _ChunkBuilder(fmt, notes)
+    builder.peek = lambda offset, size: os.pread(f.fileno(), size, offset)
 
     def chunks() -> Iterator[Chunk]:
         with f:
@@ -980,6 +988,7 @@ def iter_csv(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
                     yield Chunk(np.zeros(0, np.int64), np.zeros((0, 4)), np.zeros((0, 4), np.uint8), {},
                                 [(builder.line, long_line)])
                     builder.line += 1
+                builder.block_offset = blocks.offset
                 yield from builder.chunks(block, cut_last)
 
     return fmt, notes, chunks()
