@@ -13,7 +13,8 @@ the scanner accepts, so speed never changes a result (``tests/logs/test_fuzz_ing
 The habits of real loggers and spreadsheet exports, and what happens to each (README "Raw-log format"):
 repaired with a warning: a UTF-8 byte-order mark (also inside the file: exports joined), CRLF line ends, ``;`` or tab delimiters, a decimal comma
 (``;``/tab files), spaces around fields, quoted fields, a trailing delimiter, blank lines, ``#`` comment
-lines, a repeated header line (a logger restart: a new segment), Excel's ``sep=;`` first line; quarantined row by row: NaN tokens (``nan``, ``+nan``, ``-nan``, ``NA``, ...)
+lines, a repeated header line (a logger restart: a new segment; one in another column order or delimiter is
+read with its own), Excel's ``sep=;`` first line; quarantined row by row: NaN tokens (``nan``, ``+nan``, ``-nan``, ``NA``, ...)
 as missing values, infinities (out of range), a last line without a line end (it may be cut off);
 rejected as a file: UTF-16/32 text, CR-only line ends, a header without the columns.
 """
@@ -276,14 +277,17 @@ def _read_header(path: Path, f) -> LogFormat:
             continue
         if delimiter != ",":
             fmt.repairs.append(f"delimiter {delimiter!r} instead of ','")
-            # a ';' or tab file from a locale with a decimal comma: commas outnumber points in the first data
-            # (a majority, so that one stray byte does not turn every number of the file into text)
-            sample = head[end + 1:end + 1 + 65536] if end >= 0 else b""
-            if sample.count(b",") > sample.count(b"."):
-                fmt.decimal = ","
+            fmt.decimal = _decimal_mark(head[end + 1:end + 1 + 65536] if end >= 0 else b"", delimiter)
+            if fmt.decimal == ",":
                 fmt.repairs.append("decimal comma read as a decimal point")
         return fmt
     raise candidates[0]
+
+
+def _decimal_mark(data: bytes, delimiter: str) -> str:
+    """',' for a ';' or tab file from a locale with a decimal comma: commas outnumber points in its first data
+    (a majority, so that one stray byte does not turn every number of the file into text); else '.'."""
+    return "," if delimiter != "," and data.count(b",") > data.count(b".") else "."
 
 
 # ------------------------------------------------------------------------------------------ the scanner
@@ -631,7 +635,7 @@ def _parse_line(raw: bytes, fmt: LogFormat) -> tuple[str, object]:
         names, fields = names[:-1], fields[:-1]
     if names == fmt.header:
         return "header", None
-    remapped = _remapped_header(names, fmt)
+    remapped = _remapped_header(names, fmt) or _header_in_another_delimiter(text, fmt)
     if remapped is not None:
         return "remap", remapped
     if len(fields) != len(fmt.header):
@@ -639,26 +643,54 @@ def _parse_line(raw: bytes, fmt: LogFormat) -> tuple[str, object]:
     return "row", [fields[k] for k in fmt.field_of]
 
 
-def _remapped_header(names: list[str], fmt: LogFormat) -> LogFormat | None:
+def _remapped_header(names: list[str], fmt: LogFormat, delimiter: str | None = None) -> LogFormat | None:
     """The format of a repeated header whose columns are another order (or other extra columns) of the same
-    variant (exports of two loggers joined), else None: the rows after it follow its own mapping."""
+    variant, or (``delimiter``) the header of the same variant in another delimiter (exports of two loggers
+    joined), else None: the rows after it follow its own mapping (and delimiter: its decimal mark is found from
+    the rows after it, ``_ChunkBuilder._remap``)."""
     if fmt.columns[0] not in names:  # fast: a data row never holds the tick's column name
         return None
     try:
-        other = format_from_header(fmt.path, names, [], fmt.delimiter, fmt.decimal)
+        other = format_from_header(fmt.path, names, [], delimiter or fmt.delimiter, fmt.decimal)
     except IngestError:
         return None
     return other if other.variant == fmt.variant else None
 
 
-def _reject_cr_only(raw: bytes, fmt: LogFormat, line: int) -> None:
-    """Rows ended by CR alone behind a header ended by LF or CRLF (an editor that saved part of the file in the
-    classic Mac form): the reader would see one line; rejected as a file. Three rows at least, so that one lost
-    LF of a CRLF file (two rows on one line: a local damage) stays one malformed row."""
-    parts = raw.rstrip(b"\r").split(b"\r", 3)
-    if len(parts) >= 3 and all(_parse_line(p, fmt)[0] == "row" for p in parts[:3]):
-        raise IngestError(fmt.path, "lines end in CR only (classic Mac) from this line on: convert the file to LF "
-                          "or CRLF line ends", line=line)
+def _header_in_another_delimiter(text: str, fmt: LogFormat) -> LogFormat | None:
+    if fmt.columns[0] not in text:  # fast: a data row never holds the tick's column name
+        return None
+    for delimiter in _DELIMITERS:
+        if delimiter != fmt.delimiter and delimiter in text:
+            other = _remapped_header(_split_header(text, delimiter), fmt, delimiter)
+            if other is not None:
+                return other
+    return None
+
+
+# Rows ended by CR alone on one line: up to this many are lost line ends of a CRLF file (one deleted byte each: two
+# adjacent ones are already two damages), quarantined as one malformed row; more are a CR-only section (an editor
+# or a second logger's export in the classic Mac form, hundreds of rows): the file is rejected rather than those
+# rows lost in one record
+MAX_ROWS_GLUED_BY_CR = 3
+
+
+def _rows_glued_by_cr(raw: bytes, fmt: LogFormat, line: int) -> int:
+    """How many data rows ``raw`` (one line, its LF removed) holds between CRs alone; raises on a CR-only section.
+
+    Every part is looked at, not the first ones only: the section's first part may be a damaged row, a repeated
+    header, a comment or empty, and the rows behind it must not go unseen."""
+    if b"\r" not in raw[:-1]:
+        return 1
+    rows = 0
+    for part in raw.rstrip(b"\r").split(b"\r"):
+        if _parse_line(part, fmt)[0] == "row":
+            rows += 1
+            if rows > MAX_ROWS_GLUED_BY_CR:
+                raise IngestError(fmt.path, "lines end in CR only (classic Mac) from this line on (over "
+                                  f"{MAX_ROWS_GLUED_BY_CR} rows between CRs on one line): convert the file to LF or "
+                                  "CRLF line ends", line=line)
+    return rows
 
 
 class _ChunkBuilder:
@@ -671,6 +703,10 @@ class _ChunkBuilder:
         self.scan = _scan_decimals_first if fmt.variant == "physical" else _scan
         self.flag_lines = np.zeros(8, dtype=np.int64)  # the scanner's counts, per flag bit, over the whole file
         self.line = fmt.header_line + 1  # the file line of the next line read
+        # the file's bytes at an offset (set by iter_csv), and the file offset of the block being read: what
+        # follows a repeated header is read from the file, the same bytes whatever the block size
+        self.peek = lambda offset, size: b""
+        self.block_offset = 0
 
     def chunks(self, block: np.ndarray, cut_last: bool) -> Iterator[Chunk]:
         """The rows of ``block`` (whole lines, or one line without its end if ``cut_last``), in chunks of at
@@ -715,9 +751,12 @@ class _ChunkBuilder:
         remap_at = None
         for k in slow.tolist():
             raw = block[spans[k, 0]:spans[k, 1]].tobytes().rstrip(b"\n")
-            _reject_cr_only(raw, self.fmt, int(lines[k]))
+            glued = _rows_glued_by_cr(raw, self.fmt, int(lines[k]))
             if len(raw) > MAX_LINE_BYTES:  # damage, as a line too long to be read in blocks is
                 kind, content = "malformed", _LONG_LINE_AT_END if cut_last and k == n - 1 else _LONG_LINE
+            elif glued > 1:
+                kind, content = "malformed", (f"{glued} rows on one line between CRs alone (lost line ends?): "
+                                              f"{raw[:80]!r}")
             else:
                 kind, content = _parse_line(raw, self.fmt)
             if kind == "row" and raw[:1] in (_UTF8_BOM[:1], b"\x00"):
@@ -725,7 +764,7 @@ class _ChunkBuilder:
             if kind == "malformed" and len(raw) <= MAX_LINE_BYTES:
                 kind, content = self._header_after(raw, int(lines[k]), malformed, content)
             if kind == "remap":
-                self._remap(content, int(lines[k]))
+                self._remap(content, int(lines[k]), self.peek(self.block_offset + int(spans[k, 1]), 65536))
                 kind, remap_at = "header", k
                 keep[k + 1:] = False  # read again with the new mapping: their counts too
                 self._uncount(flags[k + 1:])
@@ -774,11 +813,19 @@ class _ChunkBuilder:
         if delimiter != b"\t" and b"\t" in body:
             self.notes.repair("tabs around fields stripped", line)
 
-    def _remap(self, other: LogFormat, line: int) -> None:
-        """Take the column mapping of a repeated header in another column order (the variant is the same)."""
-        self.notes.repair(f"a repeated header in another column order ({','.join(other.header)[:80]}) read with "
-                          "its own mapping", line)
+    def _remap(self, other: LogFormat, line: int, after: bytes) -> None:
+        """Take the column mapping of a repeated header in another column order or delimiter (the variant is the
+        same); ``after``: the first bytes after it, which show its decimal mark."""
+        shown = other.delimiter.join(other.header)[:80]
+        if other.delimiter == self.fmt.delimiter:
+            self.notes.repair(f"a repeated header in another column order ({shown}) read with its own mapping", line)
+        else:
+            other.decimal = _decimal_mark(after, other.delimiter)
+            self.notes.repair(f"a repeated header with the delimiter {other.delimiter!r} ({shown}): the rows after it "
+                              f"read with it (decimal mark {other.decimal!r})", line)
         self.fmt.header, self.fmt.slot, self.fmt.extra_columns = other.header, other.slot, other.extra_columns
+        self.fmt.delimiter, self.fmt.decimal = other.delimiter, other.decimal
+        self.delimiter, self.decimal = ord(other.delimiter), ord(other.decimal)
 
     def _header_after(self, raw: bytes, line: int, malformed: list[tuple[int, str]],
                       why: object) -> tuple[str, object]:
@@ -850,6 +897,7 @@ class _LineBlocks:
         self.read_bytes = max(1, min(BLOCK_BYTES, size_bytes + 1))  # +1: the read that finds the end
         room = MAX_LINE_BYTES if self.read_bytes == BLOCK_BYTES else 0  # for a read after a partial line kept
         self.buffer = _take_buffer(self.read_bytes + room)
+        self.offset = 0  # the file offset of the block last given
 
     def _room(self, have: int) -> memoryview:
         """Space for one more read after the ``have`` bytes kept at the front (a partial line)."""
@@ -886,11 +934,13 @@ class _LineBlocks:
                 have = end
                 continue
             block = np.frombuffer(self.buffer, dtype=np.uint8, count=cut)
+            self.offset = self.f.tell() - end  # the buffer holds the file's bytes up to where it was read
             yield block, False, None
             rest = bytes(self.buffer[cut:end])  # the partial last line goes to the front
             self.buffer[:len(rest)] = rest
             have = len(rest)
         if have:  # after a long line skipped, the bytes kept may end in a line end: then no line is cut
+            self.offset = self.f.tell() - have
             yield np.frombuffer(self.buffer, dtype=np.uint8, count=have), self.buffer[have - 1] != 10, None
 
     def _skip_long_line(self, skipped: int) -> tuple[str, bytes | None]:
@@ -926,6 +976,7 @@ def iter_csv(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
         raise
     notes = ReadNotes()
     builder = _ChunkBuilder(fmt, notes)
+    builder.peek = lambda offset, size: os.pread(f.fileno(), size, offset)
 
     def chunks() -> Iterator[Chunk]:
         with f:
@@ -933,10 +984,11 @@ def iter_csv(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
             for block, cut_last, long_line in blocks:
                 if long_line:
                     # its start up to its last CR (a row there may be cut): rows ended by CR alone?
-                    _reject_cr_only(blocks.long_line_head.rsplit(b"\r", 1)[0] + b"\r", fmt, builder.line)
+                    _rows_glued_by_cr(blocks.long_line_head.rsplit(b"\r", 1)[0] + b"\r", fmt, builder.line)
                     yield Chunk(np.zeros(0, np.int64), np.zeros((0, 4)), np.zeros((0, 4), np.uint8), {},
                                 [(builder.line, long_line)])
                     builder.line += 1
+                builder.block_offset = blocks.offset
                 yield from builder.chunks(block, cut_last)
 
     return fmt, notes, chunks()
