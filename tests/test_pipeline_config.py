@@ -117,3 +117,42 @@ def test_dvc_yaml_passes_dvcs_own_schema():
 
     result = subprocess.run([sys.executable, "-m", "dvc", "stage", "list"], cwd=ROOT, capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr
+
+
+def _entry(item) -> str:
+    return str(next(iter(item))) if isinstance(item, dict) else str(item)
+
+
+def stages_an_experiment_reruns(stages: dict, key: str) -> list[str]:
+    """The stages ``dvc exp run -S key=...`` reruns: those with a ``params`` section the key is in, and every
+    stage with a dependency on (or inside, or above) an output of one of them, transitively; in dvc.yaml order."""
+    def reads(stage: str) -> bool:
+        return any(key == p or key.startswith(f"{p}.") for p in map(_entry, stages[stage].get("params", [])))
+
+    def outputs(stage: str) -> list[str]:
+        return [_entry(o) for kind in ("outs", "metrics", "plots") for o in stages[stage].get(kind, [])]
+
+    def touches(dep: str, out: str) -> bool:
+        return dep == out or dep.startswith(f"{out}/") or out.startswith(f"{dep}/")
+
+    reached = {s for s in stages if reads(s)}
+    grew = True
+    while grew:
+        new = {s for s in stages if s not in reached and any(
+            touches(_entry(d), o) for d in stages[s].get("deps", []) for r in reached for o in outputs(r))}
+        reached |= new
+        grew = bool(new)
+    return [s for s in stages if s in reached]
+
+
+def test_readme_says_which_stages_each_experiment_reruns():
+    """README's `dvc exp run -S key=value   # reruns: ...` lines, against the graph dvc.yaml defines (the e2e
+    test runs one of them, report.model, through DVC and sees the same)."""
+    stages = DVC["stages"]
+    lines = re.findall(r"dvc exp run -S ([\w.]+)=\S+\s+# reruns: ([^;\n]+)", (ROOT / "README.md").read_text())
+    assert len(lines) >= 5, lines
+    for key, claimed in lines:
+        reruns = stages_an_experiment_reruns(stages, key) if key != "profile" else list(stages)
+        expected = "every stage" if reruns == list(stages) else ", ".join(reruns)
+        assert claimed.strip() == expected, (key, claimed, expected)
+    assert stages_an_experiment_reruns(stages, "report.model") == ["report"]
