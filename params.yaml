@@ -18,8 +18,8 @@ profile:
     few_shot_max_epochs: 40
   calibrate:
     windows_per_epoch: 100000
-    max_epochs: 60
-    patience: 6
+    max_epochs: 300
+    patience: 12
     compared_few_shot_steps: 300
     few_shot_max_windows: 4000
     scratch_max_epochs: 40
@@ -449,6 +449,306 @@ wires:
       current_max_mA: 80
       frequency_min_Hz: 0.02
       frequency_max_Hz: 0.2
+  flexinol_38um_200mm:
+    material:
+      name: flexinol_lt
+      density_kg_per_m3: 6450
+      specific_heat_J_per_kgK: 837
+      latent_heat_J_per_kg: 24200
+      youngs_modulus_austenite_GPa: 70
+      youngs_modulus_martensite_GPa: 30
+      transformation_strain: 0.029
+      thermal_expansion_per_K: 8.8e-06
+      resistivity_austenite_ohm_m: 8.9e-07
+      resistivity_martensite_ohm_m: 1.02e-06
+      resistivity_tempco_austenite_per_K: 0.0002
+      resistivity_tempco_martensite_per_K: 0.0003
+      resistivity_reference_C: 20
+      thermal_conductivity_W_per_mK: 18
+      r_phase:
+        temperature_C: 60
+        clausius_clapeyron_MPa_per_K: 16
+        width_K: 2.0
+        resistivity_ohm_m: 1.11e-06
+        resistivity_tempco_per_K: 0.0002
+        strain: 0.003
+        latent_heat_J_per_kg: 6000
+      kinetics:
+        equilibrium_temperature_C: 66.65
+        clausius_clapeyron_MPa_per_K: 7.65
+        spinodal_superheat_K: 9.7
+        barrier_MJ_per_m3: 2.4
+        activation_volume_m3: 5.0e-23
+        attempt_time_s: 0.01
+        n_elements: 256
+        spread_lower_K: 7.91
+        spread_lower_K_per_MPa: 0.0394
+        spread_upper_K: 11.77
+        spread_upper_K_per_MPa: -0.0113
+    name: flexinol_38um_200mm
+    description: Flexinol LT 38 um, 200 mm, As 70 C (shared-model training wire, Dynalloy
+      data sheet)
+    geometry:
+      diameter_um: 38
+      length_austenite_mm: 200
+    spring:
+      stiffness_N_per_mm: 0.0312
+      initial_wire_stress_MPa: 180
+    thermal:
+      convection_W_per_m2K: 228
+    clamps:
+      count: 2
+      zone_decay_lengths: 3.0
+      segments: 3
+      elements_per_segment: 16
+    limits:
+      current_max_mA: 62
+      max_temperature_C: 150
+    characterization:
+      current_min_mA: 4
+      current_max_mA: 62
+      frequency_min_Hz: 0.02
+      frequency_max_Hz: 0.2
+  flexinol_76um_150mm:
+    material:
+      name: flexinol_lt
+      density_kg_per_m3: 6450
+      specific_heat_J_per_kgK: 837
+      latent_heat_J_per_kg: 24200
+      youngs_modulus_austenite_GPa: 70
+      youngs_modulus_martensite_GPa: 30
+      transformation_strain: 0.029
+      thermal_expansion_per_K: 8.8e-06
+      resistivity_austenite_ohm_m: 8.9e-07
+      resistivity_martensite_ohm_m: 1.02e-06
+      resistivity_tempco_austenite_per_K: 0.0002
+      resistivity_tempco_martensite_per_K: 0.0003
+      resistivity_reference_C: 20
+      thermal_conductivity_W_per_mK: 18
+      r_phase:
+        temperature_C: 60
+        clausius_clapeyron_MPa_per_K: 16
+        width_K: 2.0
+        resistivity_ohm_m: 1.11e-06
+        resistivity_tempco_per_K: 0.0002
+        strain: 0.003
+        latent_heat_J_per_kg: 6000
+      kinetics:
+        equilibrium_temperature_C: 66.65
+        clausius_clapeyron_MPa_per_K: 7.65
+        spinodal_superheat_K: 9.7
+        barrier_MJ_per_m3: 2.4
+        activation_volume_m3: 5.0e-23
+        attempt_time_s: 0.01
+        n_elements: 256
+        spread_lower_K: 7.91
+        spread_lower_K_per_MPa: 0.0394
+        spread_upper_K: 11.77
+        spread_upper_K_per_MPa: -0.0113
+    name: flexinol_76um_150mm
+    description: Flexinol LT 76 um, 150 mm, As 70 C (shared-model training wire, Dynalloy
+      data sheet)
+    geometry:
+      diameter_um: 76
+      length_austenite_mm: 150
+    spring:
+      stiffness_N_per_mm: 0.167
+      initial_wire_stress_MPa: 173
+    thermal:
+      convection_W_per_m2K: 125
+    clamps:
+      count: 2
+      zone_decay_lengths: 3.0
+      segments: 3
+      elements_per_segment: 16
+    limits:
+      current_max_mA: 135
+      max_temperature_C: 150
+    characterization:
+      current_min_mA: 9
+      current_max_mA: 135
+      frequency_min_Hz: 0.02
+      frequency_max_Hz: 0.2
+  flexinol_76um_300mm:
+    material:
+      name: flexinol_lt
+      density_kg_per_m3: 6450
+      specific_heat_J_per_kgK: 837
+      latent_heat_J_per_kg: 24200
+      youngs_modulus_austenite_GPa: 70
+      youngs_modulus_martensite_GPa: 30
+      transformation_strain: 0.029
+      thermal_expansion_per_K: 8.8e-06
+      resistivity_austenite_ohm_m: 8.9e-07
+      resistivity_martensite_ohm_m: 1.02e-06
+      resistivity_tempco_austenite_per_K: 0.0002
+      resistivity_tempco_martensite_per_K: 0.0003
+      resistivity_reference_C: 20
+      thermal_conductivity_W_per_mK: 18
+      r_phase:
+        temperature_C: 60
+        clausius_clapeyron_MPa_per_K: 16
+        width_K: 2.0
+        resistivity_ohm_m: 1.11e-06
+        resistivity_tempco_per_K: 0.0002
+        strain: 0.003
+        latent_heat_J_per_kg: 6000
+      kinetics:
+        equilibrium_temperature_C: 66.65
+        clausius_clapeyron_MPa_per_K: 7.65
+        spinodal_superheat_K: 9.7
+        barrier_MJ_per_m3: 2.4
+        activation_volume_m3: 5.0e-23
+        attempt_time_s: 0.01
+        n_elements: 256
+        spread_lower_K: 7.91
+        spread_lower_K_per_MPa: 0.0394
+        spread_upper_K: 11.77
+        spread_upper_K_per_MPa: -0.0113
+    name: flexinol_76um_300mm
+    description: Flexinol LT 76 um, 300 mm, As 70 C (shared-model training wire, Dynalloy
+      data sheet)
+    geometry:
+      diameter_um: 76
+      length_austenite_mm: 300
+    spring:
+      stiffness_N_per_mm: 0.0833
+      initial_wire_stress_MPa: 173
+    thermal:
+      convection_W_per_m2K: 125
+    clamps:
+      count: 2
+      zone_decay_lengths: 3.0
+      segments: 3
+      elements_per_segment: 16
+    limits:
+      current_max_mA: 135
+      max_temperature_C: 150
+    characterization:
+      current_min_mA: 9
+      current_max_mA: 135
+      frequency_min_Hz: 0.02
+      frequency_max_Hz: 0.2
+  flexinol_100um_100mm:
+    material:
+      name: flexinol_lt
+      density_kg_per_m3: 6450
+      specific_heat_J_per_kgK: 837
+      latent_heat_J_per_kg: 24200
+      youngs_modulus_austenite_GPa: 70
+      youngs_modulus_martensite_GPa: 30
+      transformation_strain: 0.029
+      thermal_expansion_per_K: 8.8e-06
+      resistivity_austenite_ohm_m: 8.9e-07
+      resistivity_martensite_ohm_m: 1.02e-06
+      resistivity_tempco_austenite_per_K: 0.0002
+      resistivity_tempco_martensite_per_K: 0.0003
+      resistivity_reference_C: 20
+      thermal_conductivity_W_per_mK: 18
+      r_phase:
+        temperature_C: 60
+        clausius_clapeyron_MPa_per_K: 16
+        width_K: 2.0
+        resistivity_ohm_m: 1.11e-06
+        resistivity_tempco_per_K: 0.0002
+        strain: 0.003
+        latent_heat_J_per_kg: 6000
+      kinetics:
+        equilibrium_temperature_C: 66.65
+        clausius_clapeyron_MPa_per_K: 7.65
+        spinodal_superheat_K: 9.7
+        barrier_MJ_per_m3: 2.4
+        activation_volume_m3: 5.0e-23
+        attempt_time_s: 0.01
+        n_elements: 256
+        spread_lower_K: 7.91
+        spread_lower_K_per_MPa: 0.0394
+        spread_upper_K: 11.77
+        spread_upper_K_per_MPa: -0.0113
+    name: flexinol_100um_100mm
+    description: Flexinol LT 100 um, 100 mm, As 70 C (shared-model training wire,
+      Dynalloy data sheet)
+    geometry:
+      diameter_um: 100
+      length_austenite_mm: 100
+    spring:
+      stiffness_N_per_mm: 0.432
+      initial_wire_stress_MPa: 180
+    thermal:
+      convection_W_per_m2K: 100
+    clamps:
+      count: 2
+      zone_decay_lengths: 3.0
+      segments: 3
+      elements_per_segment: 16
+    limits:
+      current_max_mA: 182
+      max_temperature_C: 150
+    characterization:
+      current_min_mA: 12
+      current_max_mA: 182
+      frequency_min_Hz: 0.02
+      frequency_max_Hz: 0.2
+  flexinol_100um_250mm:
+    material:
+      name: flexinol_lt
+      density_kg_per_m3: 6450
+      specific_heat_J_per_kgK: 837
+      latent_heat_J_per_kg: 24200
+      youngs_modulus_austenite_GPa: 70
+      youngs_modulus_martensite_GPa: 30
+      transformation_strain: 0.029
+      thermal_expansion_per_K: 8.8e-06
+      resistivity_austenite_ohm_m: 8.9e-07
+      resistivity_martensite_ohm_m: 1.02e-06
+      resistivity_tempco_austenite_per_K: 0.0002
+      resistivity_tempco_martensite_per_K: 0.0003
+      resistivity_reference_C: 20
+      thermal_conductivity_W_per_mK: 18
+      r_phase:
+        temperature_C: 60
+        clausius_clapeyron_MPa_per_K: 16
+        width_K: 2.0
+        resistivity_ohm_m: 1.11e-06
+        resistivity_tempco_per_K: 0.0002
+        strain: 0.003
+        latent_heat_J_per_kg: 6000
+      kinetics:
+        equilibrium_temperature_C: 66.65
+        clausius_clapeyron_MPa_per_K: 7.65
+        spinodal_superheat_K: 9.7
+        barrier_MJ_per_m3: 2.4
+        activation_volume_m3: 5.0e-23
+        attempt_time_s: 0.01
+        n_elements: 256
+        spread_lower_K: 7.91
+        spread_lower_K_per_MPa: 0.0394
+        spread_upper_K: 11.77
+        spread_upper_K_per_MPa: -0.0113
+    name: flexinol_100um_250mm
+    description: Flexinol LT 100 um, 250 mm, As 70 C (shared-model training wire,
+      Dynalloy data sheet)
+    geometry:
+      diameter_um: 100
+      length_austenite_mm: 250
+    spring:
+      stiffness_N_per_mm: 0.173
+      initial_wire_stress_MPa: 180
+    thermal:
+      convection_W_per_m2K: 100
+    clamps:
+      count: 2
+      zone_decay_lengths: 3.0
+      segments: 3
+      elements_per_segment: 16
+    limits:
+      current_max_mA: 182
+      max_temperature_C: 150
+    characterization:
+      current_min_mA: 12
+      current_max_mA: 182
+      frequency_min_Hz: 0.02
+      frequency_max_Hz: 0.2
 specimen:
   material:
     name: flexinol_lt
@@ -852,6 +1152,11 @@ simulate:
   - flexinol_25um
   - flexinol_100um
   - flexinol_50um_300mm
+  - flexinol_38um_200mm
+  - flexinol_76um_150mm
+  - flexinol_76um_300mm
+  - flexinol_100um_100mm
+  - flexinol_100um_250mm
   seed: 20240601
   splits:
     train_s: 1200
@@ -1143,6 +1448,12 @@ calibrate:
   - type1
   - type2
   - type3
+  extra_training_wires:
+  - flexinol_38um_200mm
+  - flexinol_76um_150mm
+  - flexinol_76um_300mm
+  - flexinol_100um_100mm
+  - flexinol_100um_250mm
   held_out:
   - flexinol_25um
   - flexinol_100um
@@ -1154,8 +1465,8 @@ calibrate:
   score_stride: 10
   shared_train:
     windows_per_epoch: 100000
-    max_epochs: 60
-    patience: 6
+    max_epochs: 300
+    patience: 12
   curve_seconds:
   - 15
   - 30

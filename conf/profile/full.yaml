@@ -21,8 +21,8 @@ crosswire:
   few_shot_max_epochs: 40
 calibrate:
   windows_per_epoch: 100000
-  max_epochs: 60
-  patience: 6
+  max_epochs: 300          # a guard: with 8 training wires the shared model stops early at ~100 epochs
+  patience: 12             # as train (6 stopped it at 60-80 epochs, 0.05-0.1 higher few-shot ratios)
   compared_few_shot_steps: 300
   few_shot_max_windows: 4000
   scratch_max_epochs: 40

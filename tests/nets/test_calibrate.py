@@ -64,12 +64,14 @@ def test_heat_loss_scale_from_geometry():
     assert c.for_variant("none") == WireConstants(1.0, 1.0, 1.0)
 
 
-def test_held_out_wires_are_configured_and_cited(sim_cfg):
+def test_held_out_and_extra_training_wires_are_configured_and_cited(sim_cfg):
     from smasense.rig.params import wire_from_config
 
-    held = compose_config("calibrate").calibrate.held_out
-    assert len(held) >= 2
-    for w in held:
+    c = compose_config("calibrate").calibrate
+    held, extra = list(c.held_out), list(c.extra_training_wires)
+    assert len(held) >= 2 and extra
+    assert not set(extra) & set(held)   # more training wires, never a held-out one
+    for w in held + extra:
         assert w in sim_cfg.simulate.wires  # the simulate stage writes their logs
         p = wire_from_config(sim_cfg.wires[w])
         assert p.steady_state_temperature_C(p.current_max_mA, 23.0) <= p.max_temperature_C
@@ -78,7 +80,7 @@ def test_held_out_wires_are_configured_and_cited(sim_cfg):
 
 def _cfg(common, *extra):
     return compose_config("calibrate", [*common, "profile=smoke", "calibrate.shared_wires=[type1]",
-                                        "calibrate.held_out=[type2]", "calibrate.curve_seconds=[10,20]",
+                                        "calibrate.extra_training_wires=[]", "calibrate.held_out=[type2]", "calibrate.curve_seconds=[10,20]",
                                         "calibrate.export_seconds=20", "calibrate.few_shot.steps=20",
                                         "calibrate.few_shot.max_windows=500", "calibrate.scratch_seconds=[20]",
                                         "calibrate.targets.few_shot_seconds=20", "train.progress_bar=false", *extra])
@@ -89,8 +91,12 @@ def test_held_out_wire_never_enters_shared_training(smoke_data, tmp_path):
     from smasense.nets.calibrate import ensure_shared, check_config, run_card_ambient_C, wire_card
 
     root, common = smoke_data
-    with pytest.raises(ConfigError, match="held-out"):
-        check_config(_cfg(common, "calibrate.shared_wires=[type1,type2]"))
+    for leak in ("calibrate.shared_wires=[type1,type2]", "calibrate.extra_training_wires=[type2]"):
+        with pytest.raises(ConfigError, match="held-out"):
+            check_config(_cfg(common, leak))
+    # the extra training wires train the shared model beside the scored ones
+    assert check_config(_cfg(common, "calibrate.extra_training_wires=[type2]", "calibrate.held_out=[]")) == \
+        (["type1", "type2"], [])
     weights = []
     for variant in ("clean", "garbage"):
         cfg = _cfg(common, f"paths.models={tmp_path / variant}")

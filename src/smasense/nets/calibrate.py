@@ -2,7 +2,8 @@
 
 ``python pipelines/calibrate.py`` (the DVC stage):
 
-1. the shared model (NN10's architecture) trained on ``calibrate.shared_wires`` in wire-normalized units
+1. the shared model (NN10's architecture) trained on ``calibrate.shared_wires`` and
+   ``calibrate.extra_training_wires`` (training only: not scored below) in wire-normalized units
    (:mod:`smasense.features.wire_normalization`); ``calibrate.held_out`` never enters its training;
 2. per wire, the reference: NN10 trained from scratch on the wire's full training log (the sweep's or the
    crosswire stage's model where it exists, else trained here);
@@ -213,15 +214,21 @@ def shared_dir(cfg: DictConfig) -> Path:
     return Path(cfg.paths.models) / "calibrate" / "shared" / str(cfg.calibrate.model)
 
 
+def training_wires(c: DictConfig) -> list[str]:
+    """The shared model's training wires: the scored ``shared_wires``, then the ``extra_training_wires``."""
+    return list(dict.fromkeys([*c.shared_wires, *c.extra_training_wires]))
+
+
 def check_config(cfg: DictConfig) -> tuple[list[str], list[str]]:
+    """The shared model's training wires and the held-out wires, checked: no held-out wire among the former."""
     c = cfg.calibrate
-    shared, held = list(c.shared_wires), list(c.held_out)
-    check_held_out(shared, held)
-    for w in shared + held:
+    training, held = training_wires(c), list(c.held_out)
+    check_held_out(training, held)
+    for w in training + held:
         check_wire_known(cfg, w)
     if str(c.normalization) not in VARIANTS:
         raise ConfigError(f"calibrate.normalization must be one of {', '.join(VARIANTS)}, got {c.normalization!r}")
-    return shared, held
+    return training, held
 
 
 def ensure_shared(cfg: DictConfig, shared: list[str], held: list[str], cards: dict[str, WireCard]):
@@ -432,8 +439,8 @@ def run_stage(cfg: DictConfig) -> dict:
     if cfg.get("wire"):
         return calibrate_wire(cfg, str(cfg.wire.name), float(cfg.seconds))
     shared, held = check_config(cfg)
-    wires = shared + held
-    cards = {w: wire_card(cfg, w, run_card_ambient_C(Path(cfg.paths.interim) / w)) for w in wires}
+    wires = list(c.shared_wires) + held   # scored per wire; the extra training wires only train the shared model
+    cards = {w: wire_card(cfg, w, run_card_ambient_C(Path(cfg.paths.interim) / w)) for w in shared + held}
     # Every training is independent of the others: the shared model beside the references, one core each.
     timer = time.perf_counter()
     refs, to_train = references(cfg, wires)
@@ -441,7 +448,8 @@ def run_stage(cfg: DictConfig) -> dict:
                                    + [delayed(_train_reference)(o) for o in to_train])
     net, shared_card = load_shared(shared_dir(cfg))
     stage_s = {"shared and reference trainings": time.perf_counter() - timer}
-    result: dict = {"shared_wires": shared, "held_out": held, "model": str(c.model),
+    result: dict = {"shared_wires": list(c.shared_wires), "extra_training_wires": list(c.extra_training_wires),
+                    "held_out": held, "model": str(c.model),
                     "normalization": str(c.normalization), "shared_training": shared_card["training"],
                     "curve_seconds": [float(s) for s in c.curve_seconds], "export_seconds": float(c.export_seconds),
                     "compared_method": str(c.compared_few_shot.label),

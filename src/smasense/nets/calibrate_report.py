@@ -173,8 +173,10 @@ def targets(result: dict, t: DictConfig) -> dict:
 def markdown(result: dict) -> str:
     t = result["targets"]
     lines = ["# Cross-wire calibration: one shared self-sensing model", "",
-             f"Shared {result['model'].upper()} trained on {', '.join(result['shared_wires'])} in wire-normalized units "
-             f"({VARIANT_LABELS[result['normalization']]}); held out (never in its training): "
+             f"Shared {result['model'].upper()} trained on {', '.join(result['shared_wires'])}"
+             + (f" and, for training only (not scored below), {', '.join(result['extra_training_wires'])}"
+                if result["extra_training_wires"] else "")
+             + f" in wire-normalized units ({VARIANT_LABELS[result['normalization']]}); held out (never in its training): "
              f"{', '.join(result['held_out'])}.", "",
              "## Learning curves: test RMSE [mm] against seconds of laser data", "",
              "Few-shot fits the per-wire constants with the shared weights frozen (the output neuron's weights and "

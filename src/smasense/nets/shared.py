@@ -115,8 +115,8 @@ def check_held_out(training_wires: list[str], held_out: list[str]) -> None:
     """A held-out wire must never reach the shared model's training."""
     leak = sorted(set(training_wires) & set(held_out))
     if leak:
-        raise ConfigError(f"calibrate.shared_wires contains held-out wire(s) {', '.join(leak)} "
-                          "(calibrate.held_out): the shared model must never see them")
+        raise ConfigError(f"the shared model's training wires (calibrate.shared_wires, calibrate.extra_training_wires) "
+                          f"contain held-out wire(s) {', '.join(leak)} (calibrate.held_out): it must never see them")
 
 
 class Calibration(nn.Module):
