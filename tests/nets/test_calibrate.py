@@ -138,6 +138,10 @@ def test_calibrate_stage_and_calibrated_export(smoke_models):
     # one binary for every wire: the network sources are identical, only the constants differ
     a, b = ((root / "models" / "calibrate" / "exports" / w / "c" / "sma_shared.c").read_text() for w in ("type1", "type2"))
     assert a == b
+    # ... and one ONNX file, exported once by the stage
+    shared_onnx = (root / "models" / "calibrate" / "shared" / "nn10" / "model.onnx").read_bytes()
+    assert all((root / "models" / "calibrate" / "exports" / w / "model.onnx").read_bytes() == shared_onnx
+               for w in ("type1", "type2"))
     md = (root / "reports" / "calibrate.md").read_text()
     assert "| type2 | yes |" in md and "## Targets" in md and "from scratch on the same 20 s" in md
     assert set(result["stage_seconds"]) == {"shared and reference trainings", "learning curves and exports",
@@ -175,6 +179,29 @@ def test_calibrated_c_takes_the_wire_constants(smoke_models, tmp_path):
         np.testing.assert_allclose(c_out, ref, atol=1e-4)
         outs.append(c_out)
     assert not np.allclose(outs[0], outs[1])
+
+
+def test_calibrated_export_checks_the_shared_onnx_it_copies(smoke_models, tmp_path):
+    """The shared ONNX file every calibrated export copies is checked against the wire's torch model: one of
+    another network (a weight changed) fails the export."""
+    import onnx
+    from onnx import numpy_helper
+
+    from smasense.nets.calibrate import calibrate_wire, shared_dir
+
+    root, common = smoke_models
+    cfg = _cfg(common, f"paths.models={root / 'models'}")
+    good = shared_dir(cfg) / "model.onnx"
+    if not good.exists():
+        pytest.skip("needs the stage's shared model (test_calibrate_stage_and_calibrated_export)")
+    model = onnx.load(str(good))
+    weight = max(model.graph.initializer, key=lambda w: np.prod(w.dims))
+    weight.CopyFrom(numpy_helper.from_array(numpy_helper.to_array(weight) + np.float32(0.5), weight.name))
+    bad = tmp_path / "other.onnx"
+    onnx.save(model, str(bad))
+    with pytest.raises(SmasenseError, match="onnx_parity': False"):
+        calibrate_wire(cfg, "type1", 20, shared_onnx=bad)
+    assert calibrate_wire(cfg, "type1", 20, shared_onnx=good)["checks"]["onnx_parity"]
 
 
 def test_calibrate_errors(smoke_models):

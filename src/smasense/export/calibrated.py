@@ -149,19 +149,34 @@ def export_onnx_with_wire(net: SelfSensingNet, norm: Normalization, window_sampl
     return path
 
 
+def export_shared_onnx(net: SelfSensingNet, shared_card: dict, path: Path) -> Path:
+    """The shared model's ONNX file: the same for every wire (its constants are the ``wire`` input), so the
+    stage exports it once (torch's exporter takes ~10 s) and every calibrated export carries a copy."""
+    example = wire_vector(WireConstants(1.0, 1.0, 1.0), Calibration.identity(net.spec))
+    return export_onnx_with_wire(net, Normalization.from_dict(shared_card["normalization"]), net.spec.window_samples,
+                                 example, path)
+
+
 def export_calibrated(net: SelfSensingNet, shared_card: dict, wire: str, constants: WireConstants, calib: Calibration,
                       test_windows: np.ndarray, test_logs: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
-                      out_dir: Path, tolerance_mm: dict, extra: dict | None = None) -> dict:
+                      out_dir: Path, tolerance_mm: dict, extra: dict | None = None,
+                      shared_onnx: Path | None = None) -> dict:
     """Write the calibrated export of ``wire`` and check its parity; returns ``calibrated.json``'s content.
 
-    ``test_windows``: physical-unit windows ``(n, W, F)``; ``test_logs``: raw ``(v_V, i_mA, segment)`` runs."""
+    ``test_windows``: physical-unit windows ``(n, W, F)``; ``test_logs``: raw ``(v_V, i_mA, segment)`` runs;
+    ``shared_onnx``: :func:`export_shared_onnx`'s file of this shared model, copied (None: exported here);
+    either way its parity with this wire's torch model is checked."""
     from smasense.export.stage import c_stream, edge_input_outputs, python_stream_reference
 
     norm = Normalization.from_dict(shared_card["normalization"])
     W, F = net.spec.window_samples, net.spec.n_inputs
     model = PhysicalCalibratedNet(net, norm, constants, calib).eval()
     vector = wire_vector(constants, calib)
-    onnx_path = export_onnx_with_wire(net, norm, W, vector, out_dir / "model.onnx")
+    onnx_path = out_dir / "model.onnx"
+    if shared_onnx is None:
+        export_shared_onnx(net, shared_card, onnx_path)
+    else:
+        atomic_write_bytes(onnx_path, Path(shared_onnx).read_bytes())
     ort = onnx_session(onnx_path)
     ort_out = np.concatenate([ort.run(None, {"window": test_windows[k:k + 65536], "wire": vector})[0]
                               for k in range(0, len(test_windows), 65536)])

@@ -369,9 +369,11 @@ def test_logs(interim_wire: Path) -> list[tuple[np.ndarray, np.ndarray, np.ndarr
     return logs
 
 
-def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_card: dict | None = None) -> dict:
+def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_card: dict | None = None,
+                   shared_onnx: Path | None = None) -> dict:
     """One wire's calibration (``seconds`` of laser data of the calibration excitation; 0: zero-shot) and
-    its calibrated export to ``models/calibrate/exports/<wire>/``."""
+    its calibrated export to ``models/calibrate/exports/<wire>/`` (``shared_onnx``: the shared model's ONNX
+    file, exported once for every wire; None: exported here)."""
     from smasense.export.calibrated import export_calibrated
     from smasense.export.stage import test_windows
     from smasense.features.windows import WindowSpec
@@ -411,19 +413,20 @@ def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_
                                OmegaConf.to_container(cfg.export.tolerance_mm),
                                extra={"mode": mode, "seconds": seconds, "held_out": wire in c.held_out,
                                       "test_rmse_mm": rmse_mm,
-                                      "test_rmse_pct_of_stroke": 100 * rmse_mm / float(np.max(test.d_mm[test.ends]))})
+                                      "test_rmse_pct_of_stroke": 100 * rmse_mm / float(np.max(test.d_mm[test.ends]))},
+                               shared_onnx=shared_onnx)
     log.info("%s: %s calibration, test RMSE %.4f mm; export in %s", wire, mode, rmse_mm, out_dir)
     return result
 
 
-def _wire_job(cfg: DictConfig, wire: str, card: WireCard, reference: str) -> tuple[dict, dict]:
+def _wire_job(cfg: DictConfig, wire: str, card: WireCard, reference: str, shared_onnx: Path) -> tuple[dict, dict]:
     """One wire's learning curve and calibrated export (a joblib job: one core)."""
     torch.set_num_threads(1)
     net, shared_card = load_shared(shared_dir(cfg))
     norm = Normalization.from_dict(shared_card["normalization"])
     curve = learning_curve(cfg, wire, net, norm, card, reference_test_rmse_mm(Path(reference), processed_dir(cfg, wire)))
     curve["reference_model"] = reference
-    export = calibrate_wire(cfg, wire, float(cfg.calibrate.export_seconds), net, shared_card)
+    export = calibrate_wire(cfg, wire, float(cfg.calibrate.export_seconds), net, shared_card, shared_onnx)
     keep = ("test_rmse_mm", "test_rmse_pct_of_stroke", "checks", "c_stream_vs_python_max_abs_mm",
             "c_net_vs_onnxruntime_max_abs_mm", "onnx_vs_torch_max_abs_mm")
     return curve, {k: export[k] for k in keep}
@@ -432,6 +435,7 @@ def _wire_job(cfg: DictConfig, wire: str, card: WireCard, reference: str) -> tup
 def run_stage(cfg: DictConfig) -> dict:
     from joblib import Parallel, delayed
 
+    from smasense.export.calibrated import export_shared_onnx
     from smasense.nets import calibrate_report
     from smasense.tracking.mlflow_utils import stage_run
 
@@ -455,7 +459,9 @@ def run_stage(cfg: DictConfig) -> dict:
                     "compared_method": str(c.compared_few_shot.label),
                     "wires": {}}
     timer = time.perf_counter()
-    jobs = Parallel(n_jobs=int(c.n_jobs))(delayed(_wire_job)(cfg, w, cards[w], str(refs[w])) for w in wires)
+    shared_onnx = export_shared_onnx(net, shared_card, shared_dir(cfg) / "model.onnx")   # one file for every wire
+    jobs = Parallel(n_jobs=int(c.n_jobs))(delayed(_wire_job)(cfg, w, cards[w], str(refs[w]), shared_onnx)
+                                          for w in wires)
     stage_s["learning curves and exports"] = time.perf_counter() - timer
     for w, (curve, export) in zip(wires, jobs):
         result["wires"][w] = curve
