@@ -1,0 +1,40 @@
+# Training wire of the shared model (calibrate.shared_wires), never a held-out one: Dynalloy Flexinol LT
+# 0.003" (76 um), 400 mm: the longest actuator (5.8 mm stroke), so that the held-out flexinol_50um_300mm's
+# length lies inside the training set's; 13 V at the top current, inside the rig's 15 V voltage channel.
+# Only what differs from the material (conf/material/flexinol.yaml) and from the seed's set-up is stated.
+# Sources: [DS] Dynalloy "Technical characteristics of Flexinol actuator wires" (data sheet, table of
+# diameters): 0.003" = 0.076 mm, resistance 5.4 ohm/inch (213 ohm/m), pull force 80 g, approx. current
+# for 1 s contraction 150 mA, cooling time 0.8 s (LT, 70 C alloy).
+# [CC] Churchill-Chu natural convection of a horizontal cylinder (Incropera, eq. 9.34), as for type2/type3.
+# [SS] limits: the current whose steady state (WireParams.steady_state_temperature_C, full austenite) stays
+# below Flexinol LT's 150 C training limit, as flexinol_100um; the sensing floor about 6.5 % of it, as type1-3.
+defaults:
+  - /material@material: flexinol
+  - _self_
+name: flexinol_76um_400mm
+description: "Flexinol LT 76 um, 400 mm, As 70 C (shared-model training wire, Dynalloy data sheet)"
+material:
+  transformation_strain: 0.0290         # trained Flexinol actuator wire, as type1/type2
+geometry:
+  diameter_um: 76                       # [DS] 0.003"
+  length_austenite_mm: 400              # actuator design (Flexinol is sold by length)
+spring:
+  stiffness_N_per_mm: 0.0625            # 40 MPa * 2 * A / 5.81 mm stroke, as type2/type3
+  initial_wire_stress_MPa: 173          # [DS] pull force 80 g on 4.54e-9 m^2 = 173 MPa
+thermal:
+  convection_W_per_m2K: 125             # [CC] type1's 180 * 184/264 (76 vs 50 um), as type3 (same diameter): tau = 0.82 s ([DS] cooling 0.8 s)
+clamps:
+  # Same set-up as the seed's wires (type1-3): both terminals of the U crimped in the fixed clamps near
+  # ambient; the wire within a few fin lengths lambda = sqrt(k d / 4h) of each is cooler and transforms late.
+  count: 2                              # seed section 2.2: the U shape puts both terminals on the fixed end
+  zone_decay_lengths: 3.0               # segments cover 3 lambda (95 % of the excess temperature); beyond: bulk
+  segments: 3                           # clamp-zone resolution (numerical choice, as type1-3)
+  elements_per_segment: 16              # coarser than the bulk: the clamp gradient smears each segment anyway
+limits:
+  current_max_mA: 135                   # [SS] steady state at this current: 146 C
+  max_temperature_C: 150                # Flexinol LT: stays below its training limit, as type2/type3
+characterization:
+  current_min_mA: 9                     # [SS] a small sensing current (R = v/i needs current), as type1-3's characterization
+  current_max_mA: 135                   # = limits.current_max_mA
+  frequency_min_Hz: 0.02                # seed: characterization frequencies 20-200 mHz
+  frequency_max_Hz: 0.2                 # seed: characterization frequencies 20-200 mHz
