@@ -64,12 +64,14 @@ def test_heat_loss_scale_from_geometry():
     assert c.for_variant("none") == WireConstants(1.0, 1.0, 1.0)
 
 
-def test_held_out_wires_are_configured_and_cited(sim_cfg):
+def test_held_out_and_extra_training_wires_are_configured_and_cited(sim_cfg):
     from smasense.rig.params import wire_from_config
 
-    held = compose_config("calibrate").calibrate.held_out
-    assert len(held) >= 2
-    for w in held:
+    c = compose_config("calibrate").calibrate
+    held, extra = list(c.held_out), list(c.extra_training_wires)
+    assert len(held) >= 2 and extra
+    assert not set(extra) & set(held)   # more training wires, never a held-out one
+    for w in held + extra:
         assert w in sim_cfg.simulate.wires  # the simulate stage writes their logs
         p = wire_from_config(sim_cfg.wires[w])
         assert p.steady_state_temperature_C(p.current_max_mA, 23.0) <= p.max_temperature_C
@@ -78,7 +80,7 @@ def test_held_out_wires_are_configured_and_cited(sim_cfg):
 
 def _cfg(common, *extra):
     return compose_config("calibrate", [*common, "profile=smoke", "calibrate.shared_wires=[type1]",
-                                        "calibrate.held_out=[type2]", "calibrate.curve_seconds=[10,20]",
+                                        "calibrate.extra_training_wires=[]", "calibrate.held_out=[type2]", "calibrate.curve_seconds=[10,20]",
                                         "calibrate.export_seconds=20", "calibrate.few_shot.steps=20",
                                         "calibrate.few_shot.max_windows=500", "calibrate.scratch_seconds=[20]",
                                         "calibrate.targets.few_shot_seconds=20", "train.progress_bar=false", *extra])
@@ -89,8 +91,12 @@ def test_held_out_wire_never_enters_shared_training(smoke_data, tmp_path):
     from smasense.nets.calibrate import ensure_shared, check_config, run_card_ambient_C, wire_card
 
     root, common = smoke_data
-    with pytest.raises(ConfigError, match="held-out"):
-        check_config(_cfg(common, "calibrate.shared_wires=[type1,type2]"))
+    for leak in ("calibrate.shared_wires=[type1,type2]", "calibrate.extra_training_wires=[type2]"):
+        with pytest.raises(ConfigError, match="held-out"):
+            check_config(_cfg(common, leak))
+    # the extra training wires train the shared model beside the scored ones
+    assert check_config(_cfg(common, "calibrate.extra_training_wires=[type2]", "calibrate.held_out=[]")) == \
+        (["type1", "type2"], [])
     weights = []
     for variant in ("clean", "garbage"):
         cfg = _cfg(common, f"paths.models={tmp_path / variant}")
@@ -132,6 +138,10 @@ def test_calibrate_stage_and_calibrated_export(smoke_models):
     # one binary for every wire: the network sources are identical, only the constants differ
     a, b = ((root / "models" / "calibrate" / "exports" / w / "c" / "sma_shared.c").read_text() for w in ("type1", "type2"))
     assert a == b
+    # ... and one ONNX file, exported once by the stage
+    shared_onnx = (root / "models" / "calibrate" / "shared" / "nn10" / "model.onnx").read_bytes()
+    assert all((root / "models" / "calibrate" / "exports" / w / "model.onnx").read_bytes() == shared_onnx
+               for w in ("type1", "type2"))
     md = (root / "reports" / "calibrate.md").read_text()
     assert "| type2 | yes |" in md and "## Targets" in md and "from scratch on the same 20 s" in md
     assert set(result["stage_seconds"]) == {"shared and reference trainings", "learning curves and exports",
@@ -169,6 +179,29 @@ def test_calibrated_c_takes_the_wire_constants(smoke_models, tmp_path):
         np.testing.assert_allclose(c_out, ref, atol=1e-4)
         outs.append(c_out)
     assert not np.allclose(outs[0], outs[1])
+
+
+def test_calibrated_export_checks_the_shared_onnx_it_copies(smoke_models, tmp_path):
+    """The shared ONNX file every calibrated export copies is checked against the wire's torch model: one of
+    another network (a weight changed) fails the export."""
+    import onnx
+    from onnx import numpy_helper
+
+    from smasense.nets.calibrate import calibrate_wire, shared_dir
+
+    root, common = smoke_models
+    cfg = _cfg(common, f"paths.models={root / 'models'}")
+    good = shared_dir(cfg) / "model.onnx"
+    if not good.exists():
+        pytest.skip("needs the stage's shared model (test_calibrate_stage_and_calibrated_export)")
+    model = onnx.load(str(good))
+    weight = max(model.graph.initializer, key=lambda w: np.prod(w.dims))
+    weight.CopyFrom(numpy_helper.from_array(numpy_helper.to_array(weight) + np.float32(0.5), weight.name))
+    bad = tmp_path / "other.onnx"
+    onnx.save(model, str(bad))
+    with pytest.raises(SmasenseError, match="onnx_parity': False"):
+        calibrate_wire(cfg, "type1", 20, shared_onnx=bad)
+    assert calibrate_wire(cfg, "type1", 20, shared_onnx=good)["checks"]["onnx_parity"]
 
 
 def test_calibrate_errors(smoke_models):

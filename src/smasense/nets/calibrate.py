@@ -2,7 +2,8 @@
 
 ``python pipelines/calibrate.py`` (the DVC stage):
 
-1. the shared model (NN10's architecture) trained on ``calibrate.shared_wires`` in wire-normalized units
+1. the shared model (NN10's architecture) trained on ``calibrate.shared_wires`` and
+   ``calibrate.extra_training_wires`` (training only: not scored below) in wire-normalized units
    (:mod:`smasense.features.wire_normalization`); ``calibrate.held_out`` never enters its training;
 2. per wire, the reference: NN10 trained from scratch on the wire's full training log (the sweep's or the
    crosswire stage's model where it exists, else trained here);
@@ -213,15 +214,21 @@ def shared_dir(cfg: DictConfig) -> Path:
     return Path(cfg.paths.models) / "calibrate" / "shared" / str(cfg.calibrate.model)
 
 
+def training_wires(c: DictConfig) -> list[str]:
+    """The shared model's training wires: the scored ``shared_wires``, then the ``extra_training_wires``."""
+    return list(dict.fromkeys([*c.shared_wires, *c.extra_training_wires]))
+
+
 def check_config(cfg: DictConfig) -> tuple[list[str], list[str]]:
+    """The shared model's training wires and the held-out wires, checked: no held-out wire among the former."""
     c = cfg.calibrate
-    shared, held = list(c.shared_wires), list(c.held_out)
-    check_held_out(shared, held)
-    for w in shared + held:
+    training, held = training_wires(c), list(c.held_out)
+    check_held_out(training, held)
+    for w in training + held:
         check_wire_known(cfg, w)
     if str(c.normalization) not in VARIANTS:
         raise ConfigError(f"calibrate.normalization must be one of {', '.join(VARIANTS)}, got {c.normalization!r}")
-    return shared, held
+    return training, held
 
 
 def ensure_shared(cfg: DictConfig, shared: list[str], held: list[str], cards: dict[str, WireCard]):
@@ -362,9 +369,11 @@ def test_logs(interim_wire: Path) -> list[tuple[np.ndarray, np.ndarray, np.ndarr
     return logs
 
 
-def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_card: dict | None = None) -> dict:
+def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_card: dict | None = None,
+                   shared_onnx: Path | None = None) -> dict:
     """One wire's calibration (``seconds`` of laser data of the calibration excitation; 0: zero-shot) and
-    its calibrated export to ``models/calibrate/exports/<wire>/``."""
+    its calibrated export to ``models/calibrate/exports/<wire>/`` (``shared_onnx``: the shared model's ONNX
+    file, exported once for every wire; None: exported here)."""
     from smasense.export.calibrated import export_calibrated
     from smasense.export.stage import test_windows
     from smasense.features.windows import WindowSpec
@@ -404,19 +413,20 @@ def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_
                                OmegaConf.to_container(cfg.export.tolerance_mm),
                                extra={"mode": mode, "seconds": seconds, "held_out": wire in c.held_out,
                                       "test_rmse_mm": rmse_mm,
-                                      "test_rmse_pct_of_stroke": 100 * rmse_mm / float(np.max(test.d_mm[test.ends]))})
+                                      "test_rmse_pct_of_stroke": 100 * rmse_mm / float(np.max(test.d_mm[test.ends]))},
+                               shared_onnx=shared_onnx)
     log.info("%s: %s calibration, test RMSE %.4f mm; export in %s", wire, mode, rmse_mm, out_dir)
     return result
 
 
-def _wire_job(cfg: DictConfig, wire: str, card: WireCard, reference: str) -> tuple[dict, dict]:
+def _wire_job(cfg: DictConfig, wire: str, card: WireCard, reference: str, shared_onnx: Path) -> tuple[dict, dict]:
     """One wire's learning curve and calibrated export (a joblib job: one core)."""
     torch.set_num_threads(1)
     net, shared_card = load_shared(shared_dir(cfg))
     norm = Normalization.from_dict(shared_card["normalization"])
     curve = learning_curve(cfg, wire, net, norm, card, reference_test_rmse_mm(Path(reference), processed_dir(cfg, wire)))
     curve["reference_model"] = reference
-    export = calibrate_wire(cfg, wire, float(cfg.calibrate.export_seconds), net, shared_card)
+    export = calibrate_wire(cfg, wire, float(cfg.calibrate.export_seconds), net, shared_card, shared_onnx)
     keep = ("test_rmse_mm", "test_rmse_pct_of_stroke", "checks", "c_stream_vs_python_max_abs_mm",
             "c_net_vs_onnxruntime_max_abs_mm", "onnx_vs_torch_max_abs_mm")
     return curve, {k: export[k] for k in keep}
@@ -425,6 +435,7 @@ def _wire_job(cfg: DictConfig, wire: str, card: WireCard, reference: str) -> tup
 def run_stage(cfg: DictConfig) -> dict:
     from joblib import Parallel, delayed
 
+    from smasense.export.calibrated import export_shared_onnx
     from smasense.nets import calibrate_report
     from smasense.tracking.mlflow_utils import stage_run
 
@@ -432,8 +443,8 @@ def run_stage(cfg: DictConfig) -> dict:
     if cfg.get("wire"):
         return calibrate_wire(cfg, str(cfg.wire.name), float(cfg.seconds))
     shared, held = check_config(cfg)
-    wires = shared + held
-    cards = {w: wire_card(cfg, w, run_card_ambient_C(Path(cfg.paths.interim) / w)) for w in wires}
+    wires = list(c.shared_wires) + held   # scored per wire; the extra training wires only train the shared model
+    cards = {w: wire_card(cfg, w, run_card_ambient_C(Path(cfg.paths.interim) / w)) for w in shared + held}
     # Every training is independent of the others: the shared model beside the references, one core each.
     timer = time.perf_counter()
     refs, to_train = references(cfg, wires)
@@ -441,13 +452,16 @@ def run_stage(cfg: DictConfig) -> dict:
                                    + [delayed(_train_reference)(o) for o in to_train])
     net, shared_card = load_shared(shared_dir(cfg))
     stage_s = {"shared and reference trainings": time.perf_counter() - timer}
-    result: dict = {"shared_wires": shared, "held_out": held, "model": str(c.model),
+    result: dict = {"shared_wires": list(c.shared_wires), "extra_training_wires": list(c.extra_training_wires),
+                    "held_out": held, "model": str(c.model),
                     "normalization": str(c.normalization), "shared_training": shared_card["training"],
                     "curve_seconds": [float(s) for s in c.curve_seconds], "export_seconds": float(c.export_seconds),
                     "compared_method": str(c.compared_few_shot.label),
                     "wires": {}}
     timer = time.perf_counter()
-    jobs = Parallel(n_jobs=int(c.n_jobs))(delayed(_wire_job)(cfg, w, cards[w], str(refs[w])) for w in wires)
+    shared_onnx = export_shared_onnx(net, shared_card, shared_dir(cfg) / "model.onnx")   # one file for every wire
+    jobs = Parallel(n_jobs=int(c.n_jobs))(delayed(_wire_job)(cfg, w, cards[w], str(refs[w]), shared_onnx)
+                                          for w in wires)
     stage_s["learning curves and exports"] = time.perf_counter() - timer
     for w, (curve, export) in zip(wires, jobs):
         result["wires"][w] = curve
