@@ -1,6 +1,19 @@
 profile:
   name: full
   simulate:
+    wires:
+    - type1
+    - type2
+    - type3
+    - flexinol_25um
+    - flexinol_100um
+    - flexinol_50um_300mm
+    - flexinol_38um_200mm
+    - flexinol_76um_150mm
+    - flexinol_76um_300mm
+    - flexinol_76um_400mm
+    - flexinol_100um_100mm
+    - flexinol_100um_250mm
     train_s: 1200
     val_s: 300
     test_s: 300
@@ -17,6 +30,13 @@ profile:
   crosswire:
     few_shot_max_epochs: 40
   calibrate:
+    extra_training_wires:
+    - flexinol_38um_200mm
+    - flexinol_76um_150mm
+    - flexinol_76um_300mm
+    - flexinol_76um_400mm
+    - flexinol_100um_100mm
+    - flexinol_100um_250mm
     windows_per_epoch: 100000
     max_epochs: 300
     patience: 12

@@ -58,9 +58,7 @@ defaults:
 
 # simulate: the rig writes raw logs for every wire in simulate.wires
 simulate:
-  wires: [type1, type2, type3, flexinol_25um, flexinol_100um, flexinol_50um_300mm,   # which of `wires` to simulate
-         flexinol_38um_200mm, flexinol_76um_150mm, flexinol_76um_300mm, flexinol_76um_400mm, flexinol_100um_100mm,
-         flexinol_100um_250mm]
+  wires: ${profile.simulate.wires}      # which of `wires` to simulate (full: also the shared model's extra wires)
   seed: 20240601                        # base seed: each (wire, split) gets its own stream from it
   splits:                               # characterization runs per wire and their lengths (profile)
     train_s: ${profile.simulate.train_s}
@@ -277,8 +275,7 @@ calibrate:
   # ... and on these, not scored (no reference, learning curve or export): they widen the training set so
   # that the held-out wires' diameters and lengths lie inside it (with 3 wires, 60 s few-shot / per-wire
   # NN10 was 1.71 and 1.84 on flexinol_100um and flexinol_50um_300mm; see reports/calibrate.md)
-  extra_training_wires: [flexinol_38um_200mm, flexinol_76um_150mm, flexinol_76um_300mm, flexinol_76um_400mm,
-                         flexinol_100um_100mm, flexinol_100um_250mm]
+  extra_training_wires: ${profile.calibrate.extra_training_wires}   # (smoke: none)
   held_out: [flexinol_25um, flexinol_100um, flexinol_50um_300mm]   # ... never on these (checked)
   model: nn10                           # the architecture (models.<name>)
   normalization: R+P+D                  # R/R_cold, P/P_scale, D as strain (features/wire_normalization.py)

@@ -1,6 +1,9 @@
 # Paper scale (the default of `make run`): at least 20 min train, 5 min validation, 5 min test per wire.
 name: full
 simulate:
+  wires: [type1, type2, type3, flexinol_25um, flexinol_100um, flexinol_50um_300mm,   # the report's wires ...
+          flexinol_38um_200mm, flexinol_76um_150mm, flexinol_76um_300mm, flexinol_76um_400mm, flexinol_100um_100mm,
+          flexinol_100um_250mm]   # ... and calibrate.extra_training_wires
   train_s: 1200
   val_s: 300
   test_s: 300
@@ -20,6 +23,8 @@ baselines:
 crosswire:
   few_shot_max_epochs: 40
 calibrate:
+  extra_training_wires: [flexinol_38um_200mm, flexinol_76um_150mm, flexinol_76um_300mm, flexinol_76um_400mm,
+                         flexinol_100um_100mm, flexinol_100um_250mm]
   windows_per_epoch: 100000
   max_epochs: 300          # a guard: with 8 training wires the shared model stops early at ~100 epochs
   patience: 12             # as train (6 stopped it at 60-80 epochs, 0.05-0.1 higher few-shot ratios)

@@ -2,6 +2,7 @@
 # heating and cooling for the feedforward fit of the closed loop).
 name: smoke
 simulate:
+  wires: [type1, type2, type3, flexinol_25um, flexinol_100um, flexinol_50um_300mm]   # the report's wires only
   train_s: 60
   val_s: 10
   test_s: 10
@@ -15,6 +16,7 @@ baselines:
 crosswire:
   few_shot_max_epochs: 2
 calibrate:
+  extra_training_wires: []   # seconds of shared training: the report's three training wires are enough
   windows_per_epoch: 2048
   max_epochs: 2
   patience: 1
