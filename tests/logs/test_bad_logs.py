@@ -146,6 +146,15 @@ def test_run_card_inconsistent_with_data_or_pipeline(tmp_path, change, message, 
     assert exc.value.field == field and exc.value.path.endswith("run.run.yaml")
 
 
+def test_run_card_integral_float_bits_is_that_integer(tmp_path):
+    # `bits: 16.0` passed the card check, then a TypeError (1 << 16.0) escaped the conversion
+    result, entry = ingest(write(tmp_path, adc_lines(), card={**CARD, "adc": {"bits": 16.0, "reference_V": 3.0}}))
+    assert entry["rows_kept"] == N and result.v_V[0] == pytest.approx(10000 * 3.0 / 65535 * 5.0)
+    with pytest.raises(IngestError, match=r"adc.bits must be an integer in 8..24, got 16.5") as exc:
+        ingest(write(tmp_path / "half", adc_lines(), card={**CARD, "adc": {"bits": 16.5, "reference_V": 3.0}}))
+    assert exc.value.field == "adc.bits"
+
+
 def test_run_card_not_utf8_or_unreadable_fails_naming_it(tmp_path):
     # these escaped as UnicodeDecodeError and IsADirectoryError
     path = write(tmp_path / "latin1", adc_lines())

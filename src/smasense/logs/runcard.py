@@ -111,6 +111,9 @@ def load_run_card(data_path: Path, folder_wire: str, known_wires: set[str], samp
     bits = _number(card, path, "adc", "bits", positive=True)
     if bits != int(bits) or not 8 <= bits <= 24:
         raise IngestError(path, f"run card adc.bits must be an integer in 8..24, got {bits}", field="adc.bits")
+    # the card's only integer field: an integral float (``bits: 16.0``, what some YAML writers emit) is that
+    # integer; stored as int so every reader of the card (calibration's bit shift, the interim file) gets one
+    card["adc"]["bits"] = int(bits)
     reference_V = _number(card, path, "adc", "reference_V", positive=True)
     for channel in CHANNELS:
         gain = _number(card, path, "calibration", channel, "gain_per_V")
