@@ -142,6 +142,26 @@ def test_daq_clock_offset_keeps_checking_the_grid(tmp_path):
     assert result.quarantine == [(31, "off_sampling_grid", "t_s", "0.0297")]
 
 
+@pytest.mark.parametrize("block_bytes", [None, 4096])
+def test_a_daq_restarted_without_a_header_at_another_offset_keeps_its_new_recording(tmp_path, monkeypatch,
+                                                                                    block_bytes):
+    # the second recording's stamps (0.4 ms, then -0.3 ms off the grid) were all off the first one's grid: lost
+    def recording(offset_ms, rows=300):
+        return [f"{k / 1000 + offset_ms / 1000:.7f},5,50,{0.1 * ((k + offset_ms * 10) % 50):.3f}" for k in range(rows)]
+    lines = ["t_s,v_V,i_mA,laser_mm"] + recording(0.0) + recording(0.4) + recording(-0.3)
+    lines[450] = "0.0033000,5,50,0.1"  # one wild stamp near 0 amid the second recording: its row only
+    if block_bytes:
+        monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes)
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[0] for r in result.quarantine] == [451]
+    assert entry["rows_kept"] == 899 and entry["gaps"]["count"] == 1  # the wild stamp's own tick
+    np.testing.assert_array_equal(result.sample[:300], np.arange(300))
+    np.testing.assert_array_equal(result.sample[-300:], np.arange(300))
+    warned(entry, "+0.4 ms off the 1000 Hz grid")
+    warned(entry, "-0.3 ms off the 1000 Hz grid")
+    warned(entry, "started again near 0 without a header on 2 line(s) (line 302, 602)")
+
+
 def drifting_lines(ppm, rows=20_000, decimals=7, offset_samples=0.3, start_s=2.0, ppm_change=0.0):
     """A physical-unit log from a DAQ whose sample step is ``ppm`` off 1 ms, stamped with ``decimals``; its rate
     changes steadily by ``ppm_change`` over the log (a crystal warming)."""

@@ -35,7 +35,7 @@ chunk carries over to the next one, so that a log gives the same result however 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numba import njit
@@ -275,7 +275,7 @@ def _remember(early, x, v, i, d, k):
 _R = {name: k + 1 for k, name in enumerate(REASONS)}  # reason codes of the row kernel (0: none)
 
 # the clock of a physical-unit log, carried across chunks: model stamp x = t_s * rate = a + b * tick
-_A, _B, _FIT_RATE, _W, _MEAN_K, _MEAN_X, _C_KK, _C_KX, _K_PREV, _HAS_PREV, _N = range(11)
+_A, _B, _FIT_RATE, _W, _MEAN_K, _MEAN_X, _C_KK, _C_KX, _K_PREV, _HAS_PREV, _N, _K_LAST, _HAS_LAST = range(13)
 
 
 @njit(cache=True)
@@ -288,7 +288,12 @@ def _align_clock(t_s, rate, reason, clock, off_code, tolerance, refit_rows, memo
     least-squares fit of x on the tick, each earlier row's weight decaying by ``1 - 1/memory_rows`` per row
     (weighted Welford updates: stable over millions of rows, bounded memory), and (a, b) are refitted from it
     every ``refit_rows`` such rows. Rows are taken in file order, so the result does not depend on how the log
-    is cut into chunks."""
+    is cut into chunks.
+
+    Returns the row where the stamps may start again without a header (-1 if none): a stamp off the grid that
+    falls back near 0 (a tick at most ``RESTART_MAX_TICK``), far below the last one on the grid. That row and the
+    rest are left unaligned, for a clock fitted again on them (a DAQ started again puts its first stamp anywhere
+    on the grid, as after a repeated header); whether it is a restart is then the tick order's to judge."""
     forget = 1.0 - 1.0 / memory_rows
     a, b = clock[_A], clock[_B]
     for j in range(len(t_s)):
@@ -298,9 +303,13 @@ def _align_clock(t_s, rate, reason, clock, off_code, tolerance, refit_rows, memo
         y = (xj - a) / b
         k = np.round(y)
         if abs(y - k) > tolerance:
+            if clock[_HAS_LAST] == 1.0 and y <= RESTART_MAX_TICK + 0.5 and clock[_K_LAST] - y > HISTORY_TICKS:
+                clock[_A], clock[_B] = a, b
+                return j
             reason[j] = off_code
             continue
         ticks[j] = np.int64(k)
+        clock[_K_LAST], clock[_HAS_LAST] = k, 1.0
         if clock[_FIT_RATE] == 0.0:
             continue
         if clock[_HAS_PREV] == 1.0 and 0.0 < k - clock[_K_PREV] <= 2.0:
@@ -318,6 +327,7 @@ def _align_clock(t_s, rate, reason, clock, off_code, tolerance, refit_rows, memo
         clock[_K_PREV] = k
         clock[_HAS_PREV] = 1.0
     clock[_A], clock[_B] = a, b
+    return -1
 
 
 @njit(cache=True)
@@ -379,7 +389,7 @@ class Validator:
         self.rows_in = 0
         self.warnings: list[str] = []
         self.phase: float | None = None if fmt.variant == "physical" else 0.0
-        self.clock = np.zeros(11)  # see _align_clock: set by _fit_clock
+        self.clock = np.zeros(13)  # see _align_clock: set by _fit_clock
         self.queue: list[dict] = []  # good rows of chunks waiting for the look-ahead of their last ticks
         self.tick_state = np.zeros(9, dtype=np.int64)  # see _judge_ticks
         self.early = np.zeros((HISTORY_TICKS + 1, 4))  # see _judge_ticks
@@ -388,6 +398,7 @@ class Validator:
         self.waiting: list = []  # physical-unit chunks held until the clock is fitted
         self.waiting_good = 0
         self.waiting_rows = 0
+        self.refit_after_fall = False  # see _one_recording
 
     # ------------------------------------------------------------------ row-level checks
     def _reasons(self, chunk: Chunk) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -407,9 +418,6 @@ class Validator:
                     ticks: np.ndarray) -> tuple[list, np.ndarray, np.ndarray]:
         """Records of the rows that fail a row-level check; the good rows and their ticks."""
         v = chunk.values
-        if self.fmt.variant == "physical":
-            _align_clock(v[:, 0], self.rate, reason, self.clock, _R["off_sampling_grid"], GRID_TOLERANCE_SAMPLES,
-                         CLOCK_REFIT_ROWS, CLOCK_MEMORY_ROWS, ticks)  # fld is 0 (t_s) for the rows it puts off the grid
         records = [(line, "malformed_row", "", why) for line, why in chunk.malformed]
         bad = np.flatnonzero(reason)
         for k, r, c in zip(bad.tolist(), reason[bad].tolist(), fld[bad].tolist()):
@@ -603,7 +611,7 @@ class Validator:
         return self._fit_and_drain()
 
     def finish(self) -> tuple[dict, list]:
-        head, head_records = self._fit_and_drain() if self.phase is None else (concat_kept([]), [])
+        head, head_records = self._drain_all()
         kept, records = self._judge(final=True)
         if self.clock[_FIT_RATE] and abs(self.clock[_B] - 1.0) >= 0.05e-6:  # a rate shown as +0.0 ppm is none
             self._clock_warning()
@@ -613,11 +621,34 @@ class Validator:
                        f"(line {shown}): a logger restart or a counter wrapped; a new segment each")
         return concat_kept([head, kept]), head_records + self._flush(records)
 
+    def _one_recording(self, t_s: np.ndarray, lines: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The fit's stamps up to the first that falls back near 0 (where the stamps may start again without a
+        header: ``_align_clock``), and without the first one after such a fall (one wild stamp must not tilt the
+        next fit; a real restart's next rows fit its clock as well)."""
+        if self.refit_after_fall:
+            t_s, lines = t_s[1:], lines[1:]
+            self.refit_after_fall = False
+        x = t_s * self.rate
+        fall = np.flatnonzero((x <= RESTART_MAX_TICK + 0.5) & (np.maximum.accumulate(x) - x > HISTORY_TICKS))
+        return (t_s[:fall[0]], lines[:fall[0]]) if len(fall) else (t_s, lines)
+
+    def _drain_all(self) -> tuple[dict, list]:
+        """Every waiting row checked (the recording ends): fitted on its rows, and again on those of each
+        recording started again among them."""
+        parts, records = [], []
+        while self.phase is None:
+            kept, flushed = self._fit_and_drain()
+            parts.append(kept)
+            records.extend(flushed)
+        return concat_kept(parts), records
+
     def _fit_and_drain(self) -> tuple[dict, list]:
         """Fit the clock on the waiting rows of the recording (its first good ones), then check them all."""
         first_run, first_lines = [], []
         need, rows_left = CLOCK_FIT_ROWS, CLOCK_WAIT_MAX_ROWS
-        for c, r, _, _ in self.waiting:
+        # taken off first: their rows may start a recording again, whose rows then wait for its own fit
+        waiting, self.waiting, self.waiting_good, self.waiting_rows = self.waiting, [], 0, 0
+        for c, r, _, _ in waiting:
             # only the rows the fit uses are copied; those of the first CLOCK_WAIT_MAX_ROWS rows, however the
             # chunks fell
             good = np.flatnonzero(r[:rows_left] == 0)[:need]
@@ -629,13 +660,16 @@ class Validator:
                 break
         t_s = np.concatenate([np.zeros(0)] + first_run)
         lines = np.concatenate([np.zeros(0, np.int64)] + first_lines)
+        t_s, lines = self._one_recording(t_s, lines)
         self._fit_clock(t_s * self.rate, t_s, lines)
         parts, records = [], []
-        for chunk, reason, fld, ticks in self.waiting:
-            kept, flushed = self._process_part(chunk, reason, fld, ticks)
+        for chunk, reason, fld, ticks in waiting:
+            if self.phase is None:  # a recording started again in an earlier one of them: these wait for its fit
+                kept, flushed = self._feed_recording(chunk, reason, fld, ticks)
+            else:
+                kept, flushed = self._process_part(chunk, reason, fld, ticks)
             parts.append(kept)
             records.extend(flushed)
-        self.waiting, self.waiting_good, self.waiting_rows = [], 0, 0
         return concat_kept(parts), records
 
     def _restart(self) -> tuple[dict, list]:
@@ -643,7 +677,7 @@ class Validator:
         new recording's counter is judged afresh (it may start again from 0), in a new segment; a physical-unit
         recording's clock is fitted afresh on its own first rows (a DAQ started again puts its first stamp
         anywhere on the grid: one recording's offset would put every row of the next off the grid)."""
-        head, head_records = self._fit_and_drain() if self.phase is None else (concat_kept([]), [])
+        head, head_records = self._drain_all()
         kept, records = self._judge(final=True)
         if self.tick_state[1]:
             self.tick_state[1] = 0
@@ -651,14 +685,35 @@ class Validator:
         self.tick_state[8] = 0
         self.early[:, 0] = 0.0
         if self.fmt.variant == "physical":
-            if self.clock[_FIT_RATE] and abs(self.clock[_B] - 1.0) >= 0.05e-6:
-                self._clock_warning()
-            self.clock[:] = 0.0
-            self.phase = None
+            self._forget_clock()
         return concat_kept([head, kept]), head_records + self._flush(records)
+
+    def _forget_clock(self) -> None:
+        """A new recording of a physical-unit log: its clock is fitted afresh on its own first rows."""
+        if self.clock[_FIT_RATE] and abs(self.clock[_B] - 1.0) >= 0.05e-6:
+            self._clock_warning()
+        self.clock[:] = 0.0
+        self.phase = None
 
     def _process_part(self, chunk: Chunk, reason: np.ndarray, fld: np.ndarray,
                       ticks: np.ndarray) -> tuple[dict, list]:
+        if self.fmt.variant == "physical":
+            # fld is 0 (t_s) for the rows it puts off the grid
+            stop = _align_clock(chunk.values[:, 0], self.rate, reason, self.clock, _R["off_sampling_grid"],
+                                GRID_TOLERANCE_SAMPLES, CLOCK_REFIT_ROWS, CLOCK_MEMORY_ROWS, ticks)
+            if stop >= 0:
+                # stamps started again off this clock's grid without a header: the rows from there wait for a
+                # clock fitted on them, the tick order (kept as it is) judges whether the counter restarted
+                head, rest = replace(chunk, restarts=[stop]).split_at_restarts()
+                kept, records = self._process_aligned(head, reason[:stop], fld[:stop], ticks[:stop])
+                self._forget_clock()
+                self.refit_after_fall = True
+                later, later_records = self._feed_recording(rest, reason[stop:], fld[stop:], ticks[stop:])
+                return concat_kept([kept, later]), records + later_records
+        return self._process_aligned(chunk, reason, fld, ticks)
+
+    def _process_aligned(self, chunk: Chunk, reason: np.ndarray, fld: np.ndarray,
+                         ticks: np.ndarray) -> tuple[dict, list]:
         records, good, ticks = self._row_checks(chunk, reason, fld, ticks)
         rows = slice(None) if good.all() else np.flatnonzero(good)
         new = {"lines": chunk.lines[rows], "ticks": ticks[rows], "raw": chunk.values[rows, 0]}
