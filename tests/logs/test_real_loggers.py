@@ -640,6 +640,22 @@ def test_a_block_sent_again_near_zero_is_not_a_restart(tmp_path, damaged_first):
     np.testing.assert_array_equal(result.segment, 0)
 
 
+@pytest.mark.parametrize("first, second, period", [(range(60), range(60), 1),       # restarted from 0
+                                                   (range(60), range(1, 60), 1),    # restarted from 1
+                                                   (range(65536), range(60), 1),    # a 16-bit counter wrapped
+                                                   # a periodic signal wrapping: the same varying values at
+                                                   # the same ticks, yet the counter went on +1 past 2^16 - 1
+                                                   (range(65536), range(60), 64)])
+def test_an_idle_rig_restarted_or_wrapped_without_a_header_keeps_its_new_recording(tmp_path, first, second,
+                                                                                  period):
+    # constant counts repeat the first recording's values: its second recording was lost as "a block sent again"
+    idle = lambda ticks: [f"{t},{10000 + t % period},20000,13000" for t in ticks]
+    result, entry = ingest(write(tmp_path, adc_lines(0) + idle(first) + idle(second)))
+    assert entry["rows_quarantined"] == 0 and entry["rows_kept"] == len(first) + len(second)
+    assert result.segment[-1] == 1
+    warned(entry, f"the counter started again near 0 without a header on 1 line(s) (line {len(first) + 2})")
+
+
 @pytest.mark.parametrize("after, lost", [([0, 900, *range(2, 60)], [900]),  # one wild value
                                          ([0, 1, *range(5, 60)], []),        # a real gap of 3
                                          ([0, 1, 2, 40, *range(4, 60)], [40])])

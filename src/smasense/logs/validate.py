@@ -122,16 +122,20 @@ def _shown(x: float) -> str:
 def _resent(ticks, v, i, d, k, end, early):
     """Whether rows ``k:end`` are rows of this recording sent again (a logger re-sending what it already sent):
     most of those whose tick is remembered (``early``: the recording's first ``HISTORY_TICKS`` ticks, where a
-    resend could pass for a restart) have that kept row's tick and values. A restarted logger measures anew: its
-    rows do not repeat the old ones' values."""
+    resend could pass for a restart) have that kept row's tick and values, and those values vary. A restarted
+    logger measures anew: its rows do not repeat the old ones' varying values; values that stay constant (an
+    idle rig) are what a restarted logger measures too: no evidence of a resend."""
     compared = 0
     same = 0
+    varied = False
     for j in range(k, end):
         t = ticks[j]
         if 0 <= t <= HISTORY_TICKS and early[t, 0] == 1.0:
             compared += 1
-            same += early[t, 1] == v[j] and early[t, 2] == i[j] and early[t, 3] == d[j]
-    return 2 * same > compared
+            if early[t, 1] == v[j] and early[t, 2] == i[j] and early[t, 3] == d[j]:
+                same += 1
+                varied = varied or not (v[j] == v[k] and i[j] == i[k] and d[j] == d[k])
+    return varied and 2 * same > compared
 
 
 @njit(cache=True)
@@ -189,7 +193,9 @@ def _judge_ticks(ticks, v, i, d, state, early, lookahead, decide, status, segmen
             has_poison = False
         end = min(n, k + 1 + lookahead)  # the look-ahead: ticks[k + 1:end]
         if has_last and x < last:
-            if x <= RESTART_MAX_TICK and not _resent(ticks, v, i, d, k, end, early) and _starts_again(
+            # a counter at its width's top (2^16 - 1, 2^32 - 1) that goes on at 0 wrapped, whatever the values
+            wrapped = x == 0 and (last == 65535 or last == 4294967295)
+            if x <= RESTART_MAX_TICK and (wrapped or not _resent(ticks, v, i, d, k, end, early)) and _starts_again(
                     ticks, k, end, last):
                 status[k] = _RESTART
                 seg += 1
