@@ -722,3 +722,14 @@ def test_a_restart_in_the_last_two_rows_is_kept_a_single_low_tick_is_not(tmp_pat
     result, entry = ingest(write(tmp_path, adc_lines(0) + _adc_rows(range(50)) + _adc_rows(after, 11000)))
     assert entry["rows_kept"] == 50 + kept * len(after)
     assert entry["reasons"] == ({} if kept else {"tick_out_of_order": 1})
+
+
+@pytest.mark.parametrize("error_value, reason", [("#N/A", "missing_value"), ("#VALUE!", "non_numeric"),
+                                                 ("#DIV/0!", "non_numeric"), ("#NAME?", "non_numeric")])
+def test_a_spreadsheet_error_in_the_first_column_is_a_row_not_a_comment(tmp_path, error_value, reason):
+    # the row began with '#' and was skipped as a comment: it vanished from rows_in
+    lines = adc_lines()
+    lines[11] = f"{error_value},10010,20010,13010"
+    lines.insert(5, "# a comment, still one")
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_in"] == N and [r[:3] for r in result.quarantine] == [(13, reason, "sample")]

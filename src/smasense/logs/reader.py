@@ -599,6 +599,11 @@ def parse_tokens(tokens: list[str], decimal: str = ".") -> tuple[np.ndarray, np.
     return values, state
 
 
+# a spreadsheet's error value in a row's first field (``#N/A``, ``#VALUE!``, ``#DIV/0!``...) begins the line with
+# '#' yet is no comment (README: a comment is a line of text): the row is read, its field missing or non-numeric
+_EXCEL_ERROR_FIRST = re.compile(r"#(N/A|VALUE!|DIV/0!|REF!|NAME\?|NUM!|NULL!|SPILL!|CALC!|GETTING_DATA)\s*(\W|$)")
+
+
 def _is_data_row(text: str, fmt: LogFormat) -> bool:
     """Whether ``text`` holds as many fields as the header, all numbers (a data row, not a comment)."""
     try:
@@ -622,7 +627,7 @@ def _parse_line(raw: bytes, fmt: LogFormat) -> tuple[str, object]:
         return "blank", None
     if text.strip(" ") in (f"sep={fmt.delimiter}", f'"sep={fmt.delimiter}"'):  # Excel's, of a second export joined on
         return "sep", None
-    if stripped.startswith("#"):
+    if stripped.startswith("#") and not _EXCEL_ERROR_FIRST.match(stripped):
         if _is_data_row(stripped[1:], fmt):  # a row commented out, or a first byte damaged into '#': not lost
             return "malformed", f"a data row behind '#' (commented out, or a damaged first byte): {text[:80]!r}"
         return "comment", None
