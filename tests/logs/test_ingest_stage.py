@@ -173,11 +173,18 @@ def test_a_log_named_in_capitals_is_read_and_other_files_are_reported(tmp_path):
     data = tmp_path / "data"
     write(data, adc_lines(30), card={**CARD, "run_id": "RUN01"}, name="RUN01.CSV")
     write(data, adc_lines(20), card={**CARD, "run_id": "run02"}, name="run02.txt")
+    # logs in a subfolder (a logger writing a folder a day) were passed over in silence
+    write(data / "raw" / "type1" / "2026-12-13", adc_lines(20), card={**CARD, "run_id": "run03"}, name="run03.csv")
     report = run_stage(compose_config("ingest", [f"paths.root={tmp_path}", "tracking.enabled=false"]))
     assert [e["rows_kept"] for e in report["files"]] == [30]
     folder = data / "raw" / "type1"
-    assert report["ignored_files"] == [str(folder / "run02.run.yaml"), str(folder / "run02.txt")]
-    assert report["totals"]["files_ignored"] == 2
+    day = folder / "2026-12-13" / "raw" / "type1"
+    assert [(f["file"], f["reason"].split(":")[0]) for f in report["ignored_files"]] == [
+        (str(day / "run03.csv"), "in a subfolder of the wire folder"),
+        (str(day / "run03.run.yaml"), "in a subfolder of the wire folder"),
+        (str(folder / "run02.run.yaml"), "not a log (.csv, .parquet) nor the run card of one"),
+        (str(folder / "run02.txt"), "not a log (.csv, .parquet) nor the run card of one")]
+    assert report["totals"]["files_ignored"] == 4
 
 
 @pytest.mark.parametrize("name, card_run_id, message", [

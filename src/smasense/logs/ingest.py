@@ -61,12 +61,29 @@ def data_files(wire_dir: Path) -> list[Path]:
     return sorted(p for p in _visible_files(wire_dir) if log_kind(p))
 
 
-def ignored_files(wire_dir: Path) -> list[Path]:
-    """What a wire folder holds besides its logs and their run cards (hidden files aside): a log under another
-    name (``run.txt``, ``run.csv.bak``) or a card without its log is reported, never passed over in silence."""
+NOT_A_LOG = "not a log (.csv, .parquet) nor the run card of one"
+IN_A_SUBFOLDER = "in a subfolder of the wire folder: only the wire folder's own files are read (move it up a level)"
+
+
+def ignored_files(wire_dir: Path) -> list[tuple[Path, str]]:
+    """What a wire folder holds besides its logs and their run cards (hidden files aside), each with why it is
+    not read: a log under another name (``run.txt``, ``run.csv.bak``), a card without its log, or any file in a
+    subfolder (a logger writing one folder a day) is reported, never passed over in silence."""
     logs = data_files(wire_dir)
     cards = {card_path_for(p) for p in logs}
-    return [p for p in _visible_files(wire_dir) if p not in cards and not log_kind(p)]
+    own = [(p, NOT_A_LOG) for p in _visible_files(wire_dir) if p not in cards and not log_kind(p)]
+    nested = [(p, IN_A_SUBFOLDER) for p in _files_in_subfolders(wire_dir)]
+    return sorted(own + nested)
+
+
+def _files_in_subfolders(wire_dir: Path) -> list[Path]:
+    """The visible files of the wire folder's visible subfolders, at any depth (a hidden folder is skipped)."""
+    found = []
+    for sub in sorted(p for p in wire_dir.iterdir() if p.is_dir() and not p.name.startswith(".")):
+        for folder, dirs, names in os.walk(sub):
+            dirs[:] = sorted(d for d in dirs if not d.startswith("."))
+            found.extend(Path(folder) / n for n in sorted(names) if not n.startswith("."))
+    return found
 
 
 def _visible_files(wire_dir: Path) -> list[Path]:
@@ -308,9 +325,9 @@ def run_stage(cfg: DictConfig) -> dict:
         raise IngestError(raw_root, "no raw logs (*.csv, *.parquet) in any data/raw/<wire>/ folder")
     report: dict = {"files": [], "rejected_files": [], "ignored_files": []}
     for wire in wires:
-        for other in ignored_files(raw_root / wire):
-            log.warning("%s: not a log (.csv, .parquet) nor the run card of one: ignored", shown_path(other))
-            report["ignored_files"].append(shown_path(other))
+        for other, why in ignored_files(raw_root / wire):
+            log.warning("%s: %s: ignored", shown_path(other), why)
+            report["ignored_files"].append({"file": shown_path(other), "reason": why})
     errors: list[IngestError] = []
     written: dict[str, set[str]] = {}
     runs: dict[str, dict[str, Path]] = {}  # wire -> run id -> its log
