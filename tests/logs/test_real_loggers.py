@@ -733,3 +733,13 @@ def test_a_spreadsheet_error_in_the_first_column_is_a_row_not_a_comment(tmp_path
     lines.insert(5, "# a comment, still one")
     result, entry = ingest(write(tmp_path, lines))
     assert entry["rows_in"] == N and [r[:3] for r in result.quarantine] == [(13, reason, "sample")]
+
+
+@pytest.mark.parametrize("second", [";", "\t"])
+def test_the_sep_line_of_a_joined_export_in_another_delimiter_is_skipped(tmp_path, second):
+    # its 'sep=;' line was quarantined as a malformed row (one of the same delimiter was skipped, counted)
+    first = ["sep=,", *adc_lines(30)]
+    joined = [f"sep={second}", *(line.replace(",", second) for line in adc_lines(30))]
+    result, entry = ingest(write(tmp_path, first + joined))
+    assert entry["rows_in"] == entry["rows_kept"] == 60 and result.quarantine == []
+    warned(entry, "1 Excel 'sep=' (of exports joined?) line(s) skipped (line 33)")

@@ -625,7 +625,7 @@ def _parse_line(raw: bytes, fmt: LogFormat) -> tuple[str, object]:
     stripped = text.strip(" \t")
     if not stripped:
         return "blank", None
-    if text.strip(" ") in (f"sep={fmt.delimiter}", f'"sep={fmt.delimiter}"'):  # Excel's, of a second export joined on
+    if _EXCEL_SEPARATOR.fullmatch(text.strip(" ").encode()):  # Excel's, of a second export joined on (any delimiter)
         return "sep", None
     if stripped.startswith("#") and not _EXCEL_ERROR_FIRST.match(stripped):
         if _is_data_row(stripped[1:], fmt):  # a row commented out, or a first byte damaged into '#': not lost
