@@ -78,7 +78,7 @@ def test_the_scanner_reads_exactly_what_the_reference_path_reads(fields, delimit
     values, flags = np.full((n, 4), np.nan), np.zeros(n, np.uint8)
     spans = np.zeros((n, 2), np.int64)
     count, end = scan(np.frombuffer(block, np.uint8), 0, ord(delimiter), ord(decimal), fmt.slot, values,
-                              flags, spans, np.zeros(8, np.int64))
+                              flags, spans, np.zeros(8, np.int64), 0)  # every repair a habit
     assert end == len(block)
     lines = block.split(b"\n")
     for k in range(count):

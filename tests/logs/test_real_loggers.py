@@ -743,3 +743,21 @@ def test_the_sep_line_of_a_joined_export_in_another_delimiter_is_skipped(tmp_pat
     result, entry = ingest(write(tmp_path, first + joined))
     assert entry["rows_in"] == entry["rows_kept"] == 60 and result.quarantine == []
     warned(entry, "1 Excel 'sep=' (of exports joined?) line(s) skipped (line 33)")
+
+
+@pytest.mark.parametrize("block_bytes", [None, 64])
+def test_a_per_line_repair_where_the_file_has_no_such_habit_quarantines_the_row(tmp_path, monkeypatch, block_bytes):
+    # a last digit flipped into ',' and a first one into ' ' were "repaired": kept with laser 1301 and 3023 counts
+    lines = adc_lines()
+    lines[13] = "12,10012,20012,1301,"
+    lines[24] = "23,10023,20023, 3023"
+    if block_bytes:
+        monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes)
+    result, entry = ingest(write(tmp_path, lines))
+    assert [(r[0], r[1], r[3].split(" where")[0]) for r in result.quarantine] == [
+        (14, "malformed_row", "a trailing delimiter"), (15 + 10, "malformed_row", "a space in a field")]
+    # where the file's rows have the habit, the same lines are repaired
+    habit = [line + "," for line in adc_lines()]
+    habit[13] = "12,10012,20012,13012,"
+    result, entry = ingest(write(tmp_path / "habit", habit))
+    assert entry["rows_kept"] == N and result.quarantine == []

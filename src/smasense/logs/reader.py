@@ -42,6 +42,9 @@ PARQUET_BATCH_ROWS = 1 << 18
 OK, MISSING, NON_NUMERIC = 0, 1, 2
 # what the scanner saw on a line it accepted (bit flags), and "leave this line to the reference path"
 _SPACE, _CR, _QUOTE, _TRAILING, _SLOW = 1, 2, 4, 8, 128
+# a per-line repair is applied where the file shows it as a habit, judged on its first rows (``_odd_repairs``)
+HABIT_ROWS = 1000
+HABIT_SAMPLE_BYTES = 65536
 _REPAIR_WORDS = {_SPACE: "spaces around fields stripped", _CR: "CRLF line ends",
                  _QUOTE: "quotes around fields removed", _TRAILING: "trailing delimiter dropped"}
 
@@ -459,19 +462,20 @@ def _make_scan(decimals_first: bool):
     a run-time choice slowed the integer lines by 15 %)."""
 
     @njit(cache=True)
-    def scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines):
-        return _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, decimals_first)
+    def scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd):
+        return _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, decimals_first)
 
     return scan
 
 
 @njit(cache=True, inline="always")
-def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, decimals_first):
+def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, decimals_first):
     """Split ``buf[pos:]`` (whole lines) into lines in one pass; parse those in the strict form into ``values``.
 
     ``flags[k]``: the repairs seen on line k, or ``_SLOW`` for a line the reference path must read.
     ``spans[k]``: the byte range of line k, written for those lines and the last one only (the others'
     memory is never touched). ``flag_lines[b]`` counts the lines with flag bit ``b`` (index 7: ``_SLOW``).
+    A line with a repair among the bits ``odd`` (not the file's habit) is left to the reference path.
     Stops at the end of ``buf`` or after ``len(flags)`` lines; returns (lines, position after them)."""
     n = len(buf)
     ncols = len(slot)
@@ -554,7 +558,7 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
                 p += 1
             ok = (p == n or buf[p] == 10) and col >= ncols
             break
-        if ok and p - pos > MAX_LINE_BYTES:  # damage whatever it holds (the reference path says so)
+        if ok and (p - pos > MAX_LINE_BYTES or fl & odd):  # damage whatever it holds (the reference path says so)
             ok = False
         if ok:
             flags[line] = fl
@@ -712,10 +716,13 @@ class _ChunkBuilder:
         # follows a repeated header is read from the file, the same bytes whatever the block size
         self.peek = lambda offset, size: b""
         self.block_offset = 0
+        self.odd: int | None = None  # the per-line repairs the file does not show as a habit (set on first read)
 
     def chunks(self, block: np.ndarray, cut_last: bool) -> Iterator[Chunk]:
         """The rows of ``block`` (whole lines, or one line without its end if ``cut_last``), in chunks of at
         most ``len(block) // 16 + 64`` lines (one chunk for a block of typical lines)."""
+        if self.odd is None:
+            self.odd = self._odd_repairs(self.peek(self.fmt.data_offset, HABIT_SAMPLE_BYTES))
         pos = 0
         while pos < len(block):
             capacity = (len(block) - pos) // 16 + 64
@@ -725,7 +732,7 @@ class _ChunkBuilder:
             spans = np.empty((capacity, 2), dtype=np.int64)
             slow_before = self.flag_lines[7]
             n, end = self.scan(block, pos, self.delimiter, self.decimal, self.fmt.slot, values, flags, spans,
-                           self.flag_lines)
+                               self.flag_lines, self.odd)
             any_slow = self.flag_lines[7] > slow_before
             chunk, remap_at = self._chunk(block, self.line, cut_last and end == len(block), values[:n], flags[:n],
                                           spans, any_slow)
@@ -775,6 +782,9 @@ class _ChunkBuilder:
                 self._uncount(flags[k + 1:])
             if cut_last and k == n - 1 and kind in ("row", "malformed") and content != _LONG_LINE_AT_END:
                 kind, content = "malformed", f"last line has no line end (it may be cut off): {raw[:80]!r}"
+            if kind == "row" and self._repairs_of(raw) & self.odd:
+                kind, content = "malformed", (f"{self._odd_words(raw)} where the file's rows have none (a damaged "
+                                              f"field?): {raw[:80]!r}")
             if kind == "row":
                 self._count_repairs(raw, int(lines[k]))
                 v, s = parse_tokens(content, self.fmt.decimal)
@@ -806,16 +816,41 @@ class _ChunkBuilder:
             self.flag_lines[bit] -= int(np.count_nonzero(fast & ((flags & (1 << bit)) != 0)))
         self.flag_lines[7] -= int(np.count_nonzero(~fast))
 
-    def _count_repairs(self, raw: bytes, line: int) -> None:
-        """The repairs of a row the reference path read, counted as the scanner counts its own (a line with
-        the same habits gives the same warnings on either path)."""
+    def _repairs_of(self, raw: bytes) -> int:
+        """The repair bits (``_SPACE``, ``_CR``, ``_QUOTE``, ``_TRAILING``) a line shows, as the scanner sets them."""
         delimiter = self.fmt.delimiter.encode()
         body = raw[:-1] if raw.endswith(b"\r") else raw
         seen = [b" " in body, body is not raw, b'"' in body,
                 body.rstrip(b" \t").endswith(delimiter) and body.count(delimiter) >= len(self.fmt.header)]
-        for bit, found in enumerate(seen):
-            self.flag_lines[bit] += found
-        if delimiter != b"\t" and b"\t" in body:
+        return sum(1 << bit for bit, found in enumerate(seen) if found)
+
+    def _odd_repairs(self, sample: bytes) -> int:
+        """The per-line repairs that could hide damage (a digit flipped into a space, the last one into a
+        delimiter: ``12,10012,20012,1301,``) and that the file does not show as a habit: fewer than a quarter of its
+        first rows (up to HABIT_ROWS, read from the file, so the same in any read blocks) have them, and its header
+        does not end in a delimiter. A line with one of these is quarantined, not repaired."""
+        rows = [r for r in sample.split(b"\n")[:-1][:HABIT_ROWS] if r.strip(b" \t\r")]
+        odd = 0
+        for bit in (_SPACE, _TRAILING):
+            shown = sum(bool(self._repairs_of(r) & bit) for r in rows)
+            header_habit = bit == _TRAILING and "trailing delimiter dropped from the header" in self.fmt.repairs
+            if not header_habit and 4 * shown < len(rows):
+                odd |= bit
+        return odd
+
+    def _odd_words(self, raw: bytes) -> str:
+        bits = self._repairs_of(raw) & self.odd
+        return " and ".join(words for bit, words in ((_SPACE, "a space in a field"),
+                                                      (_TRAILING, "a trailing delimiter")) if bits & bit)
+
+    def _count_repairs(self, raw: bytes, line: int) -> None:
+        """The repairs of a row the reference path read, counted as the scanner counts its own (a line with
+        the same habits gives the same warnings on either path)."""
+        body = raw[:-1] if raw.endswith(b"\r") else raw
+        seen = self._repairs_of(raw)
+        for bit in range(4):
+            self.flag_lines[bit] += bool(seen & (1 << bit))
+        if self.fmt.delimiter != "\t" and b"\t" in body:
             self.notes.repair("tabs around fields stripped", line)
 
     def _remap(self, other: LogFormat, line: int, after: bytes) -> None:
