@@ -761,3 +761,15 @@ def test_a_per_line_repair_where_the_file_has_no_such_habit_quarantines_the_row(
     habit[13] = "12,10012,20012,13012,"
     result, entry = ingest(write(tmp_path / "habit", habit))
     assert entry["rows_kept"] == N and result.quarantine == []
+
+
+@pytest.mark.parametrize("block_bytes", [None, 65536])
+def test_a_long_line_whose_cr_only_rows_start_after_its_first_4kb_is_rejected_in_any_blocks(tmp_path, monkeypatch,
+                                                                                           block_bytes):
+    # rejected when the line fitted a block, one malformed row when it was skipped (its first 4 KB looked at only)
+    data = (text(adc_lines(20)) + b"x" * 5000 + b"\r" + text(_adc_rows(range(20, 60000)), "\r") + b"\n"
+            + text(_adc_rows(range(60000, 60050))))
+    if block_bytes:
+        monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes)
+    with pytest.raises(IngestError, match="line 22: lines end in CR only"):
+        ingest(write_bytes(tmp_path, data))

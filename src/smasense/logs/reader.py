@@ -691,8 +691,12 @@ def _rows_glued_by_cr(raw: bytes, fmt: LogFormat, line: int) -> int:
     header, a comment or empty, and the rows behind it must not go unseen."""
     if b"\r" not in raw[:-1]:
         return 1
-    rows = 0
-    for part in raw.rstrip(b"\r").split(b"\r"):
+    return _count_cr_rows(raw.rstrip(b"\r").split(b"\r"), fmt, line, 0)
+
+
+def _count_cr_rows(parts: list[bytes], fmt: LogFormat, line: int, rows: int) -> int:
+    """``rows`` plus the data rows among ``parts`` (a line's parts between CRs); raises past MAX_ROWS_GLUED_BY_CR."""
+    for part in parts:
         if _parse_line(part, fmt)[0] == "row":
             rows += 1
             if rows > MAX_ROWS_GLUED_BY_CR:
@@ -700,6 +704,24 @@ def _rows_glued_by_cr(raw: bytes, fmt: LogFormat, line: int) -> int:
                                   f"{MAX_ROWS_GLUED_BY_CR} rows between CRs on one line): convert the file to LF or "
                                   "CRLF line ends", line=line)
     return rows
+
+
+class _CrRowsOfALongLine:
+    """The rows between CRs alone of a line too long for a block, counted piece by piece as it is skipped (bounded
+    memory) as ``_rows_glued_by_cr`` counts them in a whole line: a CR-only section is rejected wherever in the
+    line its rows start, whatever the read blocks."""
+
+    def __init__(self, fmt: LogFormat, line: int):
+        self.fmt, self.line, self.carry, self.rows = fmt, line, b"", 0
+
+    def feed(self, piece: bytes, last: bool) -> None:
+        parts = (self.carry + piece).split(b"\r")
+        self.carry = b"" if last else parts.pop()
+        if len(self.carry) > MAX_LINE_BYTES:  # a part that long is no row: keep a stand-in, not its bytes
+            self.carry = b"\0"
+        if last and parts and parts[-1] == b"":
+            parts.pop()
+        self.rows = _count_cr_rows(parts, self.fmt, self.line, self.rows)
 
 
 class _ChunkBuilder:
@@ -938,6 +960,7 @@ class _LineBlocks:
         room = MAX_LINE_BYTES if self.read_bytes == BLOCK_BYTES else 0  # for a read after a partial line kept
         self.buffer = _take_buffer(self.read_bytes + room)
         self.offset = 0  # the file offset of the block last given
+        self.long_line = lambda: None  # the watcher of a line too long for a block (set by iter_csv)
 
     def _room(self, have: int) -> memoryview:
         """Space for one more read after the ``have`` bytes kept at the front (a partial line)."""
@@ -963,8 +986,9 @@ class _LineBlocks:
             cut = self.buffer.rfind(b"\n", 0, end) + 1
             if cut == 0:  # no line end yet: a long line so far; over MAX_LINE_BYTES it is damage
                 if end > MAX_LINE_BYTES:
-                    self.long_line_head = bytes(self.buffer[:4096])  # what the line starts with
-                    why, found = self._skip_long_line(end)
+                    watch = self.long_line()
+                    watch.feed(bytes(self.buffer[:end]), False)
+                    why, found = self._skip_long_line(end, watch)
                     yield _EMPTY_BLOCK, False, why
                     if found is None:
                         return
@@ -983,15 +1007,18 @@ class _LineBlocks:
             self.offset = self.f.tell() - have
             yield np.frombuffer(self.buffer, dtype=np.uint8, count=have), self.buffer[have - 1] != 10, None
 
-    def _skip_long_line(self, skipped: int) -> tuple[str, bytes | None]:
+    def _skip_long_line(self, skipped: int, watch: _CrRowsOfALongLine) -> tuple[str, bytes | None]:
         """Read on to the next line end: (what the line was, the bytes after it, or None at the end of file)."""
         while True:
             data = self.f.read(BLOCK_BYTES)
             if not data:
+                watch.feed(b"", True)
                 return _LONG_LINE_AT_END, None
             nl = data.find(b"\n")
             if nl >= 0:
+                watch.feed(data[:nl], True)
                 return _LONG_LINE, data[nl + 1:]
+            watch.feed(data, False)
             skipped += len(data)
 
 
@@ -1021,10 +1048,9 @@ def iter_csv(path: Path) -> tuple[LogFormat, ReadNotes, Iterator[Chunk]]:
     def chunks() -> Iterator[Chunk]:
         with f:
             blocks = _LineBlocks(f, os.fstat(f.fileno()).st_size - fmt.data_offset)
+            blocks.long_line = lambda: _CrRowsOfALongLine(fmt, builder.line)
             for block, cut_last, long_line in blocks:
-                if long_line:
-                    # its start up to its last CR (a row there may be cut): rows ended by CR alone?
-                    _rows_glued_by_cr(blocks.long_line_head.rsplit(b"\r", 1)[0] + b"\r", fmt, builder.line)
+                if long_line:  # its rows between CRs alone were counted as it was skipped
                     yield Chunk(np.zeros(0, np.int64), np.zeros((0, 4)), np.zeros((0, 4), np.uint8), {},
                                 [(builder.line, long_line)])
                     builder.line += 1
