@@ -773,3 +773,11 @@ def test_a_long_line_whose_cr_only_rows_start_after_its_first_4kb_is_rejected_in
         monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes)
     with pytest.raises(IngestError, match="line 22: lines end in CR only"):
         ingest(write_bytes(tmp_path, data))
+
+
+def test_iso_date_times_in_t_s_are_said_for_the_file(tmp_path):
+    # every row was quarantined non_numeric with no file-level word of why
+    lines = ["t_s,v_V,i_mA,laser_mm"] + [f"2026-12-13T10:00:{k / 1000:06.3f},5.0,50.0,1.0" for k in range(100)]
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_kept"] == 0 and entry["reasons"] == {"non_numeric": 100}
+    warned(entry, "t_s: not a number on 100 of 100 rows (first line 2: '2026-12-13T10:00:00.000'): a date-time?")

@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import hashlib
 import io
+import itertools
 import json
 import logging
 import os
+import re
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
@@ -223,24 +225,50 @@ class _FileSink:
         self.quarantine_file.discard()
 
 
+class _NotNumbers:
+    """A column that is not a number on most rows (ISO date-times in ``t_s``, a text column): said once for the
+    file, not only row by row in the quarantine."""
+
+    def __init__(self):
+        self.count: Counter[str] = Counter()
+        self.first: dict[str, tuple[int, str]] = {}
+
+    def add(self, records: list) -> None:
+        for line, reason, fld, value in records:
+            if reason == "non_numeric":
+                self.count[fld] += 1
+                self.first.setdefault(fld, (line, value))
+
+    def warnings(self, rows_in: int) -> list[str]:
+        out = []
+        for fld, n in self.count.items():
+            if 2 * n > rows_in:
+                line, value = self.first[fld]
+                hint = (" a date-time? t_s must be seconds, a number (e.g. 0.001)" if _DATE_TIME.search(value)
+                        else " the column must hold numbers")
+                out.append(f"{fld}: not a number on {n} of {rows_in} rows (first line {line}: {value!r}):{hint}")
+        return out
+
+
+_DATE_TIME = re.compile(r"\d{4}-\d\d-\d\d|\d:\d\d")
+
+
 def _stream_log(path: Path, wire: str, settings: IngestSettings, card: dict, sink) -> dict:
     """Read, check and convert one log into ``sink``; returns its report entry."""
     fmt, notes, chunks = open_log(path)
     validator = Validator(fmt, card, settings.sample_rate_Hz, settings.physical_range)
     reasons: Counter[str] = Counter()  # counts only: bounded memory however many rows are quarantined
+    not_numbers = _NotNumbers()
     kept = 0
-    for chunk in chunks:
-        rows, records = validator.feed(chunk)
+    for chunk in itertools.chain(chunks, [None]):  # None: the end (streamed: one chunk in memory at a time)
+        rows, records = validator.feed(chunk) if chunk is not None else validator.finish()
         sink.write(rows, records)
         kept += len(rows["sample"])
         reasons.update(r[1] for r in records)
-    rows, records = validator.finish()
-    sink.write(rows, records)
-    kept += len(rows["sample"])
-    reasons.update(r[1] for r in records)
+        not_numbers.add(records)
     if validator.rows_in == 0:
         raise IngestError(path, "header only: no data rows", line=1)
-    warnings = [*fmt.repairs, *notes.warnings(), *validator.warnings]
+    warnings = [*fmt.repairs, *notes.warnings(), *validator.warnings, *not_numbers.warnings(validator.rows_in)]
     if fmt.extra_columns:
         warnings.append(f"ignored unknown column(s): {', '.join(fmt.extra_columns)}")
     if "n_samples" in card and card["n_samples"] != validator.rows_in:
