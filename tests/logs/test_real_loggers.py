@@ -628,12 +628,15 @@ def test_lost_line_ends_of_a_crlf_file_cost_their_lines_only(tmp_path, glued):
     assert all("rows on one line between CRs alone" in r[3] for r in result.quarantine)
 
 
-@pytest.mark.parametrize("damaged_first", [False, True])
-def test_a_block_sent_again_near_zero_is_not_a_restart(tmp_path, damaged_first):
+@pytest.mark.parametrize("damaged_first, start", [(False, 5), (True, 5),
+                                                   # from the highest tick a restart may start at: the rows its
+                                                   # look-ahead reaches must all be remembered (HISTORY_TICKS)
+                                                   (False, 16), (True, 16)])
+def test_a_block_sent_again_near_zero_is_not_a_restart(tmp_path, damaged_first, start):
     # ticks 5..20 sent again after 49 (same values): they were kept as a new recording, and 50.. joined to it
-    resent = _adc_rows(range(5, 21))
+    resent = _adc_rows(range(start, start + 16))
     if damaged_first:  # one value of its first row damaged: the rows after it still show the resend
-        resent[0] = resent[0].replace("10005", "10095")
+        resent[0] = resent[0].replace(f"{10000 + start}", f"{10090 + start}")
     result, entry = ingest(write(tmp_path, adc_lines(0) + _adc_rows(range(50)) + resent + _adc_rows(range(50, 80))))
     assert entry["reasons"] == {"tick_out_of_order": 16} and not entry["gaps"]["count"]
     np.testing.assert_array_equal(result.sample, np.arange(80))
