@@ -784,3 +784,19 @@ def test_iso_date_times_in_t_s_are_said_for_the_file(tmp_path):
     result, entry = ingest(write(tmp_path, lines))
     assert entry["rows_kept"] == 0 and entry["reasons"] == {"non_numeric": 100}
     warned(entry, "t_s: not a number on 100 of 100 rows (first line 2: '2026-12-13T10:00:00.000'): a date-time?")
+
+
+def test_the_clock_of_a_log_short_of_good_rows_is_fitted_on_the_bounded_rows_only(tmp_path, monkeypatch):
+    # the fit took good rows from past the first CLOCK_WAIT_MAX_ROWS rows (those of the chunk that crossed it)
+    from smasense.logs import validate
+
+    lines = ["t_s,v_V,i_mA,laser_mm"]
+    for k in range(200):
+        if k < 64:  # two good rows in 16, on the grid; the others out of range
+            lines.append(f"{k / 1000:.7f},{5 if k % 16 < 2 else 99},50,0.1")
+        else:  # every row good, 0.2 ms late: within the tolerance of the first rows' grid
+            lines.append(f"{k / 1000 + 0.0002:.7f},5,50,0.1")
+    monkeypatch.setattr(reader, "BLOCK_BYTES", 512)
+    monkeypatch.setattr(validate, "CLOCK_WAIT_MAX_ROWS", 64)
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["clock"]["offset_ms"] == 0.0 and entry["rows_kept"] == 8 + 136
