@@ -272,9 +272,10 @@ report:
 # calibrate: one shared self-sensing model for every wire; zero-/few-shot calibration (conf/calibrate.yaml)
 calibrate:
   shared_wires: [type1, type2, type3]   # the shared model trains on these, each scored in the report ...
-  # ... and on these, not scored (no reference, learning curve or export): they widen the training set so
-  # that the held-out wires' diameters and lengths lie inside it (with 3 wires, 60 s few-shot / per-wire
-  # NN10 was 1.71 and 1.84 on flexinol_100um and flexinol_50um_300mm; see reports/calibrate.md)
+  # ... and on these, not scored (no reference, learning curve or export): they widen the training set to
+  # 38-100 um and 100-400 mm, which holds flexinol_100um and flexinol_50um_300mm (flexinol_25um lies below it).
+  # Chosen after seeing the 3-wire results on those two held-out wires (60 s few-shot / per-wire NN10 1.71 and
+  # 1.84): their figures since are not blind; a wire no choice has looked at is the test of that.
   extra_training_wires: ${profile.calibrate.extra_training_wires}   # (smoke: none)
   held_out: [flexinol_25um, flexinol_100um, flexinol_50um_300mm]   # ... never on these (checked)
   model: nn10                           # the architecture (models.<name>)
