@@ -14,6 +14,8 @@ profile:
     - flexinol_76um_400mm
     - flexinol_100um_100mm
     - flexinol_100um_250mm
+    - flexinol_25um_150mm
+    - flexinol_50um_100mm
     train_s: 1200
     val_s: 300
     test_s: 300
@@ -37,6 +39,9 @@ profile:
     - flexinol_76um_400mm
     - flexinol_100um_100mm
     - flexinol_100um_250mm
+    blind_wires:
+    - flexinol_25um_150mm
+    - flexinol_50um_100mm
     windows_per_epoch: 100000
     max_epochs: 300
     patience: 12
@@ -457,6 +462,126 @@ wires:
       length_austenite_mm: 300
     spring:
       stiffness_N_per_mm: 0.036
+      initial_wire_stress_MPa: 180
+    thermal:
+      convection_W_per_m2K: 180
+    clamps:
+      count: 2
+      zone_decay_lengths: 3.0
+      segments: 3
+      elements_per_segment: 16
+    limits:
+      current_max_mA: 80
+      max_temperature_C: 150
+    characterization:
+      current_min_mA: 5
+      current_max_mA: 80
+      frequency_min_Hz: 0.02
+      frequency_max_Hz: 0.2
+  flexinol_25um_150mm:
+    material:
+      name: flexinol_lt
+      density_kg_per_m3: 6450
+      specific_heat_J_per_kgK: 837
+      latent_heat_J_per_kg: 24200
+      youngs_modulus_austenite_GPa: 70
+      youngs_modulus_martensite_GPa: 30
+      transformation_strain: 0.029
+      thermal_expansion_per_K: 8.8e-06
+      resistivity_austenite_ohm_m: 8.9e-07
+      resistivity_martensite_ohm_m: 1.02e-06
+      resistivity_tempco_austenite_per_K: 0.0002
+      resistivity_tempco_martensite_per_K: 0.0003
+      resistivity_reference_C: 20
+      thermal_conductivity_W_per_mK: 18
+      r_phase:
+        temperature_C: 60
+        clausius_clapeyron_MPa_per_K: 16
+        width_K: 2.0
+        resistivity_ohm_m: 1.11e-06
+        resistivity_tempco_per_K: 0.0002
+        strain: 0.003
+        latent_heat_J_per_kg: 6000
+      kinetics:
+        equilibrium_temperature_C: 66.65
+        clausius_clapeyron_MPa_per_K: 7.65
+        spinodal_superheat_K: 9.7
+        barrier_MJ_per_m3: 2.4
+        activation_volume_m3: 5.0e-23
+        attempt_time_s: 0.01
+        n_elements: 256
+        spread_lower_K: 7.91
+        spread_lower_K_per_MPa: 0.0394
+        spread_upper_K: 11.77
+        spread_upper_K_per_MPa: -0.0113
+    name: flexinol_25um_150mm
+    description: Flexinol LT 25 um, 150 mm, As 70 C (blind-test wire, Dynalloy data
+      sheet)
+    geometry:
+      diameter_um: 25
+      length_austenite_mm: 150
+    spring:
+      stiffness_N_per_mm: 0.018
+      initial_wire_stress_MPa: 180
+    thermal:
+      convection_W_per_m2K: 333
+    clamps:
+      count: 2
+      zone_decay_lengths: 3.0
+      segments: 3
+      elements_per_segment: 16
+    limits:
+      current_max_mA: 40
+      max_temperature_C: 150
+    characterization:
+      current_min_mA: 3
+      current_max_mA: 40
+      frequency_min_Hz: 0.02
+      frequency_max_Hz: 0.2
+  flexinol_50um_100mm:
+    material:
+      name: flexinol_lt
+      density_kg_per_m3: 6450
+      specific_heat_J_per_kgK: 837
+      latent_heat_J_per_kg: 24200
+      youngs_modulus_austenite_GPa: 70
+      youngs_modulus_martensite_GPa: 30
+      transformation_strain: 0.029
+      thermal_expansion_per_K: 8.8e-06
+      resistivity_austenite_ohm_m: 8.9e-07
+      resistivity_martensite_ohm_m: 1.02e-06
+      resistivity_tempco_austenite_per_K: 0.0002
+      resistivity_tempco_martensite_per_K: 0.0003
+      resistivity_reference_C: 20
+      thermal_conductivity_W_per_mK: 18
+      r_phase:
+        temperature_C: 60
+        clausius_clapeyron_MPa_per_K: 16
+        width_K: 2.0
+        resistivity_ohm_m: 1.11e-06
+        resistivity_tempco_per_K: 0.0002
+        strain: 0.003
+        latent_heat_J_per_kg: 6000
+      kinetics:
+        equilibrium_temperature_C: 66.65
+        clausius_clapeyron_MPa_per_K: 7.65
+        spinodal_superheat_K: 9.7
+        barrier_MJ_per_m3: 2.4
+        activation_volume_m3: 5.0e-23
+        attempt_time_s: 0.01
+        n_elements: 256
+        spread_lower_K: 7.91
+        spread_lower_K_per_MPa: 0.0394
+        spread_upper_K: 11.77
+        spread_upper_K_per_MPa: -0.0113
+    name: flexinol_50um_100mm
+    description: Flexinol LT 50 um, 100 mm, As 70 C (blind-test wire, Dynalloy data
+      sheet)
+    geometry:
+      diameter_um: 50
+      length_austenite_mm: 100
+    spring:
+      stiffness_N_per_mm: 0.108
       initial_wire_stress_MPa: 180
     thermal:
       convection_W_per_m2K: 180
@@ -1242,6 +1367,8 @@ simulate:
   - flexinol_76um_400mm
   - flexinol_100um_100mm
   - flexinol_100um_250mm
+  - flexinol_25um_150mm
+  - flexinol_50um_100mm
   seed: 20240601
   splits:
     train_s: 1200
@@ -1540,10 +1667,13 @@ calibrate:
   - flexinol_76um_400mm
   - flexinol_100um_100mm
   - flexinol_100um_250mm
-  held_out:
+  validation_wires:
   - flexinol_25um
   - flexinol_100um
   - flexinol_50um_300mm
+  blind_wires:
+  - flexinol_25um_150mm
+  - flexinol_50um_100mm
   model: nn10
   normalization: R+P+D
   reuse_shared: false

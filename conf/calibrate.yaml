@@ -22,7 +22,7 @@ hydra:
     header: |-
       calibrate: one self-sensing network for every wire. Trains the shared model (calibrate.model) on
       calibrate.shared_wires in wire-normalized units (R/R_cold, P/P_scale, D as strain: laser-free
-      constants), never on calibrate.held_out; per wire, zero-shot and few-shot (15-120 s of laser data)
+      constants), never on calibrate.validation_wires or calibrate.blind_wires; per wire, zero-shot and few-shot (15-120 s of laser data)
       learning curves beside the baselines and the per-wire NN10; calibrated exports (ONNX + C with the
       per-wire constants as streaming-API parameters) in models/calibrate/exports/<wire>/;
       reports/calibrate.{json,md}. With wire=<name> seconds=<s>: that wire's calibrated export only.

@@ -16,9 +16,11 @@ defaults:
   - wire@wires.type1: type1
   - wire@wires.type2: type2
   - wire@wires.type3: type3
-  - wire@wires.flexinol_25um: flexinol_25um               # held-out wires (calibrate: never in shared training)
+  - wire@wires.flexinol_25um: flexinol_25um               # validation wires (calibrate: never in shared training)
   - wire@wires.flexinol_100um: flexinol_100um
   - wire@wires.flexinol_50um_300mm: flexinol_50um_300mm
+  - wire@wires.flexinol_25um_150mm: flexinol_25um_150mm   # blind-test wires (calibrate: never in shared training)
+  - wire@wires.flexinol_50um_100mm: flexinol_50um_100mm
   - wire@wires.flexinol_38um_200mm: flexinol_38um_200mm   # more training wires of the shared model (calibrate)
   - wire@wires.flexinol_76um_150mm: flexinol_76um_150mm
   - wire@wires.flexinol_76um_300mm: flexinol_76um_300mm
@@ -277,7 +279,12 @@ calibrate:
   # Chosen after seeing the 3-wire results on those two held-out wires (60 s few-shot / per-wire NN10 1.71 and
   # 1.84): their figures since are not blind; a wire no choice has looked at is the test of that.
   extra_training_wires: ${profile.calibrate.extra_training_wires}   # (smoke: none)
-  held_out: [flexinol_25um, flexinol_100um, flexinol_50um_300mm]   # ... never on these (checked)
+  # Held out of the shared model's training and normalization (checked), in two roles (the report judges each):
+  # validation: design choices (the extra training wires, the patience, the few-shot method) were made after
+  # seeing their results, so their figures are validation figures; blind: chosen and committed before any
+  # calibrate run scored them (commit order), no design choice changed after their first full-profile result.
+  validation_wires: [flexinol_25um, flexinol_100um, flexinol_50um_300mm]
+  blind_wires: ${profile.calibrate.blind_wires}   # (smoke: none: the smoke profile simulates the six report wires)
   model: nn10                           # the architecture (models.<name>)
   normalization: R+P+D                  # R/R_cold, P/P_scale, D as strain (features/wire_normalization.py)
   reuse_shared: false                   # true: keep a shared model trained on the same wires (development)

@@ -46,7 +46,7 @@ def main(argv: list[str]) -> None:
     wires_arg = argv[0] if argv and "=" not in argv[0] else None
     cfg = compose_config("calibrate", [a for a in argv if "=" in a])
     c = cfg.calibrate
-    wires = wires_arg.split(",") if wires_arg else list(c.shared_wires) + list(c.held_out)
+    wires = wires_arg.split(",") if wires_arg else list(c.shared_wires) + list(c.validation_wires) + list(c.blind_wires)
     torch.set_num_threads(1)
     net, card = load_shared(shared_dir(cfg))
     norm = Normalization.from_dict(card["normalization"])

@@ -32,7 +32,7 @@ from smasense.nets.shared import load_shared, load_wire_split
 def main(argv: list[str]) -> None:
     seconds = float(argv[0]) if argv else 60.0
     cfg = compose_config("calibrate", [a for a in argv[2:] if "=" in a] + ["tracking.enabled=false"])
-    wires = argv[1].split(",") if len(argv) > 1 else list(cfg.calibrate.shared_wires) + list(cfg.calibrate.held_out)
+    wires = argv[1].split(",") if len(argv) > 1 else list(cfg.calibrate.shared_wires) + list(cfg.calibrate.validation_wires) + list(cfg.calibrate.blind_wires)
     torch.set_num_threads(1)
     net, card = load_shared(shared_dir(cfg))
     norm = Normalization.from_dict(card["normalization"])

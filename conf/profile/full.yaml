@@ -3,7 +3,8 @@ name: full
 simulate:
   wires: [type1, type2, type3, flexinol_25um, flexinol_100um, flexinol_50um_300mm,   # the report's wires ...
           flexinol_38um_200mm, flexinol_76um_150mm, flexinol_76um_300mm, flexinol_76um_400mm, flexinol_100um_100mm,
-          flexinol_100um_250mm]   # ... and calibrate.extra_training_wires
+          flexinol_100um_250mm,   # ... and calibrate.extra_training_wires ...
+          flexinol_25um_150mm, flexinol_50um_100mm]   # ... and calibrate.blind_wires
   train_s: 1200
   val_s: 300
   test_s: 300
@@ -25,6 +26,7 @@ crosswire:
 calibrate:
   extra_training_wires: [flexinol_38um_200mm, flexinol_76um_150mm, flexinol_76um_300mm, flexinol_76um_400mm,
                          flexinol_100um_100mm, flexinol_100um_250mm]
+  blind_wires: [flexinol_25um_150mm, flexinol_50um_100mm]   # calibrate.blind_wires (committed before scored)
   windows_per_epoch: 100000
   max_epochs: 300          # a guard: with 8 training wires the shared model stops early at ~100 epochs
   patience: 12             # as train (6 stopped it at 60-80 epochs, 0.05-0.1 higher few-shot ratios)

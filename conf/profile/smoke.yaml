@@ -17,6 +17,7 @@ crosswire:
   few_shot_max_epochs: 2
 calibrate:
   extra_training_wires: []   # seconds of shared training: the report's three training wires are enough
+  blind_wires: []            # the smoke profile simulates the report's six wires only
   windows_per_epoch: 2048
   max_epochs: 2
   patience: 1

@@ -68,8 +68,10 @@ def test_held_out_and_extra_training_wires_are_configured_and_cited(sim_cfg):
     from smasense.rig.params import wire_from_config
 
     c = compose_config("calibrate").calibrate
-    held, extra = list(c.held_out), list(c.extra_training_wires)
-    assert len(held) >= 2 and extra
+    validation, blind, extra = list(c.validation_wires), list(c.blind_wires), list(c.extra_training_wires)
+    held = validation + blind
+    assert len(validation) >= 2 and len(blind) >= 1 and extra
+    assert not set(validation) & set(blind)
     assert not set(extra) & set(held)   # more training wires, never a held-out one
     for w in held + extra:
         assert w in sim_cfg.simulate.wires  # the simulate stage writes their logs
@@ -80,7 +82,7 @@ def test_held_out_and_extra_training_wires_are_configured_and_cited(sim_cfg):
 
 def _cfg(common, *extra):
     return compose_config("calibrate", [*common, "profile=smoke", "calibrate.shared_wires=[type1]",
-                                        "calibrate.extra_training_wires=[]", "calibrate.held_out=[type2]", "calibrate.curve_seconds=[10,20]",
+                                        "calibrate.extra_training_wires=[]", "calibrate.validation_wires=[type2]", "calibrate.curve_seconds=[10,20]",
                                         "calibrate.export_seconds=20", "calibrate.few_shot.steps=20",
                                         "calibrate.few_shot.max_windows=500", "calibrate.scratch_seconds=[20]",
                                         "calibrate.targets.few_shot_seconds=20", "train.progress_bar=false", *extra])
@@ -91,11 +93,14 @@ def test_held_out_wire_never_enters_shared_training(smoke_data, tmp_path):
     from smasense.nets.calibrate import ensure_shared, check_config, run_card_ambient_C, wire_card
 
     root, common = smoke_data
-    for leak in ("calibrate.shared_wires=[type1,type2]", "calibrate.extra_training_wires=[type2]"):
+    for leak in ("calibrate.shared_wires=[type1,type2]", "calibrate.extra_training_wires=[type2]",
+                 "calibrate.extra_training_wires=[type3]", ):
         with pytest.raises(ConfigError, match="held-out"):
-            check_config(_cfg(common, leak))
+            check_config(_cfg(common, leak, "calibrate.blind_wires=[type3]"))
+    with pytest.raises(ConfigError, match="both calibrate.validation_wires and calibrate.blind_wires"):
+        check_config(_cfg(common, "calibrate.blind_wires=[type2]"))
     # the extra training wires train the shared model beside the scored ones
-    assert check_config(_cfg(common, "calibrate.extra_training_wires=[type2]", "calibrate.held_out=[]")) == \
+    assert check_config(_cfg(common, "calibrate.extra_training_wires=[type2]", "calibrate.validation_wires=[]")) == \
         (["type1", "type2"], [])
     weights = []
     for variant in ("clean", "garbage"):

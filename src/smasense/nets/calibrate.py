@@ -219,11 +219,29 @@ def training_wires(c: DictConfig) -> list[str]:
     return list(dict.fromkeys([*c.shared_wires, *c.extra_training_wires]))
 
 
+def held_out_wires(c: DictConfig) -> list[str]:
+    """Every wire the shared model must never see: the validation wires, then the blind-test wires."""
+    return list(dict.fromkeys([*c.validation_wires, *c.blind_wires]))
+
+
+def wire_role(c: DictConfig, wire: str) -> str:
+    """``training`` (a scored training wire), ``validation`` (held out; design choices have looked at it) or
+    ``blind`` (held out; chosen before any run scored it, no choice looked at it)."""
+    overlap = set(c.validation_wires) & set(c.blind_wires)
+    if overlap:
+        raise ConfigError(f"calibrate: wire(s) {', '.join(sorted(overlap))} in both calibrate.validation_wires and "
+                          "calibrate.blind_wires: a wire is one or the other")
+    return "blind" if wire in c.blind_wires else "validation" if wire in c.validation_wires else "training"
+
+
 def check_config(cfg: DictConfig) -> tuple[list[str], list[str]]:
-    """The shared model's training wires and the held-out wires, checked: no held-out wire among the former."""
+    """The shared model's training wires and the held-out (validation and blind) wires, checked: no held-out
+    wire among the former, no wire in both held-out groups."""
     c = cfg.calibrate
-    training, held = training_wires(c), list(c.held_out)
+    training, held = training_wires(c), held_out_wires(c)
     check_held_out(training, held)
+    for w in held:
+        wire_role(c, w)
     for w in training + held:
         check_wire_known(cfg, w)
     if str(c.normalization) not in VARIANTS:
@@ -355,7 +373,7 @@ def learning_curve(cfg: DictConfig, wire: str, net, norm: Normalization, card: W
                  seconds, row["calibration_excitation_rmse_mm"], row["random_log_rmse_mm"],
                  row["compared_method_rmse_mm"], c.compared_few_shot.label)
     zero = score(net, None, test, norm)
-    return {"wire": wire, "held_out": wire in c.held_out, "stroke_mm": stroke, "zero_shot_rmse_mm": zero,
+    return {"wire": wire, "held_out": wire in held_out_wires(c), "role": wire_role(c, wire), "stroke_mm": stroke, "zero_shot_rmse_mm": zero,
             "zero_shot_pct_of_stroke": 100.0 * zero / stroke, "reference_rmse_mm": reference_mm,
             "constants_test_runs": [k.to_dict() for k in test.constants], "curve": rows}
 
@@ -411,7 +429,8 @@ def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_
     result = export_calibrated(net, shared_card, wire, constants, calib,
                                test_windows(d, list(net.spec.inputs), window), test_logs(interim), out_dir,
                                OmegaConf.to_container(cfg.export.tolerance_mm),
-                               extra={"mode": mode, "seconds": seconds, "held_out": wire in c.held_out,
+                               extra={"mode": mode, "seconds": seconds, "held_out": wire in held_out_wires(c),
+                                      "role": wire_role(c, wire),
                                       "test_rmse_mm": rmse_mm,
                                       "test_rmse_pct_of_stroke": 100 * rmse_mm / float(np.max(test.d_mm[test.ends]))},
                                shared_onnx=shared_onnx)

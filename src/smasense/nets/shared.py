@@ -116,7 +116,8 @@ def check_held_out(training_wires: list[str], held_out: list[str]) -> None:
     leak = sorted(set(training_wires) & set(held_out))
     if leak:
         raise ConfigError(f"the shared model's training wires (calibrate.shared_wires, calibrate.extra_training_wires) "
-                          f"contain held-out wire(s) {', '.join(leak)} (calibrate.held_out): it must never see them")
+                          f"contain held-out wire(s) {', '.join(leak)} (calibrate.validation_wires, "
+                          "calibrate.blind_wires): it must never see them")
 
 
 class Calibration(nn.Module):

@@ -1,0 +1,41 @@
+# Blind-test wire of the shared model (calibrate.blind_wires): held out of its training and normalization like
+# the validation wires, and, unlike them, chosen and committed before any calibrate run scored it, so no design
+# choice has looked at its result. Dynalloy Flexinol LT 0.001" (25 um), 150 mm: the thinnest Flexinol (below
+# every training wire's diameter) in a longer actuator than the validation 25 um wire's 80 mm.
+# Only what differs from the material (conf/material/flexinol.yaml) and from the seed's set-up is stated.
+# Sources: [DS] Dynalloy "Technical characteristics of Flexinol actuator wires" (data sheet, table of
+# diameters): 0.001" = 0.025 mm, resistance 36.2 ohm/inch (1425 ohm/m), pull force 7 g at the 172-190 MPa
+# working stress, approx. current for 1 s contraction 45 mA, cooling time 0.18 s (LT, 70 C alloy).
+# [CC] Churchill-Chu natural convection of a horizontal cylinder (Incropera, eq. 9.34), as for type2/type3.
+# [SS] limits: the current whose steady state (WireParams.steady_state_temperature_C, full austenite) stays
+# below Flexinol LT's 150 C training limit, as flexinol_25um; the sensing floor about 6.5 % of it, as type1-3.
+defaults:
+  - /material@material: flexinol
+  - _self_
+name: flexinol_25um_150mm
+description: "Flexinol LT 25 um, 150 mm, As 70 C (blind-test wire, Dynalloy data sheet)"
+material:
+  transformation_strain: 0.0290         # trained Flexinol actuator wire, as type1/type2
+geometry:
+  diameter_um: 25                       # [DS] 0.001"
+  length_austenite_mm: 150              # actuator design (Flexinol is sold by length)
+spring:
+  stiffness_N_per_mm: 0.018             # 40 MPa * 2 * A / 2.18 mm stroke, as type2/type3
+  initial_wire_stress_MPa: 180          # [DS] pull force 7 g on 0.49e-9 m^2 = 140 MPa; the seed's 180 MPa as type1-3
+thermal:
+  convection_W_per_m2K: 333             # [CC] as flexinol_25um (same diameter): type1's 180 * 495/267, tau = 0.10 s ([DS] cooling 0.18 s)
+clamps:
+  # Same set-up as the seed's wires (type1-3): both terminals of the U crimped in the fixed clamps near
+  # ambient; the wire within a few fin lengths lambda = sqrt(k d / 4h) of each is cooler and transforms late.
+  count: 2                              # seed section 2.2: the U shape puts both terminals on the fixed end
+  zone_decay_lengths: 3.0               # segments cover 3 lambda (95 % of the excess temperature); beyond: bulk
+  segments: 3                           # clamp-zone resolution (numerical choice, as type1-3)
+  elements_per_segment: 16              # coarser than the bulk: the clamp gradient smears each segment anyway
+limits:
+  current_max_mA: 40                    # [SS] steady state at this current: 137 C, as flexinol_25um ([DS] 45 mA: a 1 s contraction)
+  max_temperature_C: 150                # Flexinol LT: stays below its training limit, as type2/type3
+characterization:
+  current_min_mA: 3                     # [SS] a small sensing current (R = v/i needs current), as flexinol_25um
+  current_max_mA: 40                    # = limits.current_max_mA
+  frequency_min_Hz: 0.02                # seed: characterization frequencies 20-200 mHz
+  frequency_max_Hz: 0.2                 # seed: characterization frequencies 20-200 mHz
