@@ -99,6 +99,13 @@ def test_held_out_wire_never_enters_shared_training(smoke_data, tmp_path):
             check_config(_cfg(common, leak, "calibrate.blind_wires=[type3]"))
     with pytest.raises(ConfigError, match="both calibrate.validation_wires and calibrate.blind_wires"):
         check_config(_cfg(common, "calibrate.blind_wires=[type2]"))
+    # ... nor the standardization of its inputs
+    from smasense.nets.shared import fit_shared_normalization
+
+    split = normalized_split(_table(np.random.default_rng(0)), WireCard("type2", 50e-6, 0.2, 23.0, 66.65), SPEC,
+                             "R+P+D", "test")
+    with pytest.raises(ConfigError, match="held-out wire.s. type2"):
+        fit_shared_normalization([split], ["type2"])
     # the extra training wires train the shared model beside the scored ones
     assert check_config(_cfg(common, "calibrate.extra_training_wires=[type2]", "calibrate.validation_wires=[]")) == \
         (["type1", "type2"], [])
@@ -147,11 +154,107 @@ def test_calibrate_stage_and_calibrated_export(smoke_models):
     shared_onnx = (root / "models" / "calibrate" / "shared" / "nn10" / "model.onnx").read_bytes()
     assert all((root / "models" / "calibrate" / "exports" / w / "model.onnx").read_bytes() == shared_onnx
                for w in ("type1", "type2"))
+    # the target's reference is each wire's own per-wire NN10, scored on its TEST split (not validation)
+    for w, model_dir in (("type1", root / "models" / "type1" / "nn10"),
+                         ("type2", root / "models" / "calibrate" / "reference" / "type2" / "nn10")):
+        card = json.loads((model_dir / "model_card.json").read_text())
+        assert card["wire"] == w and result["wires"][w]["reference_model"] == str(model_dir)
+        assert result["wires"][w]["reference_rmse_mm"] == pytest.approx(card["metrics"]["test_rmse_mm"], rel=1e-5)
+        assert card["metrics"]["val_rmse_mm"] != pytest.approx(card["metrics"]["test_rmse_mm"], rel=1e-3)
+    assert result["wires"]["type1"]["role"] == "training" and result["wires"]["type2"]["role"] == "validation"
     md = (root / "reports" / "calibrate.md").read_text()
-    assert "| type2 | yes |" in md and "## Targets" in md and "from scratch on the same 20 s" in md
+    assert "| type2 | validation |" in md and "## Targets" in md and "from scratch on the same 20 s" in md
+    assert "**validation wires" in md and "**blind-test wires" not in md   # the smoke profile has none
     assert set(result["stage_seconds"]) == {"shared and reference trainings", "learning curves and exports",
                                             "ablation, embedded cost, figures"}
     assert (root / "reports" / "figures" / "calibrate" / "learning_curves.png").exists()
+
+
+def test_fits_and_early_stopping_never_see_the_test_split(smoke_models, tmp_path, monkeypatch):
+    """With every test laser sample at 777 mm, no training of the stage (shared model, per-wire references, the
+    models from scratch) and no few-shot fit sees a target of that size, while the scores (the references' too)
+    do: the few-shot fits use the calibration recording only, early stopping the validation split only, and
+    the target's reference is the per-wire NN10's test RMSE."""
+    import shutil
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    import smasense.nets.calibrate as calibrate
+    import smasense.nets.train as train
+    from smasense.nets.calibrate import run_stage
+
+    root, common = smoke_models
+    shutil.copytree(root / "data", tmp_path / "data")
+    for w in ("type1", "type2"):
+        path = tmp_path / "data" / "processed" / w / "test.parquet"
+        table = pq.read_table(path)
+        k = table.schema.get_field_index("d_mm")
+        pq.write_table(table.set_column(k, "d_mm", pa.array(np.full(len(table), 777.0))), path)
+    fits, few_shot_fits = [], []
+    real_fit, real_calibration = train.fit, calibrate.fit_calibration
+
+    def spy_fit(module, train_ds, val_ds, *args, **kwargs):
+        fits.append((float(train_ds.target.abs().max()), float(val_ds.target.abs().max())))
+        return real_fit(module, train_ds, val_ds, *args, **kwargs)
+
+    def spy_calibration(net, ds, *args, **kwargs):
+        few_shot_fits.append(float(ds.target.abs().max()))
+        return real_calibration(net, ds, *args, **kwargs)
+
+    monkeypatch.setattr(train, "fit", spy_fit)
+    monkeypatch.setattr(calibrate, "fit_calibration", spy_calibration)
+    moved = [o for o in common if not o.startswith("paths.root=")] + [f"paths.root={tmp_path}"]
+    result = run_stage(_cfg(moved, "calibrate.n_jobs=1"))   # one process: the spies see every fit
+    assert len(fits) == 5   # the shared model, two references, two models from scratch (20 s)
+    assert max(max(f) for f in fits) < 50.0, fits   # mm or % strain: never the test laser's 777 mm
+    assert len(few_shot_fits) == 2 * (2 * 3 + 1)   # per wire: 2 lengths x (calib., random, compared), the export
+    assert max(few_shot_fits) < 50.0, few_shot_fits
+    for r in result["wires"].values():   # ... while every score reads the test split
+        assert r["reference_rmse_mm"] > 700 and r["zero_shot_rmse_mm"] > 700
+
+
+def _curve_row(seconds, few_mm, zero_kept=False):
+    return {"seconds": seconds, "calibration_excitation_rmse_mm": few_mm, "compared_method_rmse_mm": few_mm,
+            "random_log_rmse_mm": few_mm, "calibration_excitation_output_ridge_strength": None if zero_kept else 0.01,
+            "calibration_excitation_baselines_rmse_mm": {"linear": 1.0, "training_mean": 2.0}}
+
+
+def test_targets_judge_each_group_at_the_target_seconds_against_each_wires_own_reference():
+    """Few-shot / per-wire NN10 at calibrate.targets.few_shot_seconds (not export_seconds), over the wire's own
+    reference; each group (training, validation, blind) judged apart; where few-shot equals zero-shot (the
+    output neuron kept) or is worse, the report says so."""
+    from omegaconf import OmegaConf
+
+    from smasense.nets.calibrate_report import target_lines, targets
+
+    t = OmegaConf.create({"few_shot_seconds": 60, "few_shot_max_ratio": 1.5, "zero_shot_max_pct_of_stroke": 3.0,
+                          "cost_max_ratio": 1.2})
+    wires = {  # (role, reference [mm], few-shot at 30 s and 60 s [mm], zero-shot [mm], zero-shot [% stroke])
+        "a": ("training", 0.10, 0.50, 0.12, 0.13, 1.0),
+        "b": ("validation", 0.02, 0.021, 0.04, 0.04, 2.0),   # few-shot = zero-shot: the CV kept the neuron
+        "c": ("blind", 0.05, 0.06, 0.09, 0.08, 4.0),   # few-shot worse than zero-shot; ratio 1.8
+    }
+    result = {"curve_seconds": [30.0, 60.0], "export_seconds": 30.0, "compared_method": "gradient constants",
+              "wires": {w: {"role": role, "held_out": role != "training", "reference_rmse_mm": ref,
+                            "zero_shot_rmse_mm": zero, "zero_shot_pct_of_stroke": pct,
+                            "curve": [_curve_row(30.0, f30), _curve_row(60.0, f60, zero_kept=f60 == zero)]}
+                        for w, (role, ref, f30, f60, zero, pct) in wires.items()}}
+    out = targets(result, t)
+    assert out["few_shot_ratio_to_reference"] == pytest.approx({"a": 1.2, "b": 2.0, "c": 1.8})
+    assert out["roles"] == {"training": ["a"], "validation": ["b"], "blind": ["c"]}
+    assert out["few_shot_met_by_role"] == {"training": True, "validation": False, "blind": False}
+    assert out["zero_shot_met_by_role"] == {"validation": True, "blind": False} and not out["zero_shot_met"]
+    assert {w: v["verdict"] for w, v in out["few_shot_against_zero_shot"].items()} == \
+        {"a": "better", "b": "equal", "c": "worse"}
+    result["targets"] = out
+    text = "\n".join(target_lines({**result, "embedded_cost": {"available": False, "reason": "none"}}))
+    assert "- the same test RMSE as zero-shot: b (validation; few-shot / zero-shot 1.000; the ridge " \
+           "cross-validation kept the shared output neuron)" in text
+    assert "- WORSE than zero-shot: c (blind;" in text and "few-shot (60 s)" in text and "30 s" not in text
+    # a target length that is not a point of the learning curve is an error, not a silent "not met"
+    with pytest.raises(ConfigError, match="few_shot_seconds = 45 s is not a point of the learning curve"):
+        targets(result, OmegaConf.merge(t, {"few_shot_seconds": 45}))
 
 
 def test_calibrated_c_takes_the_wire_constants(smoke_models, tmp_path):

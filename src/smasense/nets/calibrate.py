@@ -364,7 +364,10 @@ def learning_curve(cfg: DictConfig, wire: str, net, norm: Normalization, card: W
             part = source.first_seconds(seconds, spec["sample_rate_Hz"])
             strain = part.strain[part.ends]
             row[f"{name}_strain_range_pct"] = float(np.ptp(strain)) if len(strain) else 0.0
-            row[f"{name}_rmse_mm"] = score(net, calibrate_on(net, norm, part, c), test, norm)
+            calib = calibrate_on(net, norm, part, c)
+            row[f"{name}_rmse_mm"] = score(net, calib, test, norm)
+            # None: the cross-validation kept the shared output neuron (few-shot = zero-shot if nothing else is fitted)
+            row[f"{name}_output_ridge_strength"] = calib.output_refit["strength"] if calib.output_refit else None
             row[f"{name}_baselines_rmse_mm"] = baseline_rmse_mm(part, test)
         row["compared_method_rmse_mm"] = score(net, calibrate_on(net, norm, recording.first_seconds(
             seconds, spec["sample_rate_Hz"]), compared), test, norm)
@@ -472,7 +475,8 @@ def run_stage(cfg: DictConfig) -> dict:
     net, shared_card = load_shared(shared_dir(cfg))
     stage_s = {"shared and reference trainings": time.perf_counter() - timer}
     result: dict = {"shared_wires": list(c.shared_wires), "extra_training_wires": list(c.extra_training_wires),
-                    "held_out": held, "model": str(c.model),
+                    "held_out": held, "validation_wires": list(c.validation_wires), "blind_wires": list(c.blind_wires),
+                    "model": str(c.model),
                     "normalization": str(c.normalization), "shared_training": shared_card["training"],
                     "curve_seconds": [float(s) for s in c.curve_seconds], "export_seconds": float(c.export_seconds),
                     "compared_method": str(c.compared_few_shot.label),

@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig
 
+from smasense.errors import ConfigError
+
 from smasense.features.wire_normalization import VARIANTS
 from smasense.plotting import plt, save_figure
 
@@ -68,7 +70,7 @@ def learning_curve_figure(result: dict, path: Path) -> Path:
         ax.set_xticks(s)
         ax.set_xticklabels([f"{x:g}" for x in s])
         ax.set_xlabel("calibration data [s]")
-        ax.set_title(f"{w}{' (held out)' if r['held_out'] else ''}", fontsize=9)
+        ax.set_title(f"{w}{'' if r['role'] == 'training' else ' (' + r['role'] + ')'}", fontsize=9)
         ax.grid(alpha=0.3, which="both")
     axes[0, 0].set_ylabel("test RMSE [mm]")
     axes[0, -1].legend(fontsize=6)
@@ -131,43 +133,128 @@ float harness_tick(float v, float i) {{ int ready; return {PREFIX}_stream_step(&
             "ratio_per_tick": n_tick / nn10["instructions_per_tick"]}
 
 
+ROLES = ("training", "validation", "blind")
+ROLE_LABELS = {"training": "training wires (in the shared training, scored)",
+               "validation": "validation wires (held out; design choices were made after seeing their results)",
+               "blind": "blind-test wires (held out; chosen and committed before any run scored them)"}
+SAME_RMSE_REL = 1e-9   # few-shot and zero-shot "equal": the same network and constants, to rounding
+
+
+def wire_roles(result: dict) -> dict[str, str]:
+    """Each scored wire's role (``training``, ``validation``, ``blind``)."""
+    return {w: r["role"] for w, r in result["wires"].items()}
+
+
+def target_row(result: dict, wire: str, seconds: float) -> dict:
+    """The learning curve's point at the target's ``seconds`` (not ``export_seconds``: the target is stated for
+    a length of laser data, whatever the export is calibrated on)."""
+    row = next((x for x in result["wires"][wire]["curve"] if x["seconds"] == seconds), None)
+    if row is None:
+        raise ConfigError(f"calibrate.targets.few_shot_seconds = {seconds:g} s is not a point of the learning curve "
+                          f"(calibrate.curve_seconds: {', '.join(f'{s:g}' for s in result['curve_seconds'])})")
+    return row
+
+
+def few_shot_against_zero_shot(row: dict, zero_mm: float) -> dict:
+    """Few-shot at the target seconds beside zero-shot: ``equal`` (the same estimate: with nothing but the
+    output neuron fitted, the cross-validation kept the shared one), ``better`` or ``worse``."""
+    few_mm = row["calibration_excitation_rmse_mm"]
+    verdict = "equal" if abs(few_mm - zero_mm) <= SAME_RMSE_REL * zero_mm else "better" if few_mm < zero_mm else "worse"
+    return {"ratio": few_mm / zero_mm, "verdict": verdict,
+            "output_neuron_kept": row.get("calibration_excitation_output_ridge_strength", 0.0) is None}
+
+
 def targets(result: dict, t: DictConfig) -> dict:
+    """The targets of issue 16, per wire and judged for each role's group of wires."""
     seconds = float(t.few_shot_seconds)
-    few = {}
-    for w, r in result["wires"].items():
-        row = next((x for x in r["curve"] if x["seconds"] == seconds), None)
-        few[w] = None if row is None else row["calibration_excitation_rmse_mm"] / r["reference_rmse_mm"]
-    compared = {w: next((x["compared_method_rmse_mm"] / r["reference_rmse_mm"] for x in r["curve"]
-                         if x["seconds"] == seconds), None) for w, r in result["wires"].items()}
-    linear = {}   # a model that does not beat the linear fit on the same data is a failed fit (DESIGN 10)
-    for w, r in result["wires"].items():
-        row = next((x for x in r["curve"] if x["seconds"] == seconds), None)
-        linear[w] = None if row is None else \
-            row["calibration_excitation_rmse_mm"] / row["calibration_excitation_baselines_rmse_mm"]["linear"]
+    rows = {w: target_row(result, w, seconds) for w in result["wires"]}
+    wires = result["wires"]
+    few = {w: rows[w]["calibration_excitation_rmse_mm"] / r["reference_rmse_mm"] for w, r in wires.items()}
+    compared = {w: rows[w]["compared_method_rmse_mm"] / r["reference_rmse_mm"] for w, r in wires.items()}
+    # a model that does not beat the linear fit on the same data is a failed fit (DESIGN 10)
+    linear = {w: rows[w]["calibration_excitation_rmse_mm"] / rows[w]["calibration_excitation_baselines_rmse_mm"]["linear"]
+              for w in wires}
     scratch = {}  # the per-wire model from scratch on the same seconds: what the shared model must beat
-    for w, r in result["wires"].items():
-        row = next((x for x in r["curve"] if x["seconds"] == seconds), None)
-        if row is not None and "scratch_rmse_mm" in row:
+    for w, r in wires.items():
+        row = rows[w]
+        if "scratch_rmse_mm" in row:
             scratch[w] = {"scratch_rmse_mm": row["scratch_rmse_mm"],
                           "scratch_ratio_to_reference": row["scratch_rmse_mm"] / r["reference_rmse_mm"],
                           "few_shot_ratio_to_scratch": row["calibration_excitation_rmse_mm"] / row["scratch_rmse_mm"],
                           # a scratch model that does not beat the linear fit on the same seconds is a failed fit
                           "scratch_ratio_to_linear": row["scratch_rmse_mm"]
                           / row["calibration_excitation_baselines_rmse_mm"]["linear"]}
-    zero = {w: r["zero_shot_pct_of_stroke"] for w, r in result["wires"].items() if r["held_out"]}
+    roles = wire_roles(result)
+    groups = {g: [w for w in wires if roles[w] == g] for g in ROLES}
+    few_max, zero_max = float(t.few_shot_max_ratio), float(t.zero_shot_max_pct_of_stroke)
+    few_by_role = {g: all(few[w] <= few_max for w in ws) for g, ws in groups.items() if ws}
+    zero = {w: r["zero_shot_pct_of_stroke"] for w, r in wires.items() if roles[w] != "training"}
+    zero_by_role = {g: all(zero[w] <= zero_max for w in groups[g]) for g in ("validation", "blind") if groups[g]}
     cost = result.get("embedded_cost") or {}
     return {
-        "few_shot_seconds": seconds,
-        "few_shot_ratio_to_reference": few, "few_shot_max_ratio": float(t.few_shot_max_ratio),
-        "few_shot_met": all(v is not None and v <= float(t.few_shot_max_ratio) for v in few.values()),
+        "few_shot_seconds": seconds, "roles": groups,
+        "few_shot_ratio_to_reference": few, "few_shot_max_ratio": few_max,
+        "few_shot_met_by_role": few_by_role, "few_shot_met": all(few_by_role.values()),
         "compared_method_ratio_to_reference": compared,
         "few_shot_ratio_to_linear": linear, "scratch_same_seconds": scratch,
-        "few_shot_beats_linear": all(v is not None and v < 1.0 for v in linear.values()),
-        "zero_shot_held_out_pct_of_stroke": zero, "zero_shot_max_pct": float(t.zero_shot_max_pct_of_stroke),
-        "zero_shot_met": all(v <= float(t.zero_shot_max_pct_of_stroke) for v in zero.values()),
+        "few_shot_beats_linear": all(v < 1.0 for v in linear.values()),
+        "few_shot_against_zero_shot": {w: few_shot_against_zero_shot(rows[w], r["zero_shot_rmse_mm"])
+                                       for w, r in wires.items()},
+        "zero_shot_held_out_pct_of_stroke": zero, "zero_shot_max_pct": zero_max,
+        "zero_shot_met_by_role": zero_by_role, "zero_shot_met": all(zero_by_role.values()),
         "cost_ratio": cost.get("ratio_per_inference"), "cost_max_ratio": float(t.cost_max_ratio),
         "cost_met": cost.get("ratio_per_inference") is not None and cost["ratio_per_inference"] <= float(t.cost_max_ratio),
     }
+
+
+def _ratios(values: dict, wires: list[str], unit: str = "") -> str:
+    return ", ".join(f"{w} {values[w]:.2f}{unit}" for w in wires)
+
+
+def target_lines(result: dict) -> list[str]:
+    """The Targets section: each target per group of wires (training, validation, blind), then where the
+    few-shot calibration equals or loses to zero-shot, all from the numbers."""
+    t, cost = result["targets"], result.get("embedded_cost") or {}
+    secs, lines = t["few_shot_seconds"], []
+    for g, wires in t["roles"].items():
+        if not wires:
+            continue
+        lines.append(f"**{ROLE_LABELS[g]}**")
+        lines.append("")
+        met = t["few_shot_met_by_role"][g]
+        lines.append(f"- few-shot ({secs:g} s) / per-wire NN10 (its test RMSE) <= {t['few_shot_max_ratio']:g}: "
+                     f"{'met' if met else 'NOT met'} ({_ratios(t['few_shot_ratio_to_reference'], wires)})")
+        lines.append(f"  - the same with {result['compared_method']} on the same recording: "
+                     f"{_ratios(t['compared_method_ratio_to_reference'], wires)}")
+        beats = all(t["few_shot_ratio_to_linear"][w] < 1.0 for w in wires)
+        lines.append(f"- few-shot ({secs:g} s) / linear least squares on the same data < 1: "
+                     f"{'yes' if beats else 'NO, not on every wire'} ({_ratios(t['few_shot_ratio_to_linear'], wires)})")
+        if g in t["zero_shot_met_by_role"]:
+            lines.append(f"- zero-shot <= {t['zero_shot_max_pct']:g} % of stroke: "
+                         f"{'met' if t['zero_shot_met_by_role'][g] else 'NOT met'} "
+                         f"({_ratios(t['zero_shot_held_out_pct_of_stroke'], wires, ' %')})")
+        lines.append("")
+    if cost.get("available"):
+        lines.append(f"- embedded cost <= {t['cost_max_ratio']:g}x NN10 (instructions per inference, emulated Cortex-M7): "
+                     f"{'met' if t['cost_met'] else 'NOT met'} ({cost['shared']['instructions_per_inference']} vs "
+                     f"{cost['nn10']['instructions_per_inference']}: {cost['ratio_per_inference']:.3f}x; per tick "
+                     f"{cost['shared']['instructions_per_tick']} vs {cost['nn10']['instructions_per_tick']}: "
+                     f"{cost['ratio_per_tick']:.3f}x)")
+    else:
+        lines.append(f"- embedded cost: not measured ({cost.get('reason')})")
+    lines += ["", f"### Few-shot ({secs:g} s) against zero-shot", ""]
+    vs = t["few_shot_against_zero_shot"]
+    for verdict, text in (("equal", "the same test RMSE as zero-shot"), ("worse", "WORSE than zero-shot"),
+                          ("better", "better than zero-shot")):
+        wires = [w for w, v in vs.items() if v["verdict"] == verdict]
+        if not wires:
+            lines.append(f"- {text}: no wire")
+            continue
+        why = {w: "the ridge cross-validation kept the shared output neuron" if vs[w]["output_neuron_kept"]
+               else "the output neuron was refitted" for w in wires}
+        lines.append(f"- {text}: " + ", ".join(
+            f"{w} ({result['wires'][w]['role']}; few-shot / zero-shot {vs[w]['ratio']:.3f}; {why[w]})" for w in wires))
+    return lines
 
 
 def markdown(result: dict) -> str:
@@ -176,8 +263,10 @@ def markdown(result: dict) -> str:
              f"Shared {result['model'].upper()} trained on {', '.join(result['shared_wires'])}"
              + (f" and, for training only (not scored below), {', '.join(result['extra_training_wires'])}"
                 if result["extra_training_wires"] else "")
-             + f" in wire-normalized units ({VARIANT_LABELS[result['normalization']]}); held out (never in its training): "
-             f"{', '.join(result['held_out'])}.", "",
+             + f" in wire-normalized units ({VARIANT_LABELS[result['normalization']]}). Held out (never in its training "
+             "or its input standardization, checked), in two groups judged apart below: "
+             + "; ".join(f"{ROLE_LABELS[g]}: {', '.join(t['roles'][g]) or 'none'}" for g in ("validation", "blind"))
+             + ".", "",
              "## Learning curves: test RMSE [mm] against seconds of laser data", "",
              "Few-shot fits the per-wire constants with the shared weights frozen (the output neuron's weights and "
              "bias in closed form: ridge regression on the hidden features, its strength by blocked cross-validation "
@@ -187,7 +276,7 @@ def markdown(result: dict) -> str:
              "*random*: the first seconds of the random characterization log; baselines fitted on the same seconds "
              "of the calibration excitation.", ""]
     secs = result["curve_seconds"]
-    lines += ["| wire | held out | stroke [mm] | per-wire NN10 | zero-shot | zero-shot [% stroke] | "
+    lines += ["| wire | role | stroke [mm] | per-wire NN10 | zero-shot | zero-shot [% stroke] | "
               + " | ".join(f"{s:g} s calib. / {result['compared_method']} / random / linear / mean" for s in secs) + " |",
               "|---|---|---:|---:|---:|---:|" + "---:|" * len(secs)]
     for w, r in result["wires"].items():
@@ -195,7 +284,7 @@ def markdown(result: dict) -> str:
                  f"{row['random_log_rmse_mm']:.4f} / "
                  f"{row['calibration_excitation_baselines_rmse_mm']['linear']:.3f} / "
                  f"{row['calibration_excitation_baselines_rmse_mm']['training_mean']:.3f}" for row in r["curve"]]
-        lines.append(f"| {w} | {'yes' if r['held_out'] else 'no'} | {r['stroke_mm']:.2f} | {r['reference_rmse_mm']:.4f} | "
+        lines.append(f"| {w} | {r['role']} | {r['stroke_mm']:.2f} | {r['reference_rmse_mm']:.4f} | "
                      f"{r['zero_shot_rmse_mm']:.4f} | {r['zero_shot_pct_of_stroke']:.2f} | " + " | ".join(cells) + " |")
     scratch = t.get("scratch_same_seconds") or {}
     if scratch:
@@ -225,26 +314,9 @@ def markdown(result: dict) -> str:
                      f"{e['c_net_vs_onnxruntime_max_abs_mm']:.1e} | {e['c_stream_vs_python_max_abs_mm']:.1e} | "
                      f"{'pass' if all(e['checks'].values()) else 'FAIL'} |")
     cost = result.get("embedded_cost") or {}
-    lines += ["", "## Targets", ""]
-    few = ", ".join(f"{w} {v:.2f}" for w, v in t["few_shot_ratio_to_reference"].items() if v is not None)
-    lines.append(f"- few-shot ({result['export_seconds']:g} s) / per-wire NN10 <= {t['few_shot_max_ratio']:g}: "
-                 f"{'met' if t['few_shot_met'] else 'NOT met'} ({few})")
-    cmp_ = ", ".join(f"{w} {v:.2f}" for w, v in t["compared_method_ratio_to_reference"].items() if v is not None)
-    lines.append(f"  - the same with {result['compared_method']} on the same recording: {cmp_}")
-    lin = ", ".join(f"{w} {v:.2f}" for w, v in t["few_shot_ratio_to_linear"].items() if v is not None)
-    lines.append(f"- few-shot ({result['export_seconds']:g} s) / linear least squares on the same data < 1: "
-                 f"{'yes' if t['few_shot_beats_linear'] else 'NO, not on every wire'} ({lin})")
-    zero = ", ".join(f"{w} {v:.2f} %" for w, v in t["zero_shot_held_out_pct_of_stroke"].items())
-    lines.append(f"- zero-shot on held-out wires <= {t['zero_shot_max_pct']:g} % of stroke: "
-                 f"{'met' if t['zero_shot_met'] else 'NOT met'} ({zero})")
-    if cost.get("available"):
-        lines.append(f"- embedded cost <= {t['cost_max_ratio']:g}x NN10 (instructions per inference, emulated Cortex-M7): "
-                     f"{'met' if t['cost_met'] else 'NOT met'} ({cost['shared']['instructions_per_inference']} vs "
-                     f"{cost['nn10']['instructions_per_inference']}: {cost['ratio_per_inference']:.3f}x; per tick "
-                     f"{cost['shared']['instructions_per_tick']} vs {cost['nn10']['instructions_per_tick']}: "
-                     f"{cost['ratio_per_tick']:.3f}x)")
-    else:
-        lines.append(f"- embedded cost: not measured ({cost.get('reason')})")
+    lines += ["", "## Targets", "", f"Judged at the learning curve's {t['few_shot_seconds']:g} s point "
+              "(calibrate.targets.few_shot_seconds), for each group of wires apart.", ""]
+    lines += target_lines(result)
     lines += ["", f"Shared training: {result['shared_training']['train_windows']} windows, "
               f"{result['shared_training']['epochs']} epochs (best {result['shared_training']['best_epoch']}).", ""]
     if result.get("stage_seconds"):

@@ -106,8 +106,10 @@ def pooled_dataset(splits: list[WireSplit], norm: Normalization) -> WindowDatase
                          np.concatenate([s.ends + o for s, o in zip(splits, offsets)]), splits[0].window)
 
 
-def fit_shared_normalization(splits: list[WireSplit]) -> Normalization:
-    """Standardization of the normalized inputs, pooled over the training wires (fixed for every wire)."""
+def fit_shared_normalization(splits: list[WireSplit], held_out: list[str] = ()) -> Normalization:
+    """Standardization of the normalized inputs, pooled over the training wires (fixed for every wire): never
+    from a ``held_out`` wire's data (checked)."""
+    check_held_out([s.wire for s in splits], list(held_out))
     return Normalization.fit(FEATURES, [np.concatenate([s.x[:, k] for s in splits]) for k in range(len(FEATURES))])
 
 
@@ -134,6 +136,9 @@ class Calibration(nn.Module):
         self.output_weight = nn.Parameter(torch.zeros(last_units))
         self.output_gain = nn.Parameter(torch.ones(()))
         self.output_offset = nn.Parameter(torch.zeros(()))
+        # what the closed-form output refit chose (fit_output_ridge's answer; None: not run): its strength None
+        # means the cross-validation kept the shared output neuron
+        self.output_refit: dict | None = None
 
     @classmethod
     def identity(cls, spec: ArchSpec) -> "Calibration":
@@ -224,7 +229,7 @@ def fit_calibration(net: SelfSensingNet, ds: WindowDataset, steps: int, lr: floa
         loss.backward()
         opt.step()
     if len(ridge_strengths):
-        fit_output_ridge(net, calib, x, y, ridge_strengths, ridge_folds)
+        calib.output_refit = fit_output_ridge(net, calib, x, y, ridge_strengths, ridge_folds)
     return calib
 
 
@@ -308,7 +313,7 @@ def train_shared(train: list[WireSplit], val: list[WireSplit], arch: ArchSpec, t
 
     check_held_out([s.wire for s in train + val], held_out)
     torch.manual_seed(int(t.seed))
-    norm = fit_shared_normalization(train)
+    norm = fit_shared_normalization(train, held_out)
     train_ds, val_ds = pooled_dataset(train, norm), pooled_dataset(val, norm)
     module = SelfSensingModule(arch, lr=float(t.lr), betas=tuple(t.betas), output_bias_mm=float(train_ds.target.mean()))
     fitted = fit(module, train_ds, val_ds, t, Path(out_dir))
@@ -318,7 +323,8 @@ def train_shared(train: list[WireSplit], val: list[WireSplit], arch: ArchSpec, t
             "architecture": {"name": arch.name, "inputs": list(arch.inputs), "h1_units": arch.h1_units,
                              "h1_kind": arch.h1_kind, "h2_units": arch.h2_units, "h2_kind": arch.h2_kind,
                              "window_samples": arch.window_samples},
-            "training_wires": sorted({s.wire for s in train}), "validation_wires": sorted({s.wire for s in val}),
+            "training_wires": sorted({s.wire for s in train}), "early_stopping_wires": sorted({s.wire for s in val}),   # their val splits
+            "normalization_wires": sorted({s.wire for s in train}),
             "held_out": sorted(held_out), "normalization": norm.to_dict(),
             "window": spec["window"], "filter": spec["filter"], "low_current": spec["low_current"],
             "sample_rate_Hz": spec["sample_rate_Hz"],
