@@ -6,6 +6,11 @@ Into ``out_dir``:
   :data:`WIRE_VECTOR` order), output ``d_mm``: one ONNX file for every wire;
 - ``c/sma_shared.{c,h}``: the network and streaming API with a ``sma_shared_wire_t`` argument (the same
   sources for every wire), and ``c/sma_shared_wire_<wire>.c``: this wire's constants;
+- ``c/sma_shared_wire_set.{c,h}`` (the same for every wire) and ``c/sma_shared_calibration_<wire>.c``: the
+  wire's calibration without its physical constants, and ``sma_shared_wire_set(&wire, &calibration, R_cold_ohm,
+  P_scale_W, D_scale_mm)``, which fills the ``sma_shared_wire_t`` at run time: firmware reads the cold
+  resistance at power-up and needs only that reading and the run card's P_scale and D_scale (zero-shot: the
+  identity calibration of any wire);
 - ``calibrated.json``: the constants (physical and calibration), the parity figures and checks.
 
 Parity as NN10: onnxruntime vs torch <= 1e-5 mm, C network vs onnxruntime <= 1e-4 mm, C streaming vs the
@@ -17,6 +22,7 @@ from __future__ import annotations
 import ctypes
 import json
 import logging
+import math
 import tempfile
 import warnings
 from pathlib import Path
@@ -73,22 +79,40 @@ class _CalibrationView:
         self.output_weight, self.output_gain, self.output_offset = output_weight, output_gain[0], output_offset[0]
 
 
-def c_wire_constants(net: SelfSensingNet, norm: Normalization, constants: WireConstants,
-                     calib: Calibration) -> np.ndarray:
-    """The ``sma_shared_wire_t`` fields (all floats, in order) for one wire.
+def c_wire_calibration(net: SelfSensingNet, norm: Normalization, calib: Calibration) -> np.ndarray:
+    """The ``sma_shared_calibration_t`` fields (all floats, in order): the wire's constants without its
+    physical ones, i.e. :func:`c_wire_constants` at R_cold = P_scale = D_scale = 1.
 
     The C network sees u = gain * filtered + offset with the standardization folded into H1; matching
     (u - mean) / std = g (s / K - mean) / std + c gives gain = g / K and offset = mean (1 - g) + std c; the
-    output neuron is the calibrated one (:func:`output_layer`) times D_scale, as the C stores it."""
+    output neuron is the calibrated one (:func:`output_layer`), as the C stores it, per unit of D_scale (the
+    fold is linear in it)."""
     mean, std = np.asarray(norm.mean, np.float64), np.asarray(norm.std, np.float64)
     c = {k: np.asarray(v, np.float64) for k, v in calib.to_dict().items()}
-    K = np.array([constants.R_cold_ohm, constants.P_scale_W])
-    gain = c["input_gain"] / K
     offset = mean * (1.0 - c["input_gain"]) + std * c["input_offset"]
     h1_bias = h1_bias_folded(net, mean, std) + c["h1_bias"]
-    w_out, b_out = output_layer(net, calib)
-    out_W_mm, out_b_mm = output_folded(net, constants.D_scale_mm * w_out, constants.D_scale_mm * b_out)
-    return np.concatenate([gain, offset, h1_bias, out_W_mm, [out_b_mm]]).astype(np.float32)
+    out_W, out_b = output_folded(net, *output_layer(net, calib))
+    return np.concatenate([c["input_gain"], offset, h1_bias, out_W, [out_b]])
+
+
+def wire_fields(calibration: np.ndarray, constants: WireConstants, n_inputs: int, last_units: int) -> np.ndarray:
+    """``sma_shared_wire_t`` from a calibration (:func:`c_wire_calibration`) and the physical constants: what
+    ``sma_shared_wire_set`` computes in C. The inputs are R and P, in that order: gain / (R_cold, P_scale);
+    the output neuron (its ``last_units`` weights and bias, the last fields) times D_scale."""
+    if n_inputs != 2:
+        raise SmasenseError(f"{PREFIX}: the physical constants scale the inputs R and P, got {n_inputs} inputs")
+    out = np.array(calibration, np.float64)
+    out[:n_inputs] /= np.array([constants.R_cold_ohm, constants.P_scale_W])
+    out[-(last_units + 1):] *= constants.D_scale_mm
+    return out
+
+
+def c_wire_constants(net: SelfSensingNet, norm: Normalization, constants: WireConstants,
+                     calib: Calibration) -> np.ndarray:
+    """The ``sma_shared_wire_t`` fields (all floats, in order) for one wire (:func:`c_wire_calibration`
+    with its physical constants, :func:`wire_fields`)."""
+    return wire_fields(c_wire_calibration(net, norm, calib), constants, net.spec.n_inputs,
+                       net.spec.last_hidden_units).astype(np.float32)
 
 
 def c_wire_source(wire: str, fields: np.ndarray, constants: WireConstants, n_inputs: int, h1_units: int) -> str:
@@ -103,6 +127,80 @@ def c_wire_source(wire: str, fields: np.ndarray, constants: WireConstants, n_inp
 
 
 _F32P = np.ctypeslib.ndpointer(np.float32, flags="C_CONTIGUOUS")
+# Largest finite float: a constant above it (Inf) or failing ``> 0`` (NaN, zero, negative) is refused.
+_FLT_MAX = "3.40282347e+38f"
+
+
+def c_wire_set_sources(n_inputs: int, h1_units: int, last_units: int) -> dict[str, str]:
+    """``sma_shared_wire_set.{h,c}``: the calibration type and the function that fills a wire's constants at
+    run time from it and the physical constants (the same sources for every wire; :func:`wire_fields` in C)."""
+    F, H1, L = n_inputs, h1_units, last_units
+    header = f"""/* {PREFIX}_wire_set: a wire's {PREFIX}_wire_t at run time (generated by smasense; do not edit).
+ * The calibration (sma_shared_calibration_<wire>.c) does not depend on the wire's physical constants; firmware
+ * reads the cold resistance at power-up (the first 50 ms of the sensing current: R = v / i) and takes P_scale
+ * and D_scale from the run card, then calls {PREFIX}_wire_set and {PREFIX}_stream_init with the result. */
+#ifndef {PREFIX.upper()}_WIRE_SET_H
+#define {PREFIX.upper()}_WIRE_SET_H
+#include "{PREFIX}.h"
+
+typedef struct {{
+    float input_gain[{F}];                  /* the calibration's gain of R / R_cold and P / P_scale */
+    float input_offset[{F}];                /* network input offset (standardization folded in) */
+    float h1_bias[{H1}];                    /* H1 bias, input normalization folded in */
+    float out_W[{L}];                       /* the output neuron per unit of D_scale: strain [%] */
+    float out_b;
+}} {PREFIX}_calibration_t;
+
+/* wire = calibration with gain / (R_cold_ohm, P_scale_W) and the output neuron times D_scale_mm.
+ * Returns 0, or -1 (wire unchanged) where a constant is not a finite positive number. */
+int {PREFIX}_wire_set({PREFIX}_wire_t *wire, const {PREFIX}_calibration_t *calibration,
+                      float R_cold_ohm, float P_scale_W, float D_scale_mm);
+
+#endif
+"""
+    source = f"""/* {PREFIX}_wire_set (generated by smasense; do not edit). */
+#include "{PREFIX}_wire_set.h"
+
+static int positive_finite(float x) {{ return x > 0.0f && x <= {_FLT_MAX}; }}   /* false for NaN */
+
+int {PREFIX}_wire_set({PREFIX}_wire_t *wire, const {PREFIX}_calibration_t *calibration,
+                      float R_cold_ohm, float P_scale_W, float D_scale_mm) {{
+    if (!positive_finite(R_cold_ohm) || !positive_finite(P_scale_W) || !positive_finite(D_scale_mm)) return -1;
+    const float scale[{F}] = {{ R_cold_ohm, P_scale_W }};
+    for (int f = 0; f < {F}; f++) {{
+        wire->input_gain[f] = calibration->input_gain[f] / scale[f];
+        wire->input_offset[f] = calibration->input_offset[f];
+    }}
+    for (int o = 0; o < {H1}; o++) wire->h1_bias[o] = calibration->h1_bias[o];
+    for (int k = 0; k < {L}; k++) wire->out_W_mm[k] = D_scale_mm * calibration->out_W[k];
+    wire->out_b_mm = D_scale_mm * calibration->out_b;
+    return 0;
+}}
+"""
+    return {f"{PREFIX}_wire_set.h": header, f"{PREFIX}_wire_set.c": source}
+
+
+def c_calibration_source(wire: str, calibration: np.ndarray, n_inputs: int, h1_units: int) -> str:
+    """``const sma_shared_calibration_t sma_shared_calibration_<wire>``, the fields of :func:`c_wire_calibration`."""
+    F, H1 = n_inputs, h1_units
+    parts = [calibration[:F], calibration[F:2 * F], calibration[2 * F:2 * F + H1], calibration[2 * F + H1:-1]]
+    body = ",\n    ".join("{ " + _floats(p).replace("\n    ", "\n      ") + " }" for p in parts)
+    return (f"/* {wire}: calibration of the shared model, without the wire's physical constants (generated by "
+            f"smasense):\n * {PREFIX}_wire_set(&wire, &{PREFIX}_calibration_{wire}, R_cold_ohm, P_scale_W, "
+            f"D_scale_mm) */\n#include \"{PREFIX}_wire_set.h\"\n\n"
+            f"const {PREFIX}_calibration_t {PREFIX}_calibration_{wire} = {{\n    {body},\n    "
+            f"{_floats(calibration[-1:])}\n}};\n")
+
+
+def c_wire_set(library: Path, calibration: np.ndarray, R_cold_ohm: float, P_scale_W: float,
+               D_scale_mm: float) -> np.ndarray | None:
+    """Host call of the built ``sma_shared_wire_set``: the wire's fields, or None where it refuses the constants."""
+    fn = ctypes.CDLL(str(library))[f"{PREFIX}_wire_set"]
+    fn.argtypes = [_F32P, _F32P, ctypes.c_float, ctypes.c_float, ctypes.c_float]
+    fn.restype = ctypes.c_int
+    out = np.zeros(len(calibration), np.float32)
+    status = fn(out, np.ascontiguousarray(calibration, np.float32), R_cold_ohm, P_scale_W, D_scale_mm)
+    return out if status == 0 else None
 
 
 class WireHostModel(HostModel):
@@ -192,14 +290,26 @@ def export_calibrated(net: SelfSensingNet, shared_card: dict, wire: str, constan
     fields = c_wire_constants(net, norm, constants, calib)
     atomic_write_bytes(c_dir / f"{PREFIX}_wire_{wire}.c",
                        c_wire_source(wire, fields, constants, F, net.spec.h1_units).encode())
+    calibration = c_wire_calibration(net, norm, calib).astype(np.float32)   # the run-time route to the same fields
+    for name, text in c_wire_set_sources(F, net.spec.h1_units, net.spec.last_hidden_units).items():
+        atomic_write_bytes(c_dir / name, text.encode())
+    atomic_write_bytes(c_dir / f"{PREFIX}_calibration_{wire}.c",
+                       c_calibration_source(wire, calibration, F, net.spec.h1_units).encode())
     settings = FeatureSettings.from_config(OmegaConf.create({
         "sample_rate_Hz": shared_card["sample_rate_Hz"], "window": shared_card["window"],
         "filter": {k: shared_card["filter"][k] for k in ("window_samples", "sigma_samples")},
         "low_current": shared_card["low_current"]}))
     with tempfile.TemporaryDirectory() as tmp:
-        host = WireHostModel(compile_shared(c_dir / f"{PREFIX}.c", Path(tmp) / f"{PREFIX}.so"), W, F, fields)
+        library = compile_shared(c_dir / f"{PREFIX}.c", Path(tmp) / f"{PREFIX}.so")
+        host = WireHostModel(library, W, F, fields)
         compile_shared(c_dir / f"{PREFIX}_wire_{wire}.c", Path(tmp) / "wire.so")   # the constants file builds too
+        compile_shared(c_dir / f"{PREFIX}_calibration_{wire}.c", Path(tmp) / "calibration.so")   # ... and this one
         result["c_net_vs_onnxruntime_max_abs_mm"] = float(np.max(np.abs(host.net(test_windows) - ort_out)))
+        # the wire's constants set at run time (sma_shared_wire_set) give the same network
+        set_fields = c_wire_set(compile_shared(c_dir / f"{PREFIX}_wire_set.c", Path(tmp) / "wire_set.so"),
+                                calibration, constants.R_cold_ohm, constants.P_scale_W, constants.D_scale_mm)
+        result["c_wire_set_vs_onnxruntime_max_abs_mm"] = math.inf if set_fields is None else float(np.max(np.abs(
+            WireHostModel(library, W, F, set_fields).net(test_windows) - ort_out)))
         worst, ticks = 0.0, 0
         for v, i, seg in test_logs:
             ends, ref = python_stream_reference(v, i, seg, settings, model, list(net.spec.inputs))
@@ -215,6 +325,7 @@ def export_calibrated(net: SelfSensingNet, shared_card: dict, wire: str, constan
     result["checks"] = {
         "onnx_parity": result["onnx_vs_torch_max_abs_mm"] <= tolerance_mm["onnx_vs_torch"],
         "c_net_parity": result["c_net_vs_onnxruntime_max_abs_mm"] <= tolerance_mm["c_net_vs_onnxruntime"],
+        "c_wire_set_parity": result["c_wire_set_vs_onnxruntime_max_abs_mm"] <= tolerance_mm["c_net_vs_onnxruntime"],
         "c_stream_parity": result["c_stream_vs_python_max_abs_mm"] <= tolerance_mm["c_stream_vs_python"],
         "edge_inputs_finite": all(np.isfinite(x) for x in result["edge_inputs_max_abs_output_mm"].values()),
     }
