@@ -4,7 +4,8 @@
 
 1. the shared model (NN10's architecture) trained on ``calibrate.shared_wires`` and
    ``calibrate.extra_training_wires`` (training only: not scored below) in wire-normalized units
-   (:mod:`smasense.features.wire_normalization`); ``calibrate.held_out`` never enters its training;
+   (:mod:`smasense.features.wire_normalization`); the held-out ``calibrate.validation_wires`` and
+   ``calibrate.blind_wires`` never enter its training or its input standardization;
 2. per wire, the reference: NN10 trained from scratch on the wire's full training log (the sweep's or the
    crosswire stage's model where it exists, else trained here);
 3. per wire, a learning curve: test RMSE of zero-shot (run card + cold-resistance reading only) and of
