@@ -451,7 +451,7 @@ def _wire_job(cfg: DictConfig, wire: str, card: WireCard, reference: str, shared
     curve["reference_model"] = reference
     export = calibrate_wire(cfg, wire, float(cfg.calibrate.export_seconds), net, shared_card, shared_onnx)
     keep = ("test_rmse_mm", "test_rmse_pct_of_stroke", "checks", "c_stream_vs_python_max_abs_mm",
-            "c_net_vs_onnxruntime_max_abs_mm", "onnx_vs_torch_max_abs_mm")
+            "c_net_vs_onnxruntime_max_abs_mm", "c_wire_set_vs_onnxruntime_max_abs_mm", "onnx_vs_torch_max_abs_mm")
     return curve, {k: export[k] for k in keep}
 
 

@@ -307,11 +307,14 @@ def markdown(result: dict) -> str:
         row = result["normalization_ablation_pct_of_stroke"][v]
         lines.append(f"| {VARIANT_LABELS[v]} | " + " | ".join(f"{row[w]:.1f}" for w in result["wires"]) + " |")
     lines += ["", "## Calibrated exports (" + f"{result['export_seconds']:g} s few-shot)", "",
-              "| wire | test RMSE [mm] | [% stroke] | ONNX vs torch [mm] | C net vs onnxruntime [mm] | C stream vs Python [mm] | checks |",
-              "|---|---:|---:|---:|---:|---:|---|"]
+              "C wire set at run time: `sma_shared_wire_set` from R_cold, P_scale, D_scale and the calibration.", "",
+              "| wire | test RMSE [mm] | [% stroke] | ONNX vs torch [mm] | C net vs onnxruntime [mm] | "
+              "C wire set at run time vs onnxruntime [mm] | C stream vs Python [mm] | checks |",
+              "|---|---:|---:|---:|---:|---:|---:|---|"]
     for w, e in result["exports"].items():
         lines.append(f"| {w} | {e['test_rmse_mm']:.4f} | {e['test_rmse_pct_of_stroke']:.2f} | {e['onnx_vs_torch_max_abs_mm']:.1e} | "
-                     f"{e['c_net_vs_onnxruntime_max_abs_mm']:.1e} | {e['c_stream_vs_python_max_abs_mm']:.1e} | "
+                     f"{e['c_net_vs_onnxruntime_max_abs_mm']:.1e} | {e['c_wire_set_vs_onnxruntime_max_abs_mm']:.1e} | "
+                     f"{e['c_stream_vs_python_max_abs_mm']:.1e} | "
                      f"{'pass' if all(e['checks'].values()) else 'FAIL'} |")
     cost = result.get("embedded_cost") or {}
     lines += ["", "## Targets", "", f"Judged at the learning curve's {t['few_shot_seconds']:g} s point "
