@@ -4,7 +4,8 @@
 
 1. the shared model (NN10's architecture) trained on ``calibrate.shared_wires`` and
    ``calibrate.extra_training_wires`` (training only: not scored below) in wire-normalized units
-   (:mod:`smasense.features.wire_normalization`); ``calibrate.held_out`` never enters its training;
+   (:mod:`smasense.features.wire_normalization`); the held-out ``calibrate.validation_wires`` and
+   ``calibrate.blind_wires`` never enter its training or its input standardization;
 2. per wire, the reference: NN10 trained from scratch on the wire's full training log (the sweep's or the
    crosswire stage's model where it exists, else trained here);
 3. per wire, a learning curve: test RMSE of zero-shot (run card + cold-resistance reading only) and of
@@ -219,11 +220,29 @@ def training_wires(c: DictConfig) -> list[str]:
     return list(dict.fromkeys([*c.shared_wires, *c.extra_training_wires]))
 
 
+def held_out_wires(c: DictConfig) -> list[str]:
+    """Every wire the shared model must never see: the validation wires, then the blind-test wires."""
+    return list(dict.fromkeys([*c.validation_wires, *c.blind_wires]))
+
+
+def wire_role(c: DictConfig, wire: str) -> str:
+    """``training`` (a scored training wire), ``validation`` (held out; design choices have looked at it) or
+    ``blind`` (held out; chosen before any run scored it, no choice looked at it)."""
+    overlap = set(c.validation_wires) & set(c.blind_wires)
+    if overlap:
+        raise ConfigError(f"calibrate: wire(s) {', '.join(sorted(overlap))} in both calibrate.validation_wires and "
+                          "calibrate.blind_wires: a wire is one or the other")
+    return "blind" if wire in c.blind_wires else "validation" if wire in c.validation_wires else "training"
+
+
 def check_config(cfg: DictConfig) -> tuple[list[str], list[str]]:
-    """The shared model's training wires and the held-out wires, checked: no held-out wire among the former."""
+    """The shared model's training wires and the held-out (validation and blind) wires, checked: no held-out
+    wire among the former, no wire in both held-out groups."""
     c = cfg.calibrate
-    training, held = training_wires(c), list(c.held_out)
+    training, held = training_wires(c), held_out_wires(c)
     check_held_out(training, held)
+    for w in held:
+        wire_role(c, w)
     for w in training + held:
         check_wire_known(cfg, w)
     if str(c.normalization) not in VARIANTS:
@@ -346,7 +365,10 @@ def learning_curve(cfg: DictConfig, wire: str, net, norm: Normalization, card: W
             part = source.first_seconds(seconds, spec["sample_rate_Hz"])
             strain = part.strain[part.ends]
             row[f"{name}_strain_range_pct"] = float(np.ptp(strain)) if len(strain) else 0.0
-            row[f"{name}_rmse_mm"] = score(net, calibrate_on(net, norm, part, c), test, norm)
+            calib = calibrate_on(net, norm, part, c)
+            row[f"{name}_rmse_mm"] = score(net, calib, test, norm)
+            # None: the cross-validation kept the shared output neuron (few-shot = zero-shot if nothing else is fitted)
+            row[f"{name}_output_ridge_strength"] = calib.output_refit["strength"] if calib.output_refit else None
             row[f"{name}_baselines_rmse_mm"] = baseline_rmse_mm(part, test)
         row["compared_method_rmse_mm"] = score(net, calibrate_on(net, norm, recording.first_seconds(
             seconds, spec["sample_rate_Hz"]), compared), test, norm)
@@ -355,7 +377,7 @@ def learning_curve(cfg: DictConfig, wire: str, net, norm: Normalization, card: W
                  seconds, row["calibration_excitation_rmse_mm"], row["random_log_rmse_mm"],
                  row["compared_method_rmse_mm"], c.compared_few_shot.label)
     zero = score(net, None, test, norm)
-    return {"wire": wire, "held_out": wire in c.held_out, "stroke_mm": stroke, "zero_shot_rmse_mm": zero,
+    return {"wire": wire, "held_out": wire in held_out_wires(c), "role": wire_role(c, wire), "stroke_mm": stroke, "zero_shot_rmse_mm": zero,
             "zero_shot_pct_of_stroke": 100.0 * zero / stroke, "reference_rmse_mm": reference_mm,
             "constants_test_runs": [k.to_dict() for k in test.constants], "curve": rows}
 
@@ -411,7 +433,8 @@ def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_
     result = export_calibrated(net, shared_card, wire, constants, calib,
                                test_windows(d, list(net.spec.inputs), window), test_logs(interim), out_dir,
                                OmegaConf.to_container(cfg.export.tolerance_mm),
-                               extra={"mode": mode, "seconds": seconds, "held_out": wire in c.held_out,
+                               extra={"mode": mode, "seconds": seconds, "held_out": wire in held_out_wires(c),
+                                      "role": wire_role(c, wire),
                                       "test_rmse_mm": rmse_mm,
                                       "test_rmse_pct_of_stroke": 100 * rmse_mm / float(np.max(test.d_mm[test.ends]))},
                                shared_onnx=shared_onnx)
@@ -428,7 +451,7 @@ def _wire_job(cfg: DictConfig, wire: str, card: WireCard, reference: str, shared
     curve["reference_model"] = reference
     export = calibrate_wire(cfg, wire, float(cfg.calibrate.export_seconds), net, shared_card, shared_onnx)
     keep = ("test_rmse_mm", "test_rmse_pct_of_stroke", "checks", "c_stream_vs_python_max_abs_mm",
-            "c_net_vs_onnxruntime_max_abs_mm", "onnx_vs_torch_max_abs_mm")
+            "c_net_vs_onnxruntime_max_abs_mm", "c_wire_set_vs_onnxruntime_max_abs_mm", "onnx_vs_torch_max_abs_mm")
     return curve, {k: export[k] for k in keep}
 
 
@@ -453,7 +476,8 @@ def run_stage(cfg: DictConfig) -> dict:
     net, shared_card = load_shared(shared_dir(cfg))
     stage_s = {"shared and reference trainings": time.perf_counter() - timer}
     result: dict = {"shared_wires": list(c.shared_wires), "extra_training_wires": list(c.extra_training_wires),
-                    "held_out": held, "model": str(c.model),
+                    "held_out": held, "validation_wires": list(c.validation_wires), "blind_wires": list(c.blind_wires),
+                    "model": str(c.model),
                     "normalization": str(c.normalization), "shared_training": shared_card["training"],
                     "curve_seconds": [float(s) for s in c.curve_seconds], "export_seconds": float(c.export_seconds),
                     "compared_method": str(c.compared_few_shot.label),
