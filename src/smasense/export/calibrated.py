@@ -39,7 +39,7 @@ from smasense.export.onnx_export import onnx_session
 from smasense.features.normalization import Normalization
 from smasense.features.preprocess import FeatureSettings
 from smasense.features.wire_normalization import WireConstants
-from smasense.logs.writer import atomic_write_bytes
+from smasense.util.io import atomic_write_bytes
 from smasense.nets.architectures import SelfSensingNet
 from smasense.nets.shared import Calibration, PhysicalCalibratedNet, calibrated_forward, output_layer
 

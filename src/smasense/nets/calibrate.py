@@ -41,7 +41,7 @@ from smasense.features.preprocess import FeatureSettings, load_spec, process_run
 from smasense.features.wire_normalization import VARIANTS, WireCard
 from smasense.logs.calibration import card_to_physical
 from smasense.logs.ingest import read_interim
-from smasense.logs.writer import atomic_write_bytes
+from smasense.util.io import atomic_write_bytes
 from smasense.nets.architectures import ArchSpec
 from smasense.nets.shared import (Calibration, WireSplit, check_held_out, fit_calibration, fit_shared_normalization,
                                   load_shared, load_wire_split, normalized_split, pooled_dataset, predict_mm,

@@ -87,7 +87,7 @@ def embedded_cost(cfg: DictConfig, net, shared_card: dict, wire: str) -> dict:
     generated C of the same weights (constants in flash), in the same run."""
     from smasense.export.calibrated import PREFIX
     from smasense.export.c_codegen import generate_c
-    from smasense.logs.writer import atomic_write_bytes
+    from smasense.util.io import atomic_write_bytes
     from smasense.profiling import cortex_m7
 
     if not cortex_m7.toolchain_available():

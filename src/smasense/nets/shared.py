@@ -31,7 +31,7 @@ from smasense.features.normalization import Normalization
 from smasense.features.preprocess import FEATURES, load_spec
 from smasense.features.windows import WindowSpec
 from smasense.features.wire_normalization import WireCard, WireConstants, cold_resistance_ohm
-from smasense.logs.writer import atomic_write_bytes
+from smasense.util.io import atomic_write_bytes
 from smasense.nets.architectures import ArchSpec, SelfSensingNet
 
 log = logging.getLogger(__name__)
