@@ -155,6 +155,38 @@ def test_run_card_integral_float_bits_is_that_integer(tmp_path):
     assert exc.value.field == "adc.bits"
 
 
+def test_run_card_with_a_date_is_ingested_with_the_date_as_text(tmp_path):
+    """``date: 2026-12-13`` (YAML reads a date) escaped as a TypeError from the interim file's JSON metadata."""
+    from smasense.logs.ingest import ingest_to_files, read_interim
+    from logfiles import SETTINGS
+    path = write(tmp_path, adc_lines(), card=None)
+    (path.parent / "run.run.yaml").write_text(yaml.safe_dump(CARD) + "date: 2026-12-13\nstarted: 2026-12-13 10:00:00\n")
+    entry = ingest_to_files(path, "type1", SETTINGS, tmp_path / "interim")
+    assert entry["rows_kept"] == N
+    _, card = read_interim(tmp_path / "interim" / "type1" / "run.parquet")
+    assert card["date"] == "2026-12-13" and card["started"] == "2026-12-13T10:00:00"
+
+
+@pytest.mark.parametrize("extra, message, field", [
+    ("1: one", r"run card key 1 must be text \(quote it\)", "1"),
+    ("blob: !!binary aGVsbG8=", r"run card field 'blob' holds a bytes", "blob"),
+    ("tags: !!set {a, b}", r"run card field 'tags' holds a set", "tags"),
+    ("x: " + "[" * 50000 + "]" * 50000, r"run card of \d+ bytes: at most 65536", None),  # libyaml crashed (stack)
+    ("x: " + "[" * 1000 + "]" * 1000, r"run card nests '\[' or '\{' over 16 deep", None),  # RecursionError in JSON
+    # aliases: nine levels of nine references stand for 9^9 values (the JSON of the metadata never ended)
+    ("a0: &a0 [1]\n" + "".join(f"a{k}: &a{k} [{', '.join([f'*a{k - 1}'] * 9)}]\n" for k in range(1, 10)),
+     r"run card too large or nested too deep", "a4[5][2][7][5][0]"),
+])
+def test_run_card_that_json_cannot_hold_fails_naming_the_field(tmp_path, extra, message, field):
+    from smasense.logs.ingest import ingest_to_files
+    from logfiles import SETTINGS
+    path = write(tmp_path, adc_lines(), card=None)
+    (path.parent / "run.run.yaml").write_text(yaml.safe_dump(CARD) + extra + "\n")
+    with pytest.raises(IngestError, match=r"run.run.yaml(, line \d+)?: " + message) as err:
+        ingest_to_files(path, "type1", SETTINGS, tmp_path / "interim")
+    assert err.value.field == field
+
+
 def test_run_card_not_utf8_or_unreadable_fails_naming_it(tmp_path):
     # these escaped as UnicodeDecodeError and IsADirectoryError
     path = write(tmp_path / "latin1", adc_lines())

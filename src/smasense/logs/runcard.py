@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import datetime
 import math
 from pathlib import Path
+
+import numpy as np
 
 import yaml
 
@@ -58,6 +61,56 @@ def run_id_of(card: dict, data_path: Path) -> str:
     return run_id
 
 
+# A run card is a few hundred bytes of plain fields. Its values go into the interim file's metadata as JSON, so
+# they must be what JSON holds; and libyaml's parser recurses on nested flow collections (``[[[...]]]``): tens of
+# thousands deep overflow its C stack (a crash, not an error), so size and depth are bounded before parsing.
+MAX_CARD_BYTES = 1 << 16
+MAX_CARD_DEPTH = 16
+MAX_CARD_VALUES = 10000  # YAML aliases (``&a``/``*a``) can make a short card stand for billions of values
+
+
+def _check_card_size(text: str, path: Path) -> None:
+    data = np.frombuffer(text.encode("utf-8"), dtype=np.uint8)
+    if len(data) > MAX_CARD_BYTES:
+        raise IngestError(path, f"run card of {len(data)} bytes: at most {MAX_CARD_BYTES} (a card is a few hundred "
+                          "bytes of fields; data belong in the log)")
+    step = np.zeros(256, dtype=np.int64)
+    step[list(b"[{")], step[list(b"]}")] = 1, -1
+    depth = np.cumsum(step[data])  # brackets inside quoted text count too: no real card comes near the limit
+    if len(depth) and depth.max() > MAX_CARD_DEPTH:
+        at = int(np.argmax(depth > MAX_CARD_DEPTH))
+        raise IngestError(path, f"run card nests '[' or '{{' over {MAX_CARD_DEPTH} deep", line=_line_of(
+            text.encode("utf-8"), at))
+
+
+def _plain_card(node, path: Path, where: str = "", depth: int = 0, budget: list[int] | None = None):
+    """The card's values as JSON holds them: a date or date-time (``date: 2026-12-13``, which YAML reads as a date)
+    becomes its ISO text; a key that is not text, or a value that is neither text, number, boolean, null, list
+    nor mapping (``!!binary``, ``!!set``), or a card nested too deep or too large, is an error naming the field."""
+    budget = [MAX_CARD_VALUES] if budget is None else budget
+    budget[0] -= 1
+    field = where or "the card"
+    if budget[0] < 0 or depth > MAX_CARD_DEPTH:
+        raise IngestError(path, f"run card too large or nested too deep at '{field}' (over {MAX_CARD_VALUES} values "
+                          f"or {MAX_CARD_DEPTH} levels)", field=where or None)
+    if isinstance(node, dict):
+        out = {}
+        for key, value in node.items():
+            if not isinstance(key, str):
+                raise IngestError(path, f"run card key {key!r} {f'under {where!r} ' if where else ''}must be text "
+                                  "(quote it)", field=where or str(key))
+            out[key] = _plain_card(value, path, f"{where}.{key}" if where else key, depth + 1, budget)
+        return out
+    if isinstance(node, list):
+        return [_plain_card(v, path, f"{where}[{k}]", depth + 1, budget) for k, v in enumerate(node)]
+    if isinstance(node, (datetime.date, datetime.datetime)):
+        return node.isoformat()
+    if node is None or isinstance(node, (str, bool, int, float)):
+        return node
+    raise IngestError(path, f"run card field '{field}' holds a {type(node).__name__} ({str(node)[:40]}): write it as "
+                      "text, a number or a list", field=where or None)
+
+
 def _number(card: dict, path: Path, *keys: str, positive: bool = False) -> float:
     node = card
     for k in keys:
@@ -86,6 +139,7 @@ def load_run_card(data_path: Path, folder_wire: str, known_wires: set[str], samp
         line = _line_of(exc.object, exc.start)
         raise IngestError(path, f"run card is not UTF-8 text (byte {exc.object[exc.start]:#04x} at offset "
                           f"{exc.start}): save it as UTF-8", line=line)
+    _check_card_size(text, path)
     try:
         card = yaml.load(text, Loader=_YAML_LOADER)
     except yaml.YAMLError as exc:
@@ -93,6 +147,7 @@ def load_run_card(data_path: Path, folder_wire: str, known_wires: set[str], samp
         raise IngestError(path, f"run card is not valid YAML: {exc}", line=None if line is None else line + 1)
     if not isinstance(card, dict):
         raise IngestError(path, "run card must be a mapping of fields")
+    card = _plain_card(card, path)
     wire = card.get("wire")
     if not isinstance(wire, str) or wire not in known_wires:
         raise IngestError(path, f"run card wire {wire!r} is not a known wire type "
