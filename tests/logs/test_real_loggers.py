@@ -800,3 +800,41 @@ def test_the_clock_of_a_log_short_of_good_rows_is_fitted_on_the_bounded_rows_onl
     monkeypatch.setattr(validate, "CLOCK_WAIT_MAX_ROWS", 64)
     result, entry = ingest(write(tmp_path, lines))
     assert entry["clock"]["offset_ms"] == 0.0 and entry["rows_kept"] == 8 + 136
+
+
+def _adc_rows_with(ticks, delimiter=",", end=""):
+    return [delimiter.join(str(x) for x in (k, 10000 + k, 20000 + k, 13000 + k)) + end for k in ticks]
+
+
+@pytest.mark.parametrize("block_bytes", [None, 97, 4096])
+def test_a_second_export_joined_on_is_judged_by_its_own_habits(tmp_path, monkeypatch, block_bytes):
+    # the second export's every row was quarantined ("a space in a field where the file's rows have none"): its
+    # habits were judged on the first export's rows; and a damaged space in an export without spaces was repaired
+    # where the other export had them
+    monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes or reader.BLOCK_BYTES)
+    first = adc_lines(1200)
+    spaced = ["sample, v_adc, i_adc, laser_adc", *_adc_rows_with(range(100), ", ")]
+    trailing = ["sample,v_adc,i_adc,laser_adc,", *_adc_rows_with(range(100), end=",")]
+    result, entry = ingest(write(tmp_path, first + spaced + trailing))
+    assert entry["rows_kept"] == 1400 and result.quarantine == []
+    warned(entry, "per-line repair habits judged afresh after a repeated header on 2 line(s) (line 1202, 1303)")
+    damaged = spaced + adc_lines(50)
+    damaged[101 + 1 + 23] = "23,10023,20023, 3023"  # in the export without spaces: a digit damaged into a space
+    result, entry = ingest(write(tmp_path / "damaged", damaged))
+    assert [(r[0], r[1]) for r in result.quarantine] == [(126, "malformed_row")]
+    assert entry["rows_kept"] == 149
+
+
+@pytest.mark.parametrize("block_bytes", [None, 64])
+def test_spaces_in_an_ignored_text_column_are_no_damage(tmp_path, monkeypatch, block_bytes):
+    # a row whose note held a space and a comma or quote (read by the reference path) was quarantined as "a space
+    # in a field where the file's rows have none"; a space damaging a read field still is
+    monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes or reader.BLOCK_BYTES)
+    notes = {5: '"heater on, fan off"', 15: 'heater "on"', 25: " heater on", 35: '"spaces, "" and quotes"'}
+    lines = ["sample,v_adc,i_adc,laser_adc,note"] + [f"{row},{notes.get(k, '')}"
+                                                     for k, row in enumerate(_adc_rows_with(range(N)))]
+    lines[1 + 40] = "40,10040,20040, 3040,"
+    result, entry = ingest(write(tmp_path, lines))
+    assert [(r[0], r[1], r[3].split(" where")[0]) for r in result.quarantine] == [
+        (42, "malformed_row", "a space in a field")]
+    assert entry["rows_kept"] == N - 1

@@ -511,6 +511,7 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
         col = 0
         ok = True
         while True:
+            space_before = fl & 1
             while p < n and buf[p] == 32:
                 p += 1
                 fl |= 1
@@ -549,6 +550,8 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
             while p < n and buf[p] == 32:
                 p += 1
                 fl |= 1
+            if col < ncols and slot[col] < 0:  # an ignored column's spaces are its text's, not a repair
+                fl = (fl & ~1) | space_before
             col += 1
             if p < n and buf[p] == delimiter and col <= ncols:
                 p += 1
@@ -744,7 +747,8 @@ class _ChunkBuilder:
         """The rows of ``block`` (whole lines, or one line without its end if ``cut_last``), in chunks of at
         most ``len(block) // 16 + 64`` lines (one chunk for a block of typical lines)."""
         if self.odd is None:
-            self.odd = self._odd_repairs(self.peek(self.fmt.data_offset, HABIT_SAMPLE_BYTES))
+            self.odd = self._odd_repairs(self.peek(self.fmt.data_offset, HABIT_SAMPLE_BYTES),
+                                         "trailing delimiter dropped from the header" in self.fmt.repairs)
         pos = 0
         while pos < len(block):
             capacity = (len(block) - pos) // 16 + 64
@@ -797,10 +801,10 @@ class _ChunkBuilder:
                 kind, content = self._header_behind(raw, int(lines[k]), malformed, content)
             if kind == "malformed" and len(raw) <= MAX_LINE_BYTES:
                 kind, content = self._header_after(raw, int(lines[k]), malformed, content)
-            if kind == "remap":
-                self._remap(content, int(lines[k]), self.peek(self.block_offset + int(spans[k, 1]), 65536))
+            if kind in ("header", "remap") and self._new_recording(kind, content, raw, int(lines[k]),
+                                                                    self.block_offset + int(spans[k, 1])):
                 kind, remap_at = "header", k
-                keep[k + 1:] = False  # read again with the new mapping: their counts too
+                keep[k + 1:] = False  # read again with the new mapping or habits: their counts too
                 self._uncount(flags[k + 1:])
             if cut_last and k == n - 1 and kind in ("row", "malformed") and content != _LONG_LINE_AT_END:
                 kind, content = "malformed", f"last line has no line end (it may be cut off): {raw[:80]!r}"
@@ -839,24 +843,57 @@ class _ChunkBuilder:
         self.flag_lines[7] -= int(np.count_nonzero(~fast))
 
     def _repairs_of(self, raw: bytes) -> int:
-        """The repair bits (``_SPACE``, ``_CR``, ``_QUOTE``, ``_TRAILING``) a line shows, as the scanner sets them."""
+        """The repair bits (``_SPACE``, ``_CR``, ``_QUOTE``, ``_TRAILING``) a line shows, as the scanner sets them
+        (spaces only in or around the fields that are read: an ignored column's text, ``"heater on"``, is its own)."""
         delimiter = self.fmt.delimiter.encode()
         body = raw[:-1] if raw.endswith(b"\r") else raw
-        seen = [b" " in body, body is not raw, b'"' in body,
+        seen = [self._space_in_read_fields(body), body is not raw, b'"' in body,
                 body.rstrip(b" \t").endswith(delimiter) and body.count(delimiter) >= len(self.fmt.header)]
         return sum(1 << bit for bit, found in enumerate(seen) if found)
 
-    def _odd_repairs(self, sample: bytes) -> int:
+    def _space_in_read_fields(self, body: bytes) -> bool:
+        if b" " not in body:
+            return False
+        if (self.fmt.slot >= 0).all():
+            return True
+        try:
+            fields = next(csv.reader([body.decode("utf-8", errors="replace")], delimiter=self.fmt.delimiter))
+        except (csv.Error, StopIteration):
+            return True
+        return any(" " in fields[k] for k in range(len(fields)) if k >= len(self.fmt.slot) or self.fmt.slot[k] >= 0)
+
+    def _new_recording(self, kind: str, content: object, raw: bytes, line: int, after: int) -> bool:
+        """A repeated header (``kind`` "header", or "remap": ``content`` its LogFormat) starts a recording, perhaps
+        another logger's export joined on (``after``: the file offset behind it): its column mapping and delimiter
+        are taken, and its per-line repair habits judged afresh on its own first rows. Whether the lines after it
+        must be read again (a new mapping, or other habits)."""
+        if kind == "remap":
+            self._remap(content, line, self.peek(after, 65536))
+        header = raw.rstrip(b"\r \t")
+        odd = self._odd_repairs(self.peek(after, HABIT_SAMPLE_BYTES), header.endswith(self.fmt.delimiter.encode()))
+        changed = kind == "remap" or odd != self.odd
+        if odd != self.odd:
+            self.notes.repair("per-line repair habits judged afresh after a repeated header", line)
+        self.odd = odd
+        return changed
+
+    def _odd_repairs(self, sample: bytes, header_trailing: bool) -> int:
         """The per-line repairs that could hide damage (a digit flipped into a space, the last one into a
-        delimiter: ``12,10012,20012,1301,``) and that the file does not show as a habit: fewer than a quarter of its
-        first rows (up to HABIT_ROWS, read from the file, so the same in any read blocks) have them, and its header
-        does not end in a delimiter. A line with one of these is quarantined, not repaired."""
-        rows = [r for r in sample.split(b"\n")[:-1][:HABIT_ROWS] if r.strip(b" \t\r")]
+        delimiter: ``12,10012,20012,1301,``) and that the recording does not show as a habit: fewer than a quarter
+        of its first rows (up to HABIT_ROWS, read from the file, so the same in any read blocks; up to the next
+        header: a second export joined on is judged by its own rows) have them, and its header does not end in a
+        delimiter (``header_trailing``). A line with one of these is quarantined, not repaired."""
+        rows = []
+        tick_name = self.fmt.columns[0].encode()
+        for r in sample.split(b"\n")[:-1][:HABIT_ROWS]:
+            if tick_name in r and not r.lstrip(b" \t").startswith(b"#"):  # a header: the next recording's rows
+                break
+            if r.strip(b" \t\r"):
+                rows.append(r)
         odd = 0
         for bit in (_SPACE, _TRAILING):
             shown = sum(bool(self._repairs_of(r) & bit) for r in rows)
-            header_habit = bit == _TRAILING and "trailing delimiter dropped from the header" in self.fmt.repairs
-            if not header_habit and 4 * shown < len(rows):
+            if not (bit == _TRAILING and header_trailing) and 4 * shown < len(rows):
                 odd |= bit
         return odd
 
