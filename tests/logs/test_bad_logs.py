@@ -281,3 +281,17 @@ def test_a_data_row_behind_a_comment_mark_is_quarantined_not_skipped(tmp_path):
     assert entry["rows_in"] == N
     line, reason, _, why = only_quarantined(result)
     assert (line, reason) == (22, "malformed_row") and "behind '#'" in why
+
+
+@pytest.mark.parametrize("step", [2, 1000])
+def test_an_adc_counter_that_skips_ticks_between_most_rows_is_rejected_naming_sample(tmp_path, step):
+    # a logger writing every second sample, or microseconds as the tick: every row was kept as its own segment
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [f"{k * step},{10000 + k},{20000 + k},{13000 + k}" for k in range(N)]
+    with pytest.raises(IngestError, match=r"line 1: sample: the counter skips ticks between most rows \(49 gaps") as err:
+        ingest(write(tmp_path, lines))
+    assert err.value.field == "sample"
+    # every second row bad (quarantined): the ticks it leaves out are its own rows' (kept, one segment a row)
+    lines = adc_lines()
+    lines[2::2] = [line.replace(",", ";", 1) for line in lines[2::2]]
+    result, entry = ingest(write(tmp_path / "bad_rows", lines))
+    assert entry["rows_kept"] == N // 2 and entry["gaps"]["count"] == N // 2 - 1

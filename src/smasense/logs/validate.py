@@ -77,6 +77,9 @@ RESTART_MAX_TICK = 16
 # the ticks a restart's look-ahead reaches (two a row): the rows of a recording kept at these ticks are remembered
 # (33 rows: bounded memory), so that a block sent again near 0 is told from a restart
 HISTORY_TICKS = RESTART_MAX_TICK + 2 * TICK_LOOKAHEAD_ROWS
+# an ADC log whose counter skips ticks between most rows is rejected (``Validator._check_tick_step``) from this many
+# rows kept on: fewer are too few to show a habit (one damaged tick of a short log opens two gaps)
+MIN_ROWS_STEP_CHECK = 10
 _KEEP, _JUMP, _OUT_OF_ORDER, _DUPLICATE, _RESTART = 0, 1, 2, 3, 4
 _TICK_REASON = {_JUMP: "tick_jump", _OUT_OF_ORDER: "tick_out_of_order", _DUPLICATE: "duplicate_tick"}
 _OUTPUTS = ("sample", "v_V", "i_mA", "d_mm", "segment", "line")
@@ -405,6 +408,7 @@ class Validator:
         self.waiting_good = 0
         self.waiting_rows = 0
         self.refit_after_fall = False  # see _one_recording
+        self.rows_kept = 0
 
     # ------------------------------------------------------------------ row-level checks
     def _reasons(self, chunk: Chunk) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -574,6 +578,7 @@ class Validator:
                 records.append((int(head["lines"][k]), _TICK_REASON[int(status[k])], tick_field,
                                 _shown(head["raw"][k])))
             keep = slice(None) if len(bad) == 0 else np.flatnonzero(status == _KEEP)
+            self.rows_kept += n - len(bad)
             parts.append({"sample": head["ticks"][keep], "v_V": head["v_V"][keep], "i_mA": head["i_mA"][keep],
                           "d_mm": head["d_mm"][keep], "segment": segment[keep], "line": head["lines"][keep]})
             self.queue.pop(0)
@@ -619,6 +624,7 @@ class Validator:
     def finish(self) -> tuple[dict, list]:
         head, head_records = self._drain_all()
         kept, records = self._judge(final=True)
+        self._check_tick_step()
         if self.clock[_FIT_RATE] and abs(self.clock[_B] - 1.0) >= 0.05e-6:  # a rate shown as +0.0 ppm is none
             self._clock_warning()
         if self.restart_lines:
@@ -626,6 +632,20 @@ class Validator:
             self._warn(f"the counter started again near 0 without a header on {len(self.restart_lines)} line(s) "
                        f"(line {shown}): a logger restart or a counter wrapped; a new segment each")
         return concat_kept([head, kept]), head_records + self._flush(records)
+
+    def _check_tick_step(self) -> None:
+        """An ADC log whose counter skips ticks between most of its rows, more ticks than it has bad rows (``0, 2, 4,
+        ...``: a logger writing every second sample; ``0, 1000, 2000, ...``: a time stamp in microseconds) does not
+        count samples at the run card's rate: rejected naming ``sample`` (its rows were kept, one segment each: a run
+        without a window). A physical-unit log's step is checked on its stamps (``_fit_clock``)."""
+        gaps, missing = int(self.tick_state[3]), int(self.tick_state[4])
+        if (self.fmt.variant != "adc" or self.rows_kept < MIN_ROWS_STEP_CHECK or 2 * gaps <= self.rows_kept
+                or missing <= self.rows_in - self.rows_kept):
+            return
+        raise IngestError(self.fmt.path, f"sample: the counter skips ticks between most rows ({gaps} gaps, "
+                          f"{missing} missing ticks, among {self.rows_kept} rows kept): it must count samples at the "
+                          f"run card's sample_rate_Hz = {self.rate:g}, one a sample (a logger writing every Nth "
+                          "sample, or a time stamp in another unit?)", line=self.fmt.header_line, field="sample")
 
     def _one_recording(self, t_s: np.ndarray, lines: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The fit's stamps up to the first that falls back near 0 (where the stamps may start again without a
