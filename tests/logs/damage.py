@@ -126,6 +126,21 @@ def _encode(draw, data: bytes) -> bytes:
     return text.encode(encoding)
 
 
+def _joined_export(draw, variant: str, first: list[str]) -> bytes:
+    """A second ADC export joined on behind the first (``cat a.csv b.csv``), in its own habits (delimiter, column
+    order, spaces, quotes, line ends), perhaps behind a byte-order mark or Excel's ``sep=`` line. Physical-unit logs
+    are not joined: the second's clock would need its own oracle."""
+    if variant != "adc":
+        return b""
+    lines, end, delimiter, *_ = draw(valid_logs())
+    while not set(ADC_HEADER) <= set(lines[0].replace('"', "").replace(" ", "").split(delimiter)):
+        lines, end, delimiter, *_ = draw(valid_logs())
+    if set(lines[1:]) & set(first[1:]):  # rows of the first again: a file joined with itself is another test
+        return b""
+    prefix = draw(st.sampled_from([b"", b"", b"\xef\xbb\xbf", f"sep={delimiter}\n".encode()]))
+    return prefix + "".join(line + end for line in lines).encode()
+
+
 @st.composite
 def damaged_logs(draw, local_only: bool = False, long_physical: bool = False):
     """(bytes, valid log, whether the damage is one local change); ``local_only``: one byte or one line;
@@ -137,7 +152,7 @@ def damaged_logs(draw, local_only: bool = False, long_physical: bool = False):
     n_ops = 1 if local_only else draw(st.integers(0, 4))
     for _ in range(n_ops):
         family = draw(st.sampled_from(["byte", "line"] if local_only else ["byte", "byte", "line", "header",
-                                                                            "encoding", "truncate"]))
+                                                                            "encoding", "truncate", "join"]))
         if family == "byte":
             if local_only:  # inside the data rows: the header is another test
                 body = _byte_op(draw, data[header_len:]) if len(data) > header_len else data[header_len:]
@@ -151,6 +166,8 @@ def damaged_logs(draw, local_only: bool = False, long_physical: bool = False):
             data = _header_op(draw, head.decode("utf-8", errors="replace"), delimiter).encode() + sep + rest
         elif family == "encoding":
             data = _encode(draw, data)
+        elif family == "join":
+            data += _joined_export(draw, variant, lines)
         else:
             data = data[:draw(st.integers(0, len(data)))]
     return data, valid, local_only
@@ -175,6 +192,61 @@ def _header_of(data: bytes, delimiter: str) -> list[str]:
     names = [h.strip(" \t").strip('"') for h in next(csv.reader([head.decode("utf-8", errors="replace").rstrip("\r")],
                                                                  delimiter=delimiter, skipinitialspace=True))]
     return names[:-1] if names and names[-1] == "" else names
+
+
+def _first_header(data: bytes, delimiter: str) -> tuple[list[str], str]:
+    """The names and delimiter of the file's header: line 1, or line 2 behind Excel's ``sep=`` line (which names the
+    delimiter: a first export cut to nothing leaves the joined one's)."""
+    body = data[3:] if data.startswith(b"\xef\xbb\xbf") else data
+    first, _, rest = body.partition(b"\n")
+    match = reader._EXCEL_SEPARATOR.fullmatch(first)
+    if match:
+        return _header_of(rest, match.group(1).decode()), match.group(1).decode()
+    return _header_of(data, delimiter), delimiter
+
+
+def _repeated_header(raw: bytes, current: list[str], delimiter: str) -> tuple[list[str], str] | None:
+    """The names and delimiter of a repeated header of the same variant as ``current`` on this line, found as the
+    reader finds one (behind a byte-order mark or NUL bytes, or at the end of a row cut off), else None."""
+    text = raw.decode("utf-8", errors="replace").rstrip("\r")
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    elif text.startswith("\0"):
+        text = text.lstrip("\0")
+    if text.lstrip(" \t").startswith("#"):
+        return None
+    names_needed = set(ADC_HEADER) if set(ADC_HEADER) <= set(current) else set(PHYSICAL_HEADER)
+    candidates = [text]
+    try:
+        fields = next(csv.reader([text], delimiter=delimiter, strict=True, skipinitialspace=True))
+    except (csv.Error, StopIteration):
+        fields = None
+    if fields is None or len(fields) != len(current) and not (len(fields) == len(current) + 1 and fields[-1] == ""):
+        at = text.rfind(current[0], 1)  # a header on the line of a row cut off
+        if at > 0:
+            candidates.append(text[at:])
+    for candidate in candidates:
+        for d in (delimiter, *(x for x in (",", ";", "\t") if x != delimiter and x in candidate)):
+            try:
+                names = _header_of(candidate.encode(), d)
+            except csv.Error:  # no header (a CR inside the line)
+                continue
+            if names_needed <= set(names) and all(names.count(c) == 1 for c in names_needed):
+                return names, d
+    return None
+
+
+def _headers_in_effect(file_lines: list[bytes], header: list[str], delimiter: str) -> list[tuple[list[str], str]]:
+    """The header (names, delimiter) each line is read with: the first, then each repeated header's (a second export
+    joined on, in another column order or delimiter)."""
+    current = (header, delimiter)
+    out = [current]
+    for raw in file_lines[1:]:
+        found = _repeated_header(raw, *current)
+        if found is not None:
+            current = found
+        out.append(current)
+    return out
 
 
 def ingest_bytes(folder: Path, data: bytes):
@@ -216,12 +288,15 @@ def check_damaged_log(folder: Path, data: bytes, valid, local_only: bool, block_
     assert entry["rows_kept"] == len(result.sample) == len(kept_lines)
     assert all(2 <= line <= len(file_lines) for line in q_lines + kept_lines)
     assert len(set(q_lines) | set(kept_lines)) == entry["rows_in"], "a line counted twice"
-    header = _header_of(data, delimiter)
+    header, delimiter = _first_header(data, delimiter)
     # the valid log's clock holds for the stamps only where the t_s column is still the valid log's
     valid_header = _header_of(lines[0].encode(), delimiter)
     stamps_moved = "t_s" in header and "t_s" in valid_header and header.index("t_s") != valid_header.index("t_s")
+    in_effect = _headers_in_effect(file_lines, header, delimiter)
     for k, line in enumerate(kept_lines):  # every kept row is exactly what its line says
-        tick, v, i, laser = _oracle_fields(file_lines[line - 1], header, delimiter, decimal)
+        names, d = in_effect[line - 1]
+        tick, v, i, laser = _oracle_fields(file_lines[line - 1], names, d, decimal if d == delimiter else
+                                           ("," if d == ";" else "."))
         if set(ADC_HEADER) <= set(header):
             assert result.sample[k] == tick
             expected = [card_to_physical(CARD, ch, np.array([x]))[0] for ch, x in (("v", v), ("i", i),
@@ -237,7 +312,8 @@ def check_damaged_log(folder: Path, data: bytes, valid, local_only: bool, block_
         assert [result.v_V[k], result.i_mA[k], result.d_mm[k]] == expected, (line, file_lines[line - 1])
     # the valid logs' rows are all different: a row kept twice is a copy kept (a line repeated, a block sent again)
     kept_text = [file_lines[line - 1].rstrip(b"\r") for line in kept_lines]
-    assert len(set(kept_text)) == len(kept_text), "a copy of a row kept"
+    joined_twice = any("the same export joined on twice" in w for w in entry["warnings"])  # said, kept
+    assert joined_twice or len(set(kept_text)) == len(kept_text), "a copy of a row kept"
     if local_only:
         assert entry["rows_kept"] >= len(lines) - 1 - 2, (entry, result.quarantine)
     saved = reader.BLOCK_BYTES

@@ -838,3 +838,15 @@ def test_spaces_in_an_ignored_text_column_are_no_damage(tmp_path, monkeypatch, b
     assert [(r[0], r[1], r[3].split(" where")[0]) for r in result.quarantine] == [
         (42, "malformed_row", "a space in a field")]
     assert entry["rows_kept"] == N - 1
+
+
+def test_a_file_joined_with_itself_is_said(tmp_path):
+    # the same export twice behind a repeated header (cat a.csv a.csv): every row kept twice without a word
+    rows = [f"{k},{10000 + 7 * k % 300},{20000 + 11 * k % 500},{13000 + 13 * k % 700}" for k in range(N)]
+    lines = ["sample,v_adc,i_adc,laser_adc", *rows]
+    result, entry = ingest(write(tmp_path, lines + lines))
+    assert entry["rows_kept"] == 2 * N
+    warned(entry, f"the recording from line {N + 3} (after a repeated header) begins with the same rows")
+    other = [f"{k},{10001 + 7 * k % 300},{20000 + 11 * k % 500},{13000 + 13 * k % 700}" for k in range(N)]
+    result, entry = ingest(write(tmp_path / "new", lines + lines[:1] + other))  # a restart measuring anew
+    assert not any("joined on twice" in w for w in entry["warnings"])

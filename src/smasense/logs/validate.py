@@ -409,6 +409,8 @@ class Validator:
         self.waiting_rows = 0
         self.refit_after_fall = False  # see _one_recording
         self.rows_kept = 0
+        self.previous_early: np.ndarray | None = None  # the recording before the last repeated header: see _repeats
+        self.recording_line = 0  # the first row's line of the recording after the last repeated header
 
     # ------------------------------------------------------------------ row-level checks
     def _reasons(self, chunk: Chunk) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -598,7 +600,7 @@ class Validator:
         kept, records, lo = [], [], 0
         for p, part in enumerate(chunk.split_at_restarts()):
             if p:
-                k, r = self._restart()
+                k, r = self._restart(int(part.lines[0]) if len(part.lines) else 0)
                 kept.append(k)
                 records.extend(r)
             hi = lo + len(part.lines)
@@ -625,6 +627,7 @@ class Validator:
         head, head_records = self._drain_all()
         kept, records = self._judge(final=True)
         self._check_tick_step()
+        self._repeats()
         if self.clock[_FIT_RATE] and abs(self.clock[_B] - 1.0) >= 0.05e-6:  # a rate shown as +0.0 ppm is none
             self._clock_warning()
         if self.restart_lines:
@@ -698,7 +701,7 @@ class Validator:
             records.extend(flushed)
         return concat_kept(parts), records
 
-    def _restart(self) -> tuple[dict, list]:
+    def _restart(self, first_line: int) -> tuple[dict, list]:
         """A repeated header: the logger restarted. The rows so far are judged without look-ahead past it; the
         new recording's counter is judged afresh (it may start again from 0), in a new segment; a physical-unit
         recording's clock is fitted afresh on its own first rows (a DAQ started again puts its first stamp
@@ -709,10 +712,26 @@ class Validator:
             self.tick_state[1] = 0
             self.tick_state[2] += 1
         self.tick_state[8] = 0
+        self._repeats()
+        self.previous_early, self.recording_line = self.early.copy(), first_line
         self.early[:, 0] = 0.0
         if self.fmt.variant == "physical":
             self._forget_clock()
         return concat_kept([head, kept]), head_records + self._flush(records)
+
+    def _repeats(self) -> None:
+        """A warning where the recording after a repeated header began with the rows the one before it began with
+        (their first HISTORY_TICKS ticks, values varying): the same export joined on twice (``cat a.csv a.csv``).
+        Its rows are kept: telling every row of it from a new recording would mean remembering every row."""
+        if self.previous_early is None:
+            return
+        before, now = self.previous_early, self.early
+        both = (before[:, 0] == 1.0) & (now[:, 0] == 1.0)
+        if (np.count_nonzero(both) >= TICK_LOOKAHEAD_ROWS and np.array_equal(before[both, 1:], now[both, 1:])
+                and np.ptp(now[both, 1:], axis=0).any()):
+            self.warnings.append(f"the recording from line {self.recording_line} (after a repeated header) begins "
+                                 "with the same rows, ticks and values, as the one before it: the same export joined "
+                                 "on twice? Its rows are kept (only a recording's first rows are compared)")
 
     def _forget_clock(self) -> None:
         """A new recording of a physical-unit log: its clock is fitted afresh on its own first rows."""
