@@ -850,3 +850,17 @@ def test_a_file_joined_with_itself_is_said(tmp_path):
     other = [f"{k},{10001 + 7 * k % 300},{20000 + 11 * k % 500},{13000 + 13 * k % 700}" for k in range(N)]
     result, entry = ingest(write(tmp_path / "new", lines + lines[:1] + other))  # a restart measuring anew
     assert not any("joined on twice" in w for w in entry["warnings"])
+
+
+@pytest.mark.parametrize("block_bytes", [None, 128])
+def test_fixed_width_columns_padding_a_few_rows_are_a_habit(tmp_path, monkeypatch, block_bytes):
+    # printf("%5d"): a laser channel rarely below 10000 counts is padded on those rows only (5 % of them): each was
+    # quarantined as "a space in a field where the file's rows have none" (and split the run into 100 segments)
+    monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes or reader.BLOCK_BYTES)
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [
+        f"{k},{10000 + k % 300},{20000 + k % 400},{9000 + k % 7 if k % 20 == 0 else 13000 + k % 700:5d}"
+        for k in range(2000)]
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_kept"] == 2000 and entry["gaps"]["count"] == 0
+    warned(entry, "spaces around fields stripped on 100 line(s)")
+    assert result.d_mm[0] < result.d_mm[1]  # 9000 counts, read as such

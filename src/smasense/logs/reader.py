@@ -45,6 +45,7 @@ _SPACE, _CR, _QUOTE, _TRAILING, _SLOW = 1, 2, 4, 8, 128
 # a per-line repair is applied where the file shows it as a habit, judged on its first rows (``_odd_repairs``)
 HABIT_ROWS = 1000
 HABIT_SAMPLE_BYTES = 65536
+FIXED_WIDTH_ROWS = 2  # padded fields that show fixed-width columns (``_ChunkBuilder._fixed_width``)
 _REPAIR_WORDS = {_SPACE: "spaces around fields stripped", _CR: "CRLF line ends",
                  _QUOTE: "quotes around fields removed", _TRAILING: "trailing delimiter dropped"}
 
@@ -893,9 +894,27 @@ class _ChunkBuilder:
         odd = 0
         for bit in (_SPACE, _TRAILING):
             shown = sum(bool(self._repairs_of(r) & bit) for r in rows)
-            if not (bit == _TRAILING and header_trailing) and 4 * shown < len(rows):
+            habit = (bit == _TRAILING and header_trailing) or (bit == _SPACE and self._fixed_width(rows))
+            if not habit and 4 * shown < len(rows):
                 odd |= bit
         return odd
+
+    def _fixed_width(self, rows: list[bytes]) -> bool:
+        """Whether the rows show fixed-width columns (``printf("%5d")``: ``13023`` and `` 9000`` in one column): at
+        least FIXED_WIDTH_ROWS of them pad a shorter number with spaces to the width the column's unpadded numbers
+        have. The padded rows may then be few (a channel rarely below 10000 counts); one alone is no habit (a digit
+        damaged into a space, ``13023`` -> `` 3023``, looks the same)."""
+        delimiter = self.fmt.delimiter.encode()
+        split = [r.rstrip(b"\r").split(delimiter) for r in rows]
+        padded_rows: set[int] = set()
+        for c in range(len(self.fmt.header)):
+            widths = [len(f[c]) for f in split if len(f) > c and f[c].strip(b" ") == f[c]]
+            if not widths:
+                continue
+            width = max(set(widths), key=widths.count)  # the unpadded numbers' commonest width
+            padded_rows.update(k for k, f in enumerate(split) if len(f) > c and len(f[c]) == width
+                               and f[c].strip(b" ") != f[c] and b" " not in f[c].strip(b" "))
+        return len(padded_rows) >= FIXED_WIDTH_ROWS
 
     def _odd_words(self, raw: bytes) -> str:
         bits = self._repairs_of(raw) & self.odd
