@@ -311,7 +311,8 @@ def check_damaged_log(folder: Path, data: bytes, valid, local_only: bool, block_
             expected = [v, i, laser]
         assert [result.v_V[k], result.i_mA[k], result.d_mm[k]] == expected, (line, file_lines[line - 1])
     # the valid logs' rows are all different: a row kept twice is a copy kept (a line repeated, a block sent again)
-    kept_text = [file_lines[line - 1].rstrip(b"\r") for line in kept_lines]
+    # (a copy is the same tick and values: the same text under another column order is another row)
+    kept_text = list(zip(result.sample.tolist(), result.v_V.tolist(), result.i_mA.tolist(), result.d_mm.tolist()))
     joined_twice = any("the same export joined on twice" in w for w in entry["warnings"])  # said, kept
     assert joined_twice or len(set(kept_text)) == len(kept_text), "a copy of a row kept"
     if local_only:

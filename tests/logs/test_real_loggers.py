@@ -864,3 +864,10 @@ def test_fixed_width_columns_padding_a_few_rows_are_a_habit(tmp_path, monkeypatc
     assert entry["rows_kept"] == 2000 and entry["gaps"]["count"] == 0
     warned(entry, "spaces around fields stripped on 100 line(s)")
     assert result.d_mm[0] < result.d_mm[1]  # 9000 counts, read as such
+
+
+def test_a_crlf_file_converted_again_is_rejected_saying_so(tmp_path):
+    # CR CR LF was said to be "CR only (classic Mac)"
+    with pytest.raises(IngestError, match=r"line 1: lines end in CR CR LF \(a CRLF file converted again\?\)"):
+        ingest(write_bytes(tmp_path, text(adc_lines(), "\r\r\n")))
+

@@ -332,8 +332,8 @@ def _count_data_lines(path: Path) -> int:
     try:
         if log_kind(path) == "parquet":
             return pq.ParquetFile(path).metadata.num_rows
-        with open(path, "rb") as f:
-            return max(0, sum(1 for _ in f) - 1)
+        with open(path, "rb") as f:  # in blocks: a file without line ends is not read into memory whole
+            return max(0, sum(block.count(b"\n") for block in iter(lambda: f.read(1 << 20), b"")) - 1)
     except Exception:  # unreadable: nothing countable
         return 0
 

@@ -260,6 +260,9 @@ def _read_header(path: Path, f) -> LogFormat:
     raw = head if end < 0 else head[:end]
     if raw.endswith(b"\r"):
         raw = raw[:-1]
+    if raw.endswith(b"\r"):  # CR CR LF: a CRLF file converted to CRLF again
+        raise IngestError(path, "lines end in CR CR LF (a CRLF file converted again?): convert the file to LF or CRLF "
+                          "line ends", line=header_line)
     if b"\r" in raw:
         raise IngestError(path, "lines end in CR only (classic Mac): convert the file to LF or CRLF line ends",
                           line=header_line)

@@ -403,7 +403,8 @@ class Validator:
         self.tick_state = np.zeros(9, dtype=np.int64)  # see _judge_ticks
         self.early = np.zeros((HISTORY_TICKS + 1, 4))  # see _judge_ticks
         self.pending: list[tuple[int, str, str, str]] = []
-        self.restart_lines: list[int] = []  # rows where the counter started again without a header
+        self.restart_lines: list[int] = []  # the first few rows where the counter started again without a header
+        self.headerless_restarts = 0  # ... and how many
         self.waiting: list = []  # physical-unit chunks held until the clock is fitted
         self.waiting_good = 0
         self.waiting_rows = 0
@@ -530,8 +531,11 @@ class Validator:
             self.warnings.append(warning)
 
     def _clock_warning(self) -> None:
-        """The warning of a followed clock rate, with the rate of the last fit (the recent rows)."""
+        """The warning of a followed clock rate, with the rate of the last fit (the recent rows); none where no rate
+        is followed, or one shown as +0.0 ppm."""
         a, b = self.clock[_A], self.clock[_B]
+        if not self.clock[_FIT_RATE] or abs(b - 1.0) < 0.05e-6:
+            return
         self._warn(
             f"time stamps drift from the {self.rate:g} Hz grid: their step is {(b - 1.0) * 1e6:+.1f} ppm off the "
             f"run card's (a DAQ with its own clock): aligned with a fitted offset and rate (least squares of t_s "
@@ -573,7 +577,9 @@ class Validator:
                          segment[inner:])
             restarted = np.flatnonzero(status == _RESTART)
             for k in restarted.tolist():
-                self.restart_lines.append(int(head["lines"][k]))
+                self.headerless_restarts += 1
+                if len(self.restart_lines) < 5:  # bounded memory: a counter wrapping every 2^16 rows of a long log
+                    self.restart_lines.append(int(head["lines"][k]))
             status[restarted] = _KEEP
             bad = np.flatnonzero(status != _KEEP)
             for k in bad.tolist():
@@ -628,11 +634,10 @@ class Validator:
         kept, records = self._judge(final=True)
         self._check_tick_step()
         self._repeats()
-        if self.clock[_FIT_RATE] and abs(self.clock[_B] - 1.0) >= 0.05e-6:  # a rate shown as +0.0 ppm is none
-            self._clock_warning()
-        if self.restart_lines:
-            shown = ", ".join(str(x) for x in self.restart_lines[:5]) + (", ..." if len(self.restart_lines) > 5 else "")
-            self._warn(f"the counter started again near 0 without a header on {len(self.restart_lines)} line(s) "
+        self._clock_warning()
+        if self.headerless_restarts:
+            shown = ", ".join(str(x) for x in self.restart_lines) + (", ..." if self.headerless_restarts > 5 else "")
+            self._warn(f"the counter started again near 0 without a header on {self.headerless_restarts} line(s) "
                        f"(line {shown}): a logger restart or a counter wrapped; a new segment each")
         return concat_kept([head, kept]), head_records + self._flush(records)
 
@@ -735,8 +740,7 @@ class Validator:
 
     def _forget_clock(self) -> None:
         """A new recording of a physical-unit log: its clock is fitted afresh on its own first rows."""
-        if self.clock[_FIT_RATE] and abs(self.clock[_B] - 1.0) >= 0.05e-6:
-            self._clock_warning()
+        self._clock_warning()
         self.clock[:] = 0.0
         self.phase = None
 
