@@ -295,3 +295,12 @@ def test_an_adc_counter_that_skips_ticks_between_most_rows_is_rejected_naming_sa
     lines[2::2] = [line.replace(",", ";", 1) for line in lines[2::2]]
     result, entry = ingest(write(tmp_path / "bad_rows", lines))
     assert entry["rows_kept"] == N // 2 and entry["gaps"]["count"] == N // 2 - 1
+
+
+def test_a_reason_on_most_rows_is_said_for_the_file_with_what_to_check(tmp_path):
+    # a signed (bipolar) ADC's negative counts quarantined every row with no word for the file of why
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [f"{k},{-1000 - k},{20000 + k},{13000 + k}" for k in range(N)]
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_kept"] == 0 and entry["reasons"] == {"adc_out_of_range": N}
+    assert any(w.startswith(f"v_adc: adc_out_of_range on {N} of {N} rows (first line 2: '-1000'): counts must lie in "
+                            "0..2^bits - 1: check the run card's adc.bits") for w in entry["warnings"]), entry["warnings"]

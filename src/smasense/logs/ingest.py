@@ -225,28 +225,43 @@ class _FileSink:
         self.quarantine_file.discard()
 
 
-class _NotNumbers:
-    """A column that is not a number on most rows (ISO date-times in ``t_s``, a text column): said once for the
-    file, not only row by row in the quarantine."""
+class _CommonReasons:
+    """A reason that quarantines most of a file's rows in one column (ISO date-times in ``t_s``, a signed ADC's
+    negative counts, a channel in other units): said once for the file with what to check, not only row by row in
+    the quarantine."""
+
+    HINTS = {
+        "non_numeric": "the column must hold numbers",
+        "missing_value": "a channel not connected or not logged?",
+        "adc_out_of_range": "counts must lie in 0..2^bits - 1: check the run card's adc.bits (a signed, bipolar "
+                            "ADC's counts are not read)",
+        "adc_saturated": "the channel sits at full scale (or the laser at 0): check its range and wiring",
+        "out_of_physical_range": "check the column's unit (V, mA, mm) and ingest.physical_range",
+        "non_integer": "ADC counts and ticks must be integers: physical units need the header t_s,v_V,i_mA,laser_mm",
+    }
 
     def __init__(self):
-        self.count: Counter[str] = Counter()
-        self.first: dict[str, tuple[int, str]] = {}
+        self.count: Counter[tuple[str, str]] = Counter()
+        self.first: dict[tuple[str, str], tuple[int, str]] = {}
 
     def add(self, records: list) -> None:
         for line, reason, fld, value in records:
-            if reason == "non_numeric":
-                self.count[fld] += 1
-                self.first.setdefault(fld, (line, value))
+            if reason in self.HINTS:
+                self.count[(reason, fld)] += 1
+                self.first.setdefault((reason, fld), (line, value))
 
     def warnings(self, rows_in: int) -> list[str]:
         out = []
-        for fld, n in self.count.items():
+        for (reason, fld), n in self.count.items():
             if 2 * n > rows_in:
-                line, value = self.first[fld]
-                hint = (" a date-time? t_s must be seconds, a number (e.g. 0.001)" if _DATE_TIME.search(value)
-                        else " the column must hold numbers")
-                out.append(f"{fld}: not a number on {n} of {rows_in} rows (first line {line}: {value!r}):{hint}")
+                line, value = self.first[(reason, fld)]
+                hint = self.HINTS[reason]
+                if reason == "non_numeric":
+                    out.append(f"{fld}: not a number on {n} of {rows_in} rows (first line {line}: {value!r}): "
+                               + ("a date-time? t_s must be seconds, a number (e.g. 0.001)" if _DATE_TIME.search(value)
+                                  else hint))
+                else:
+                    out.append(f"{fld}: {reason} on {n} of {rows_in} rows (first line {line}: {value!r}): {hint}")
         return out
 
 
@@ -258,17 +273,17 @@ def _stream_log(path: Path, wire: str, settings: IngestSettings, card: dict, sin
     fmt, notes, chunks = open_log(path)
     validator = Validator(fmt, card, settings.sample_rate_Hz, settings.physical_range)
     reasons: Counter[str] = Counter()  # counts only: bounded memory however many rows are quarantined
-    not_numbers = _NotNumbers()
+    common = _CommonReasons()
     kept = 0
     for chunk in itertools.chain(chunks, [None]):  # None: the end (streamed: one chunk in memory at a time)
         rows, records = validator.feed(chunk) if chunk is not None else validator.finish()
         sink.write(rows, records)
         kept += len(rows["sample"])
         reasons.update(r[1] for r in records)
-        not_numbers.add(records)
+        common.add(records)
     if validator.rows_in == 0:
         raise IngestError(path, "header only: no data rows", line=1)
-    warnings = [*fmt.repairs, *notes.warnings(), *validator.warnings, *not_numbers.warnings(validator.rows_in)]
+    warnings = [*fmt.repairs, *notes.warnings(), *validator.warnings, *common.warnings(validator.rows_in)]
     if fmt.extra_columns:
         warnings.append(f"ignored unknown column(s): {', '.join(fmt.extra_columns)}")
     if "n_samples" in card and card["n_samples"] != validator.rows_in:
