@@ -194,57 +194,63 @@ def _header_of(data: bytes, delimiter: str) -> list[str]:
     return names[:-1] if names and names[-1] == "" else names
 
 
-def _first_header(data: bytes, delimiter: str) -> tuple[list[str], str]:
-    """The names and delimiter of the file's header: line 1, or line 2 behind Excel's ``sep=`` line (which names the
-    delimiter: a first export cut to nothing leaves the joined one's)."""
+def _first_header(data: bytes, delimiter: str) -> tuple[list[str], str, int]:
+    """The names, delimiter and line of the file's header: line 1, or line 2 behind Excel's ``sep=`` line (which
+    names the delimiter: a first export cut to nothing leaves the joined one's)."""
     body = data[3:] if data.startswith(b"\xef\xbb\xbf") else data
     first, _, rest = body.partition(b"\n")
     match = reader._EXCEL_SEPARATOR.fullmatch(first)
     if match:
-        return _header_of(rest, match.group(1).decode()), match.group(1).decode()
-    return _header_of(data, delimiter), delimiter
+        return _header_of(rest, match.group(1).decode()), match.group(1).decode(), 2
+    return _header_of(data, delimiter), delimiter, 1
 
 
-def _repeated_header(raw: bytes, current: list[str], delimiter: str) -> tuple[list[str], str] | None:
-    """The names and delimiter of a repeated header of the same variant as ``current`` on this line, found as the
-    reader finds one (behind a byte-order mark or NUL bytes, or at the end of a row cut off), else None."""
-    text = raw.decode("utf-8", errors="replace").rstrip("\r")
-    if text.startswith("\ufeff"):
-        text = text[1:]
-    elif text.startswith("\0"):
-        text = text.lstrip("\0")
-    if text.lstrip(" \t").startswith("#"):
-        return None
-    names_needed = set(ADC_HEADER) if set(ADC_HEADER) <= set(current) else set(PHYSICAL_HEADER)
-    candidates = [text]
-    try:
-        fields = next(csv.reader([text], delimiter=delimiter, strict=True, skipinitialspace=True))
-    except (csv.Error, StopIteration):
-        fields = None
-    if fields is None or len(fields) != len(current) and not (len(fields) == len(current) + 1 and fields[-1] == ""):
-        at = text.rfind(current[0], 1)  # a header on the line of a row cut off
-        if at > 0:
-            candidates.append(text[at:])
+def _repeated_header(raw: bytes, fmt: reader.LogFormat) -> reader.LogFormat | None:
+    """The format of a repeated header on this line (the header itself parsed by the reader's own line parser: the
+    property is about the rows it governs), found where the reader promises to find one: the whole line, behind a
+    byte-order mark or NUL bytes, or at the end of a row cut off; else None."""
+    kind, content = reader._parse_line(raw, fmt)
+    candidates = []
+    if kind == "row" and raw.startswith(b"\xef\xbb\xbf"):
+        candidates.append(raw[3:])
+    elif kind == "row" and raw.startswith(b"\0"):
+        candidates.append(raw.lstrip(b"\0"))
+    elif kind == "malformed":
+        candidates += [raw[at:] for at in reader.header_starts(raw, {*fmt.header, *fmt.columns})]
+    elif kind in ("header", "remap"):
+        return fmt if kind == "header" else content
     for candidate in candidates:
-        for d in (delimiter, *(x for x in (",", ";", "\t") if x != delimiter and x in candidate)):
-            try:
-                names = _header_of(candidate.encode(), d)
-            except csv.Error:  # no header (a CR inside the line)
-                continue
-            if names_needed <= set(names) and all(names.count(c) == 1 for c in names_needed):
-                return names, d
+        kind, content = reader._parse_line(candidate, fmt)
+        if kind in ("header", "remap"):
+            return fmt if kind == "header" else content
     return None
 
 
-def _headers_in_effect(file_lines: list[bytes], header: list[str], delimiter: str) -> list[tuple[list[str], str]]:
-    """The header (names, delimiter) each line is read with: the first, then each repeated header's (a second export
-    joined on, in another column order or delimiter)."""
-    current = (header, delimiter)
-    out = [current]
-    for raw in file_lines[1:]:
-        found = _repeated_header(raw, *current)
+def _decimal_after(file_lines: list[bytes], k: int, delimiter: str) -> str:
+    """README's rule for the decimal mark of the rows after the header on line ``k + 1``: a comma in a ';' or tab file
+    whose first 64 KB of rows hold more commas than points."""
+    rows = b"\n".join(file_lines[k + 1:])[:65536]
+    return "," if delimiter != "," and rows.count(b",") > rows.count(b".") else "."
+
+
+def _headers_in_effect(file_lines: list[bytes], header: list[str], delimiter: str,
+                       header_line: int) -> list[tuple[list[str], str, str]]:
+    """The header (names, delimiter, decimal mark) each line is read with: the first, then each repeated header's (a
+    second export joined on, in another column order or delimiter)."""
+    first = (header, delimiter, _decimal_after(file_lines, header_line - 1, delimiter))
+    try:
+        fmt = reader.format_from_header(Path("x.csv"), list(header), [], delimiter)
+    except IngestError:  # not a header of the columns: no row is kept, nothing to read
+        return [first] * len(file_lines)
+    out = [first] * header_line
+    current = first
+    for k in range(header_line, len(file_lines)):
+        found = _repeated_header(file_lines[k].rstrip(b"\n"), fmt)
         if found is not None:
-            current = found
+            fmt = reader.format_from_header(Path("x.csv"), list(found.header), [], found.delimiter)
+            # the same delimiter keeps its decimal mark; another one's is found from the rows after it
+            decimal = current[2] if fmt.delimiter == current[1] else _decimal_after(file_lines, k, fmt.delimiter)
+            current = (fmt.header, fmt.delimiter, decimal)
         out.append(current)
     return out
 
@@ -288,15 +294,13 @@ def check_damaged_log(folder: Path, data: bytes, valid, local_only: bool, block_
     assert entry["rows_kept"] == len(result.sample) == len(kept_lines)
     assert all(2 <= line <= len(file_lines) for line in q_lines + kept_lines)
     assert len(set(q_lines) | set(kept_lines)) == entry["rows_in"], "a line counted twice"
-    header, delimiter = _first_header(data, delimiter)
+    header, delimiter, header_line = _first_header(data, delimiter)
     # the valid log's clock holds for the stamps only where the t_s column is still the valid log's
     valid_header = _header_of(lines[0].encode(), delimiter)
     stamps_moved = "t_s" in header and "t_s" in valid_header and header.index("t_s") != valid_header.index("t_s")
-    in_effect = _headers_in_effect(file_lines, header, delimiter)
+    in_effect = _headers_in_effect(file_lines, header, delimiter, header_line)
     for k, line in enumerate(kept_lines):  # every kept row is exactly what its line says
-        names, d = in_effect[line - 1]
-        tick, v, i, laser = _oracle_fields(file_lines[line - 1], names, d, decimal if d == delimiter else
-                                           ("," if d == ";" else "."))
+        tick, v, i, laser = _oracle_fields(file_lines[line - 1], *in_effect[line - 1])
         if set(ADC_HEADER) <= set(header):
             assert result.sample[k] == tick
             expected = [card_to_physical(CARD, ch, np.array([x]))[0] for ch, x in (("v", v), ("i", i),

@@ -871,3 +871,17 @@ def test_a_crlf_file_converted_again_is_rejected_saying_so(tmp_path):
     with pytest.raises(IngestError, match=r"line 1: lines end in CR CR LF \(a CRLF file converted again\?\)"):
         ingest(write_bytes(tmp_path, text(adc_lines(), "\r\r\n")))
 
+
+
+@pytest.mark.parametrize("cut", ['"1017", "18284", ', '"'])
+def test_a_header_in_another_order_on_the_line_of_a_row_cut_off_is_found(tmp_path, cut):
+    # a quoted export joined on in another column order behind a row cut off (found by scripts/fuzz_ingest.py
+    # --seed 11): only the first header's first name was looked for, so the rows after it were read with the first
+    # header's mapping (v_adc as the tick: wrong values kept)
+    first = ['"sample","v_adc","i_adc","laser_adc"'] + [f'"{k}","{10000 + k}","{20000 + k}","{13000 + k}"'
+                                                        for k in range(30)]
+    second = [f'"{10000 + k}","{k}","{20000 + k}","{13000 + k}"' for k in range(30)]
+    result, entry = ingest(write(tmp_path, first + [cut + '"v_adc","sample","i_adc","laser_adc"'] + second))
+    assert [r[1] for r in result.quarantine] == ["malformed_row"] and entry["rows_kept"] == 60
+    assert result.sample[30:].tolist() == list(range(30))
+    np.testing.assert_array_equal(result.v_V[30:], result.v_V[:30])

@@ -670,6 +670,8 @@ def _remapped_header(names: list[str], fmt: LogFormat, delimiter: str | None = N
         other = format_from_header(fmt.path, names, [], delimiter or fmt.delimiter, fmt.decimal)
     except IngestError:
         return None
+    if other.extra_columns and (parse_tokens(other.extra_columns, fmt.decimal)[1] == OK).any():
+        return None  # a name that is a number: a row cut off before the header, not its columns
     return other if other.variant == fmt.variant else None
 
 
@@ -952,9 +954,10 @@ class _ChunkBuilder:
                       why: object) -> tuple[str, object]:
         """A repeated header at the end of a line cut off (power lost mid-line, the logger restarted and wrote its
         header on the same line): the cut-off row is quarantined, the header starts the new recording; else
-        the line stays malformed."""
-        at = raw.rfind(self.fmt.header[0].encode(), 1)
-        if at > 0:
+        the line stays malformed. The header may be in another column order (exports joined), its first name
+        quoted: it is looked for from each place a column name starts, the first (the longest rest of the line)
+        first."""
+        for at in header_starts(raw, {*self.fmt.header, *self.fmt.columns}):
             behind = _parse_line(raw[at:], self.fmt)
             if behind[0] in ("header", "remap"):
                 malformed.append((line, f"a row cut off by a repeated header on its line (a logger restarted after "
@@ -983,6 +986,20 @@ class _ChunkBuilder:
                                         "restarted after a power loss in a zero-filled file?)"))
                 return behind
         return "row", fields
+
+
+def header_starts(raw: bytes, names: set[str]) -> list[int]:
+    """Where on a line a header could start behind a row cut off: each place one of ``names`` starts (with the quote
+    before it, if any), after the line's first byte, in order."""
+    starts = set()
+    for name in names:
+        if name:
+            at = raw.find(name.encode(), 1)
+            while at > 0:
+                starts.add(at - 1 if raw[at - 1:at] == b'"' and at > 1 else at)
+                at = raw.find(name.encode(), at + 1)
+    return sorted(starts)
+
 
 
 # The read buffer of the last file, kept for the next one: a new buffer is zeroed page by page when it is made,
