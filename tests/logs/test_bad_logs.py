@@ -304,3 +304,16 @@ def test_a_reason_on_most_rows_is_said_for_the_file_with_what_to_check(tmp_path)
     assert entry["rows_kept"] == 0 and entry["reasons"] == {"adc_out_of_range": N}
     assert any(w.startswith(f"v_adc: adc_out_of_range on {N} of {N} rows (first line 2: '-1000'): counts must lie in "
                             "0..2^bits - 1: check the run card's adc.bits") for w in entry["warnings"]), entry["warnings"]
+
+
+@pytest.mark.parametrize("delimiter, damaged, mark", [(",", "12,10012,20012,1301.", "."),
+                                                     ("\t", "12\t10012\t20012\t1301,", ",")])
+def test_an_adc_count_ending_in_a_bare_decimal_mark_is_quarantined(tmp_path, delimiter, damaged, mark):
+    # a last digit damaged into '.' (',' in a tab file with a decimal comma) was kept as 1301 counts; 10029.000 (a
+    # float-formatted count) is still read
+    lines = [line.replace(",", delimiter) for line in adc_lines()]
+    lines[13] = damaged
+    lines[30] = delimiter.join(["29", f"10029{mark}000", f"20029{mark}0", "13029"])
+    result, entry = ingest(write(tmp_path, lines))
+    assert [(r[0], r[1], r[2], r[3]) for r in result.quarantine] == [(14, "non_numeric", "laser_adc", damaged[-5:])]
+    assert entry["rows_kept"] == N - 1

@@ -330,6 +330,8 @@ def _parse_number(buf, p, e, decimal):
             mant = mant * 10 + (buf[p] - 48)
             p += 1
         frac = p - first
+        if frac == 0:  # "5.": the reference path decides (for an ADC count it is a damaged last digit)
+            return 0.0, p, False
         digits += frac
         seen = seen or frac > 0
     if digits > 15 or (p < e and 48 <= buf[p] <= 57):  # beyond exact: the reference path decides
@@ -591,8 +593,11 @@ _scan_decimals_first = _make_scan(decimals_first=True)  # physical units
 
 # ------------------------------------------------------------------------------ the reference path
 
-def parse_tokens(tokens: list[str], decimal: str = ".") -> tuple[np.ndarray, np.ndarray]:
-    """Values and field states of text fields: the one definition of what a field means."""
+def parse_tokens(tokens: list[str], decimal: str = ".", counts: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Values and field states of text fields: the one definition of what a field means. ``counts``: the fields
+    are ADC counts and ticks, integers: one that ends in a bare decimal mark (``1301.``) is not a number (a last
+    digit damaged into the mark, or a stray comma in a decimal-comma file: kept, it was a count ten times too
+    small), whereas ``13012.0`` is."""
     pattern = _number_pattern(decimal)
     values = np.full(len(tokens), np.nan)
     state = np.zeros(len(tokens), dtype=np.uint8)
@@ -603,6 +608,8 @@ def parse_tokens(tokens: list[str], decimal: str = ".") -> tuple[np.ndarray, np.
             state[k] = MISSING
         elif low in _INF_TOKENS:
             values[k] = _INF_TOKENS[low]
+        elif counts and token.endswith(decimal):
+            state[k] = NON_NUMERIC
         elif pattern.fullmatch(token):
             values[k] = float(token.replace(decimal, ".") if decimal != "." else token)
         else:
@@ -819,7 +826,7 @@ class _ChunkBuilder:
                                               f"field?): {raw[:80]!r}")
             if kind == "row":
                 self._count_repairs(raw, int(lines[k]))
-                v, s = parse_tokens(content, self.fmt.decimal)
+                v, s = parse_tokens(content, self.fmt.decimal, self.fmt.variant == "adc")
                 values[k], state[k] = v, s
                 for c in np.flatnonzero(s == NON_NUMERIC).tolist():
                     text[(k, c)] = content[c].strip(" \t")
