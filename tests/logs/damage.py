@@ -126,7 +126,15 @@ def _encode(draw, data: bytes) -> bytes:
     return text.encode(encoding)
 
 
-def _joined_export(draw, variant: str, first: list[str]) -> bytes:
+def _row_values(lines: list[str]) -> set[tuple[str, ...]]:
+    """A valid log's rows as (tick, v, i, laser) text, whatever its column order."""
+    delimiter = next(d for d in ("\t", ";", ",") if d in lines[0])
+    names = [n.strip(' "') for n in lines[0].split(delimiter)]
+    rows = [[f.strip(' "') for f in line.split(delimiter)] for line in lines[1:]]
+    return {tuple(r[names.index(c)] for c in ADC_HEADER) for r in rows} if set(ADC_HEADER) <= set(names) else set()
+
+
+def _joined_export(draw, variant: str, seen: set) -> bytes:
     """A second ADC export joined on behind the first (``cat a.csv b.csv``), in its own habits (delimiter, column
     order, spaces, quotes, line ends), perhaps behind a byte-order mark or Excel's ``sep=`` line. Physical-unit logs
     are not joined: the second's clock would need its own oracle."""
@@ -135,8 +143,10 @@ def _joined_export(draw, variant: str, first: list[str]) -> bytes:
     lines, end, delimiter, *_ = draw(valid_logs())
     while not set(ADC_HEADER) <= set(lines[0].replace('"', "").replace(" ", "").split(delimiter)):
         lines, end, delimiter, *_ = draw(valid_logs())
-    if set(lines[1:]) & set(first[1:]):  # rows of the first again: a file joined with itself is another test
+    rows = _row_values(lines)
+    if rows & seen:  # rows of an export joined before: a file joined with itself is another test
         return b""
+    seen |= rows
     prefix = draw(st.sampled_from([b"", b"", b"\xef\xbb\xbf", f"sep={delimiter}\n".encode()]))
     return prefix + "".join(line + end for line in lines).encode()
 
@@ -150,6 +160,7 @@ def damaged_logs(draw, local_only: bool = False, long_physical: bool = False):
     data = "".join(line + end for line in lines).encode()
     header_len = len(lines[0].encode()) + len(end)
     n_ops = 1 if local_only else draw(st.integers(0, 4))
+    seen = _row_values(lines) if variant == "adc" else set()  # the rows of the exports joined so far
     for _ in range(n_ops):
         family = draw(st.sampled_from(["byte", "line"] if local_only else ["byte", "byte", "line", "header",
                                                                             "encoding", "truncate", "join"]))
@@ -167,7 +178,7 @@ def damaged_logs(draw, local_only: bool = False, long_physical: bool = False):
         elif family == "encoding":
             data = _encode(draw, data)
         elif family == "join":
-            data += _joined_export(draw, variant, lines)
+            data += _joined_export(draw, variant, seen)
         else:
             data = data[:draw(st.integers(0, len(data)))]
     return data, valid, local_only
