@@ -126,6 +126,31 @@ def _encode(draw, data: bytes) -> bytes:
     return text.encode(encoding)
 
 
+def _row_values(lines: list[str]) -> set[tuple[str, ...]]:
+    """A valid log's rows as (tick, v, i, laser) text, whatever its column order."""
+    delimiter = next(d for d in ("\t", ";", ",") if d in lines[0])
+    names = [n.strip(' "') for n in lines[0].split(delimiter)]
+    rows = [[f.strip(' "') for f in line.split(delimiter)] for line in lines[1:]]
+    return {tuple(r[names.index(c)] for c in ADC_HEADER) for r in rows} if set(ADC_HEADER) <= set(names) else set()
+
+
+def _joined_export(draw, variant: str, seen: set) -> bytes:
+    """A second ADC export joined on behind the first (``cat a.csv b.csv``), in its own habits (delimiter, column
+    order, spaces, quotes, line ends), perhaps behind a byte-order mark or Excel's ``sep=`` line. Physical-unit logs
+    are not joined: the second's clock would need its own oracle."""
+    if variant != "adc":
+        return b""
+    lines, end, delimiter, *_ = draw(valid_logs())
+    while not set(ADC_HEADER) <= set(lines[0].replace('"', "").replace(" ", "").split(delimiter)):
+        lines, end, delimiter, *_ = draw(valid_logs())
+    rows = _row_values(lines)
+    if rows & seen:  # rows of an export joined before: a file joined with itself is another test
+        return b""
+    seen |= rows
+    prefix = draw(st.sampled_from([b"", b"", b"\xef\xbb\xbf", f"sep={delimiter}\n".encode()]))
+    return prefix + "".join(line + end for line in lines).encode()
+
+
 @st.composite
 def damaged_logs(draw, local_only: bool = False, long_physical: bool = False):
     """(bytes, valid log, whether the damage is one local change); ``local_only``: one byte or one line;
@@ -135,9 +160,10 @@ def damaged_logs(draw, local_only: bool = False, long_physical: bool = False):
     data = "".join(line + end for line in lines).encode()
     header_len = len(lines[0].encode()) + len(end)
     n_ops = 1 if local_only else draw(st.integers(0, 4))
+    seen = _row_values(lines) if variant == "adc" else set()  # the rows of the exports joined so far
     for _ in range(n_ops):
         family = draw(st.sampled_from(["byte", "line"] if local_only else ["byte", "byte", "line", "header",
-                                                                            "encoding", "truncate"]))
+                                                                            "encoding", "truncate", "join"]))
         if family == "byte":
             if local_only:  # inside the data rows: the header is another test
                 body = _byte_op(draw, data[header_len:]) if len(data) > header_len else data[header_len:]
@@ -151,6 +177,8 @@ def damaged_logs(draw, local_only: bool = False, long_physical: bool = False):
             data = _header_op(draw, head.decode("utf-8", errors="replace"), delimiter).encode() + sep + rest
         elif family == "encoding":
             data = _encode(draw, data)
+        elif family == "join":
+            data += _joined_export(draw, variant, seen)
         else:
             data = data[:draw(st.integers(0, len(data)))]
     return data, valid, local_only
@@ -175,6 +203,67 @@ def _header_of(data: bytes, delimiter: str) -> list[str]:
     names = [h.strip(" \t").strip('"') for h in next(csv.reader([head.decode("utf-8", errors="replace").rstrip("\r")],
                                                                  delimiter=delimiter, skipinitialspace=True))]
     return names[:-1] if names and names[-1] == "" else names
+
+
+def _first_header(data: bytes, delimiter: str) -> tuple[list[str], str, int]:
+    """The names, delimiter and line of the file's header: line 1, or line 2 behind Excel's ``sep=`` line (which
+    names the delimiter: a first export cut to nothing leaves the joined one's)."""
+    body = data[3:] if data.startswith(b"\xef\xbb\xbf") else data
+    first, _, rest = body.partition(b"\n")
+    match = reader._EXCEL_SEPARATOR.fullmatch(first)
+    if match:
+        return _header_of(rest, match.group(1).decode()), match.group(1).decode(), 2
+    return _header_of(data, delimiter), delimiter, 1
+
+
+def _repeated_header(raw: bytes, fmt: reader.LogFormat) -> reader.LogFormat | None:
+    """The format of a repeated header on this line (the header itself parsed by the reader's own line parser: the
+    property is about the rows it governs), found where the reader promises to find one: the whole line, behind a
+    byte-order mark or NUL bytes, or at the end of a row cut off; else None."""
+    kind, content = reader._parse_line(raw, fmt)
+    candidates = []
+    if kind == "row" and raw.startswith(b"\xef\xbb\xbf"):
+        candidates.append(raw[3:])
+    elif kind == "row" and raw.startswith(b"\0"):
+        candidates.append(raw.lstrip(b"\0"))
+    elif kind == "malformed":
+        candidates += [raw[at:] for at in reader.header_starts(raw, {*fmt.header, *fmt.columns})]
+    elif kind in ("header", "remap"):
+        return fmt if kind == "header" else content
+    for candidate in candidates:
+        kind, content = reader._parse_line(candidate, fmt)
+        if kind in ("header", "remap"):
+            return fmt if kind == "header" else content
+    return None
+
+
+def _decimal_after(file_lines: list[bytes], k: int, delimiter: str) -> str:
+    """README's rule for the decimal mark of the rows after the header on line ``k + 1``: a comma in a ';' or tab file
+    whose first 64 KB of rows hold more commas than points."""
+    rows = b"\n".join(file_lines[k + 1:])[:65536]
+    return "," if delimiter != "," and rows.count(b",") > rows.count(b".") else "."
+
+
+def _headers_in_effect(file_lines: list[bytes], header: list[str], delimiter: str,
+                       header_line: int) -> list[tuple[list[str], str, str]]:
+    """The header (names, delimiter, decimal mark) each line is read with: the first, then each repeated header's (a
+    second export joined on, in another column order or delimiter)."""
+    first = (header, delimiter, _decimal_after(file_lines, header_line - 1, delimiter))
+    try:
+        fmt = reader.format_from_header(Path("x.csv"), list(header), [], delimiter)
+    except IngestError:  # not a header of the columns: no row is kept, nothing to read
+        return [first] * len(file_lines)
+    out = [first] * header_line
+    current = first
+    for k in range(header_line, len(file_lines)):
+        found = _repeated_header(file_lines[k].rstrip(b"\n"), fmt)
+        if found is not None:
+            fmt = reader.format_from_header(Path("x.csv"), list(found.header), [], found.delimiter)
+            # the same delimiter keeps its decimal mark; another one's is found from the rows after it
+            decimal = current[2] if fmt.delimiter == current[1] else _decimal_after(file_lines, k, fmt.delimiter)
+            current = (fmt.header, fmt.delimiter, decimal)
+        out.append(current)
+    return out
 
 
 def ingest_bytes(folder: Path, data: bytes):
@@ -216,12 +305,13 @@ def check_damaged_log(folder: Path, data: bytes, valid, local_only: bool, block_
     assert entry["rows_kept"] == len(result.sample) == len(kept_lines)
     assert all(2 <= line <= len(file_lines) for line in q_lines + kept_lines)
     assert len(set(q_lines) | set(kept_lines)) == entry["rows_in"], "a line counted twice"
-    header = _header_of(data, delimiter)
+    header, delimiter, header_line = _first_header(data, delimiter)
     # the valid log's clock holds for the stamps only where the t_s column is still the valid log's
     valid_header = _header_of(lines[0].encode(), delimiter)
     stamps_moved = "t_s" in header and "t_s" in valid_header and header.index("t_s") != valid_header.index("t_s")
+    in_effect = _headers_in_effect(file_lines, header, delimiter, header_line)
     for k, line in enumerate(kept_lines):  # every kept row is exactly what its line says
-        tick, v, i, laser = _oracle_fields(file_lines[line - 1], header, delimiter, decimal)
+        tick, v, i, laser = _oracle_fields(file_lines[line - 1], *in_effect[line - 1])
         if set(ADC_HEADER) <= set(header):
             assert result.sample[k] == tick
             expected = [card_to_physical(CARD, ch, np.array([x]))[0] for ch, x in (("v", v), ("i", i),
@@ -236,8 +326,10 @@ def check_damaged_log(folder: Path, data: bytes, valid, local_only: bool, block_
             expected = [v, i, laser]
         assert [result.v_V[k], result.i_mA[k], result.d_mm[k]] == expected, (line, file_lines[line - 1])
     # the valid logs' rows are all different: a row kept twice is a copy kept (a line repeated, a block sent again)
-    kept_text = [file_lines[line - 1].rstrip(b"\r") for line in kept_lines]
-    assert len(set(kept_text)) == len(kept_text), "a copy of a row kept"
+    # (a copy is the same tick and values: the same text under another column order is another row)
+    kept_text = list(zip(result.sample.tolist(), result.v_V.tolist(), result.i_mA.tolist(), result.d_mm.tolist()))
+    joined_twice = any("the same export joined on twice" in w for w in entry["warnings"])  # said, kept
+    assert joined_twice or len(set(kept_text)) == len(kept_text), "a copy of a row kept"
     if local_only:
         assert entry["rows_kept"] >= len(lines) - 1 - 2, (entry, result.quarantine)
     saved = reader.BLOCK_BYTES

@@ -155,6 +155,38 @@ def test_run_card_integral_float_bits_is_that_integer(tmp_path):
     assert exc.value.field == "adc.bits"
 
 
+def test_run_card_with_a_date_is_ingested_with_the_date_as_text(tmp_path):
+    """``date: 2026-12-13`` (YAML reads a date) escaped as a TypeError from the interim file's JSON metadata."""
+    from smasense.logs.ingest import ingest_to_files, read_interim
+    from logfiles import SETTINGS
+    path = write(tmp_path, adc_lines(), card=None)
+    (path.parent / "run.run.yaml").write_text(yaml.safe_dump(CARD) + "date: 2026-12-13\nstarted: 2026-12-13 10:00:00\n")
+    entry = ingest_to_files(path, "type1", SETTINGS, tmp_path / "interim")
+    assert entry["rows_kept"] == N
+    _, card = read_interim(tmp_path / "interim" / "type1" / "run.parquet")
+    assert card["date"] == "2026-12-13" and card["started"] == "2026-12-13T10:00:00"
+
+
+@pytest.mark.parametrize("extra, message, field", [
+    ("1: one", r"run card key 1 must be text \(quote it\)", "1"),
+    ("blob: !!binary aGVsbG8=", r"run card field 'blob' holds a bytes", "blob"),
+    ("tags: !!set {a, b}", r"run card field 'tags' holds a set", "tags"),
+    ("x: " + "[" * 50000 + "]" * 50000, r"run card of \d+ bytes: at most 65536", None),  # libyaml crashed (stack)
+    ("x: " + "[" * 1000 + "]" * 1000, r"run card nests '\[' or '\{' over 16 deep", None),  # RecursionError in JSON
+    # aliases: nine levels of nine references stand for 9^9 values (the JSON of the metadata never ended)
+    ("a0: &a0 [1]\n" + "".join(f"a{k}: &a{k} [{', '.join([f'*a{k - 1}'] * 9)}]\n" for k in range(1, 10)),
+     r"run card too large or nested too deep", "a4[5][2][7][5][0]"),
+])
+def test_run_card_that_json_cannot_hold_fails_naming_the_field(tmp_path, extra, message, field):
+    from smasense.logs.ingest import ingest_to_files
+    from logfiles import SETTINGS
+    path = write(tmp_path, adc_lines(), card=None)
+    (path.parent / "run.run.yaml").write_text(yaml.safe_dump(CARD) + extra + "\n")
+    with pytest.raises(IngestError, match=r"run.run.yaml(, line \d+)?: " + message) as err:
+        ingest_to_files(path, "type1", SETTINGS, tmp_path / "interim")
+    assert err.value.field == field
+
+
 def test_run_card_not_utf8_or_unreadable_fails_naming_it(tmp_path):
     # these escaped as UnicodeDecodeError and IsADirectoryError
     path = write(tmp_path / "latin1", adc_lines())
@@ -249,3 +281,39 @@ def test_a_data_row_behind_a_comment_mark_is_quarantined_not_skipped(tmp_path):
     assert entry["rows_in"] == N
     line, reason, _, why = only_quarantined(result)
     assert (line, reason) == (22, "malformed_row") and "behind '#'" in why
+
+
+@pytest.mark.parametrize("step", [2, 1000])
+def test_an_adc_counter_that_skips_ticks_between_most_rows_is_rejected_naming_sample(tmp_path, step):
+    # a logger writing every second sample, or microseconds as the tick: every row was kept as its own segment
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [f"{k * step},{10000 + k},{20000 + k},{13000 + k}" for k in range(N)]
+    with pytest.raises(IngestError, match=r"line 1: sample: the counter skips ticks between most rows \(49 gaps") as err:
+        ingest(write(tmp_path, lines))
+    assert err.value.field == "sample"
+    # every second row bad (quarantined): the ticks it leaves out are its own rows' (kept, one segment a row)
+    lines = adc_lines()
+    lines[2::2] = [line.replace(",", ";", 1) for line in lines[2::2]]
+    result, entry = ingest(write(tmp_path / "bad_rows", lines))
+    assert entry["rows_kept"] == N // 2 and entry["gaps"]["count"] == N // 2 - 1
+
+
+def test_a_reason_on_most_rows_is_said_for_the_file_with_what_to_check(tmp_path):
+    # a signed (bipolar) ADC's negative counts quarantined every row with no word for the file of why
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [f"{k},{-1000 - k},{20000 + k},{13000 + k}" for k in range(N)]
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_kept"] == 0 and entry["reasons"] == {"adc_out_of_range": N}
+    assert any(w.startswith(f"v_adc: adc_out_of_range on {N} of {N} rows (first line 2: '-1000'): counts must lie in "
+                            "0..2^bits - 1: check the run card's adc.bits") for w in entry["warnings"]), entry["warnings"]
+
+
+@pytest.mark.parametrize("delimiter, damaged, mark", [(",", "12,10012,20012,1301.", "."),
+                                                     ("\t", "12\t10012\t20012\t1301,", ",")])
+def test_an_adc_count_ending_in_a_bare_decimal_mark_is_quarantined(tmp_path, delimiter, damaged, mark):
+    # a last digit damaged into '.' (',' in a tab file with a decimal comma) was kept as 1301 counts; 10029.000 (a
+    # float-formatted count) is still read
+    lines = [line.replace(",", delimiter) for line in adc_lines()]
+    lines[13] = damaged
+    lines[30] = delimiter.join(["29", f"10029{mark}000", f"20029{mark}0", "13029"])
+    result, entry = ingest(write(tmp_path, lines))
+    assert [(r[0], r[1], r[2], r[3]) for r in result.quarantine] == [(14, "non_numeric", "laser_adc", damaged[-5:])]
+    assert entry["rows_kept"] == N - 1

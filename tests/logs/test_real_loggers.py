@@ -800,3 +800,88 @@ def test_the_clock_of_a_log_short_of_good_rows_is_fitted_on_the_bounded_rows_onl
     monkeypatch.setattr(validate, "CLOCK_WAIT_MAX_ROWS", 64)
     result, entry = ingest(write(tmp_path, lines))
     assert entry["clock"]["offset_ms"] == 0.0 and entry["rows_kept"] == 8 + 136
+
+
+def _adc_rows_with(ticks, delimiter=",", end=""):
+    return [delimiter.join(str(x) for x in (k, 10000 + k, 20000 + k, 13000 + k)) + end for k in ticks]
+
+
+@pytest.mark.parametrize("block_bytes", [None, 97, 4096])
+def test_a_second_export_joined_on_is_judged_by_its_own_habits(tmp_path, monkeypatch, block_bytes):
+    # the second export's every row was quarantined ("a space in a field where the file's rows have none"): its
+    # habits were judged on the first export's rows; and a damaged space in an export without spaces was repaired
+    # where the other export had them
+    monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes or reader.BLOCK_BYTES)
+    first = adc_lines(1200)
+    spaced = ["sample, v_adc, i_adc, laser_adc", *_adc_rows_with(range(100), ", ")]
+    trailing = ["sample,v_adc,i_adc,laser_adc,", *_adc_rows_with(range(100), end=",")]
+    result, entry = ingest(write(tmp_path, first + spaced + trailing))
+    assert entry["rows_kept"] == 1400 and result.quarantine == []
+    warned(entry, "per-line repair habits judged afresh after a repeated header on 2 line(s) (line 1202, 1303)")
+    damaged = spaced + adc_lines(50)
+    damaged[101 + 1 + 23] = "23,10023,20023, 3023"  # in the export without spaces: a digit damaged into a space
+    result, entry = ingest(write(tmp_path / "damaged", damaged))
+    assert [(r[0], r[1]) for r in result.quarantine] == [(126, "malformed_row")]
+    assert entry["rows_kept"] == 149
+
+
+@pytest.mark.parametrize("block_bytes", [None, 64])
+def test_spaces_in_an_ignored_text_column_are_no_damage(tmp_path, monkeypatch, block_bytes):
+    # a row whose note held a space and a comma or quote (read by the reference path) was quarantined as "a space
+    # in a field where the file's rows have none"; a space damaging a read field still is
+    monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes or reader.BLOCK_BYTES)
+    notes = {5: '"heater on, fan off"', 15: 'heater "on"', 25: " heater on", 35: '"spaces, "" and quotes"'}
+    lines = ["sample,v_adc,i_adc,laser_adc,note"] + [f"{row},{notes.get(k, '')}"
+                                                     for k, row in enumerate(_adc_rows_with(range(N)))]
+    lines[1 + 40] = "40,10040,20040, 3040,"
+    result, entry = ingest(write(tmp_path, lines))
+    assert [(r[0], r[1], r[3].split(" where")[0]) for r in result.quarantine] == [
+        (42, "malformed_row", "a space in a field")]
+    assert entry["rows_kept"] == N - 1
+
+
+def test_a_file_joined_with_itself_is_said(tmp_path):
+    # the same export twice behind a repeated header (cat a.csv a.csv): every row kept twice without a word
+    rows = [f"{k},{10000 + 7 * k % 300},{20000 + 11 * k % 500},{13000 + 13 * k % 700}" for k in range(N)]
+    lines = ["sample,v_adc,i_adc,laser_adc", *rows]
+    result, entry = ingest(write(tmp_path, lines + lines))
+    assert entry["rows_kept"] == 2 * N
+    warned(entry, f"the recording from line {N + 3} (after a repeated header) begins with the same rows")
+    other = [f"{k},{10001 + 7 * k % 300},{20000 + 11 * k % 500},{13000 + 13 * k % 700}" for k in range(N)]
+    result, entry = ingest(write(tmp_path / "new", lines + lines[:1] + other))  # a restart measuring anew
+    assert not any("joined on twice" in w for w in entry["warnings"])
+
+
+@pytest.mark.parametrize("block_bytes", [None, 128])
+def test_fixed_width_columns_padding_a_few_rows_are_a_habit(tmp_path, monkeypatch, block_bytes):
+    # printf("%5d"): a laser channel rarely below 10000 counts is padded on those rows only (5 % of them): each was
+    # quarantined as "a space in a field where the file's rows have none" (and split the run into 100 segments)
+    monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes or reader.BLOCK_BYTES)
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [
+        f"{k},{10000 + k % 300},{20000 + k % 400},{9000 + k % 7 if k % 20 == 0 else 13000 + k % 700:5d}"
+        for k in range(2000)]
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_kept"] == 2000 and entry["gaps"]["count"] == 0
+    warned(entry, "spaces around fields stripped on 100 line(s)")
+    assert result.d_mm[0] < result.d_mm[1]  # 9000 counts, read as such
+
+
+def test_a_crlf_file_converted_again_is_rejected_saying_so(tmp_path):
+    # CR CR LF was said to be "CR only (classic Mac)"
+    with pytest.raises(IngestError, match=r"line 1: lines end in CR CR LF \(a CRLF file converted again\?\)"):
+        ingest(write_bytes(tmp_path, text(adc_lines(), "\r\r\n")))
+
+
+
+@pytest.mark.parametrize("cut", ['"1017", "18284", ', '"'])
+def test_a_header_in_another_order_on_the_line_of_a_row_cut_off_is_found(tmp_path, cut):
+    # a quoted export joined on in another column order behind a row cut off (found by scripts/fuzz_ingest.py
+    # --seed 11): only the first header's first name was looked for, so the rows after it were read with the first
+    # header's mapping (v_adc as the tick: wrong values kept)
+    first = ['"sample","v_adc","i_adc","laser_adc"'] + [f'"{k}","{10000 + k}","{20000 + k}","{13000 + k}"'
+                                                        for k in range(30)]
+    second = [f'"{10000 + k}","{k}","{20000 + k}","{13000 + k}"' for k in range(30)]
+    result, entry = ingest(write(tmp_path, first + [cut + '"v_adc","sample","i_adc","laser_adc"'] + second))
+    assert [r[1] for r in result.quarantine] == ["malformed_row"] and entry["rows_kept"] == 60
+    assert result.sample[30:].tolist() == list(range(30))
+    np.testing.assert_array_equal(result.v_V[30:], result.v_V[:30])

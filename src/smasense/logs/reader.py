@@ -45,6 +45,7 @@ _SPACE, _CR, _QUOTE, _TRAILING, _SLOW = 1, 2, 4, 8, 128
 # a per-line repair is applied where the file shows it as a habit, judged on its first rows (``_odd_repairs``)
 HABIT_ROWS = 1000
 HABIT_SAMPLE_BYTES = 65536
+FIXED_WIDTH_ROWS = 2  # padded fields that show fixed-width columns (``_ChunkBuilder._fixed_width``)
 _REPAIR_WORDS = {_SPACE: "spaces around fields stripped", _CR: "CRLF line ends",
                  _QUOTE: "quotes around fields removed", _TRAILING: "trailing delimiter dropped"}
 
@@ -259,6 +260,9 @@ def _read_header(path: Path, f) -> LogFormat:
     raw = head if end < 0 else head[:end]
     if raw.endswith(b"\r"):
         raw = raw[:-1]
+    if raw.endswith(b"\r"):  # CR CR LF: a CRLF file converted to CRLF again
+        raise IngestError(path, "lines end in CR CR LF (a CRLF file converted again?): convert the file to LF or CRLF "
+                          "line ends", line=header_line)
     if b"\r" in raw:
         raise IngestError(path, "lines end in CR only (classic Mac): convert the file to LF or CRLF line ends",
                           line=header_line)
@@ -326,6 +330,8 @@ def _parse_number(buf, p, e, decimal):
             mant = mant * 10 + (buf[p] - 48)
             p += 1
         frac = p - first
+        if frac == 0:  # "5.": the reference path decides (for an ADC count it is a damaged last digit)
+            return 0.0, p, False
         digits += frac
         seen = seen or frac > 0
     if digits > 15 or (p < e and 48 <= buf[p] <= 57):  # beyond exact: the reference path decides
@@ -511,6 +517,7 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
         col = 0
         ok = True
         while True:
+            space_before = fl & 1
             while p < n and buf[p] == 32:
                 p += 1
                 fl |= 1
@@ -549,6 +556,8 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
             while p < n and buf[p] == 32:
                 p += 1
                 fl |= 1
+            if col < ncols and slot[col] < 0:  # an ignored column's spaces are its text's, not a repair
+                fl = (fl & ~1) | space_before
             col += 1
             if p < n and buf[p] == delimiter and col <= ncols:
                 p += 1
@@ -584,8 +593,11 @@ _scan_decimals_first = _make_scan(decimals_first=True)  # physical units
 
 # ------------------------------------------------------------------------------ the reference path
 
-def parse_tokens(tokens: list[str], decimal: str = ".") -> tuple[np.ndarray, np.ndarray]:
-    """Values and field states of text fields: the one definition of what a field means."""
+def parse_tokens(tokens: list[str], decimal: str = ".", counts: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Values and field states of text fields: the one definition of what a field means. ``counts``: the fields
+    are ADC counts and ticks, integers: one that ends in a bare decimal mark (``1301.``) is not a number (a last
+    digit damaged into the mark, or a stray comma in a decimal-comma file: kept, it was a count ten times too
+    small), whereas ``13012.0`` is."""
     pattern = _number_pattern(decimal)
     values = np.full(len(tokens), np.nan)
     state = np.zeros(len(tokens), dtype=np.uint8)
@@ -596,6 +608,8 @@ def parse_tokens(tokens: list[str], decimal: str = ".") -> tuple[np.ndarray, np.
             state[k] = MISSING
         elif low in _INF_TOKENS:
             values[k] = _INF_TOKENS[low]
+        elif counts and token.endswith(decimal):
+            state[k] = NON_NUMERIC
         elif pattern.fullmatch(token):
             values[k] = float(token.replace(decimal, ".") if decimal != "." else token)
         else:
@@ -663,6 +677,8 @@ def _remapped_header(names: list[str], fmt: LogFormat, delimiter: str | None = N
         other = format_from_header(fmt.path, names, [], delimiter or fmt.delimiter, fmt.decimal)
     except IngestError:
         return None
+    if other.extra_columns and (parse_tokens(other.extra_columns, fmt.decimal)[1] == OK).any():
+        return None  # a name that is a number: a row cut off before the header, not its columns
     return other if other.variant == fmt.variant else None
 
 
@@ -744,7 +760,8 @@ class _ChunkBuilder:
         """The rows of ``block`` (whole lines, or one line without its end if ``cut_last``), in chunks of at
         most ``len(block) // 16 + 64`` lines (one chunk for a block of typical lines)."""
         if self.odd is None:
-            self.odd = self._odd_repairs(self.peek(self.fmt.data_offset, HABIT_SAMPLE_BYTES))
+            self.odd = self._odd_repairs(self.peek(self.fmt.data_offset, HABIT_SAMPLE_BYTES),
+                                         "trailing delimiter dropped from the header" in self.fmt.repairs)
         pos = 0
         while pos < len(block):
             capacity = (len(block) - pos) // 16 + 64
@@ -797,10 +814,10 @@ class _ChunkBuilder:
                 kind, content = self._header_behind(raw, int(lines[k]), malformed, content)
             if kind == "malformed" and len(raw) <= MAX_LINE_BYTES:
                 kind, content = self._header_after(raw, int(lines[k]), malformed, content)
-            if kind == "remap":
-                self._remap(content, int(lines[k]), self.peek(self.block_offset + int(spans[k, 1]), 65536))
+            if kind in ("header", "remap") and self._new_recording(kind, content, raw, int(lines[k]),
+                                                                    self.block_offset + int(spans[k, 1])):
                 kind, remap_at = "header", k
-                keep[k + 1:] = False  # read again with the new mapping: their counts too
+                keep[k + 1:] = False  # read again with the new mapping or habits: their counts too
                 self._uncount(flags[k + 1:])
             if cut_last and k == n - 1 and kind in ("row", "malformed") and content != _LONG_LINE_AT_END:
                 kind, content = "malformed", f"last line has no line end (it may be cut off): {raw[:80]!r}"
@@ -809,7 +826,7 @@ class _ChunkBuilder:
                                               f"field?): {raw[:80]!r}")
             if kind == "row":
                 self._count_repairs(raw, int(lines[k]))
-                v, s = parse_tokens(content, self.fmt.decimal)
+                v, s = parse_tokens(content, self.fmt.decimal, self.fmt.variant == "adc")
                 values[k], state[k] = v, s
                 for c in np.flatnonzero(s == NON_NUMERIC).tolist():
                     text[(k, c)] = content[c].strip(" \t")
@@ -839,26 +856,77 @@ class _ChunkBuilder:
         self.flag_lines[7] -= int(np.count_nonzero(~fast))
 
     def _repairs_of(self, raw: bytes) -> int:
-        """The repair bits (``_SPACE``, ``_CR``, ``_QUOTE``, ``_TRAILING``) a line shows, as the scanner sets them."""
+        """The repair bits (``_SPACE``, ``_CR``, ``_QUOTE``, ``_TRAILING``) a line shows, as the scanner sets them
+        (spaces only in or around the fields that are read: an ignored column's text, ``"heater on"``, is its own)."""
         delimiter = self.fmt.delimiter.encode()
         body = raw[:-1] if raw.endswith(b"\r") else raw
-        seen = [b" " in body, body is not raw, b'"' in body,
+        seen = [self._space_in_read_fields(body), body is not raw, b'"' in body,
                 body.rstrip(b" \t").endswith(delimiter) and body.count(delimiter) >= len(self.fmt.header)]
         return sum(1 << bit for bit, found in enumerate(seen) if found)
 
-    def _odd_repairs(self, sample: bytes) -> int:
+    def _space_in_read_fields(self, body: bytes) -> bool:
+        if b" " not in body:
+            return False
+        if (self.fmt.slot >= 0).all():
+            return True
+        try:
+            fields = next(csv.reader([body.decode("utf-8", errors="replace")], delimiter=self.fmt.delimiter))
+        except (csv.Error, StopIteration):
+            return True
+        return any(" " in fields[k] for k in range(len(fields)) if k >= len(self.fmt.slot) or self.fmt.slot[k] >= 0)
+
+    def _new_recording(self, kind: str, content: object, raw: bytes, line: int, after: int) -> bool:
+        """A repeated header (``kind`` "header", or "remap": ``content`` its LogFormat) starts a recording, perhaps
+        another logger's export joined on (``after``: the file offset behind it): its column mapping and delimiter
+        are taken, and its per-line repair habits judged afresh on its own first rows. Whether the lines after it
+        must be read again (a new mapping, or other habits)."""
+        if kind == "remap":
+            self._remap(content, line, self.peek(after, 65536))
+        header = raw.rstrip(b"\r \t")
+        odd = self._odd_repairs(self.peek(after, HABIT_SAMPLE_BYTES), header.endswith(self.fmt.delimiter.encode()))
+        changed = kind == "remap" or odd != self.odd
+        if odd != self.odd:
+            self.notes.repair("per-line repair habits judged afresh after a repeated header", line)
+        self.odd = odd
+        return changed
+
+    def _odd_repairs(self, sample: bytes, header_trailing: bool) -> int:
         """The per-line repairs that could hide damage (a digit flipped into a space, the last one into a
-        delimiter: ``12,10012,20012,1301,``) and that the file does not show as a habit: fewer than a quarter of its
-        first rows (up to HABIT_ROWS, read from the file, so the same in any read blocks) have them, and its header
-        does not end in a delimiter. A line with one of these is quarantined, not repaired."""
-        rows = [r for r in sample.split(b"\n")[:-1][:HABIT_ROWS] if r.strip(b" \t\r")]
+        delimiter: ``12,10012,20012,1301,``) and that the recording does not show as a habit: fewer than a quarter
+        of its first rows (up to HABIT_ROWS, read from the file, so the same in any read blocks; up to the next
+        header: a second export joined on is judged by its own rows) have them, and its header does not end in a
+        delimiter (``header_trailing``). A line with one of these is quarantined, not repaired."""
+        rows = []
+        tick_name = self.fmt.columns[0].encode()
+        for r in sample.split(b"\n")[:-1][:HABIT_ROWS]:
+            if tick_name in r and not r.lstrip(b" \t").startswith(b"#"):  # a header: the next recording's rows
+                break
+            if r.strip(b" \t\r"):
+                rows.append(r)
         odd = 0
         for bit in (_SPACE, _TRAILING):
             shown = sum(bool(self._repairs_of(r) & bit) for r in rows)
-            header_habit = bit == _TRAILING and "trailing delimiter dropped from the header" in self.fmt.repairs
-            if not header_habit and 4 * shown < len(rows):
+            habit = (bit == _TRAILING and header_trailing) or (bit == _SPACE and self._fixed_width(rows))
+            if not habit and 4 * shown < len(rows):
                 odd |= bit
         return odd
+
+    def _fixed_width(self, rows: list[bytes]) -> bool:
+        """Whether the rows show fixed-width columns (``printf("%5d")``: ``13023`` and `` 9000`` in one column): at
+        least FIXED_WIDTH_ROWS of them pad a shorter number with spaces to the width the column's unpadded numbers
+        have. The padded rows may then be few (a channel rarely below 10000 counts); one alone is no habit (a digit
+        damaged into a space, ``13023`` -> `` 3023``, looks the same)."""
+        delimiter = self.fmt.delimiter.encode()
+        split = [r.rstrip(b"\r").split(delimiter) for r in rows]
+        padded_rows: set[int] = set()
+        for c in range(len(self.fmt.header)):
+            widths = [len(f[c]) for f in split if len(f) > c and f[c].strip(b" ") == f[c]]
+            if not widths:
+                continue
+            width = max(set(widths), key=widths.count)  # the unpadded numbers' commonest width
+            padded_rows.update(k for k, f in enumerate(split) if len(f) > c and len(f[c]) == width
+                               and f[c].strip(b" ") != f[c] and b" " not in f[c].strip(b" "))
+        return len(padded_rows) >= FIXED_WIDTH_ROWS
 
     def _odd_words(self, raw: bytes) -> str:
         bits = self._repairs_of(raw) & self.odd
@@ -893,9 +961,10 @@ class _ChunkBuilder:
                       why: object) -> tuple[str, object]:
         """A repeated header at the end of a line cut off (power lost mid-line, the logger restarted and wrote its
         header on the same line): the cut-off row is quarantined, the header starts the new recording; else
-        the line stays malformed."""
-        at = raw.rfind(self.fmt.header[0].encode(), 1)
-        if at > 0:
+        the line stays malformed. The header may be in another column order (exports joined), its first name
+        quoted: it is looked for from each place a column name starts, the first (the longest rest of the line)
+        first."""
+        for at in header_starts(raw, {*self.fmt.header, *self.fmt.columns}):
             behind = _parse_line(raw[at:], self.fmt)
             if behind[0] in ("header", "remap"):
                 malformed.append((line, f"a row cut off by a repeated header on its line (a logger restarted after "
@@ -924,6 +993,20 @@ class _ChunkBuilder:
                                         "restarted after a power loss in a zero-filled file?)"))
                 return behind
         return "row", fields
+
+
+def header_starts(raw: bytes, names: set[str]) -> list[int]:
+    """Where on a line a header could start behind a row cut off: each place one of ``names`` starts (with the quote
+    before it, if any), after the line's first byte, in order."""
+    starts = set()
+    for name in names:
+        if name:
+            at = raw.find(name.encode(), 1)
+            while at > 0:
+                starts.add(at - 1 if raw[at - 1:at] == b'"' and at > 1 else at)
+                at = raw.find(name.encode(), at + 1)
+    return sorted(starts)
+
 
 
 # The read buffer of the last file, kept for the next one: a new buffer is zeroed page by page when it is made,

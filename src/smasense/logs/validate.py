@@ -77,6 +77,9 @@ RESTART_MAX_TICK = 16
 # the ticks a restart's look-ahead reaches (two a row): the rows of a recording kept at these ticks are remembered
 # (33 rows: bounded memory), so that a block sent again near 0 is told from a restart
 HISTORY_TICKS = RESTART_MAX_TICK + 2 * TICK_LOOKAHEAD_ROWS
+# an ADC log whose counter skips ticks between most rows is rejected (``Validator._check_tick_step``) from this many
+# rows kept on: fewer are too few to show a habit (one damaged tick of a short log opens two gaps)
+MIN_ROWS_STEP_CHECK = 10
 _KEEP, _JUMP, _OUT_OF_ORDER, _DUPLICATE, _RESTART = 0, 1, 2, 3, 4
 _TICK_REASON = {_JUMP: "tick_jump", _OUT_OF_ORDER: "tick_out_of_order", _DUPLICATE: "duplicate_tick"}
 _OUTPUTS = ("sample", "v_V", "i_mA", "d_mm", "segment", "line")
@@ -400,11 +403,15 @@ class Validator:
         self.tick_state = np.zeros(9, dtype=np.int64)  # see _judge_ticks
         self.early = np.zeros((HISTORY_TICKS + 1, 4))  # see _judge_ticks
         self.pending: list[tuple[int, str, str, str]] = []
-        self.restart_lines: list[int] = []  # rows where the counter started again without a header
+        self.restart_lines: list[int] = []  # the first few rows where the counter started again without a header
+        self.headerless_restarts = 0  # ... and how many
         self.waiting: list = []  # physical-unit chunks held until the clock is fitted
         self.waiting_good = 0
         self.waiting_rows = 0
         self.refit_after_fall = False  # see _one_recording
+        self.rows_kept = 0
+        self.previous_early: np.ndarray | None = None  # the recording before the last repeated header: see _repeats
+        self.recording_line = 0  # the first row's line of the recording after the last repeated header
 
     # ------------------------------------------------------------------ row-level checks
     def _reasons(self, chunk: Chunk) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -524,8 +531,11 @@ class Validator:
             self.warnings.append(warning)
 
     def _clock_warning(self) -> None:
-        """The warning of a followed clock rate, with the rate of the last fit (the recent rows)."""
+        """The warning of a followed clock rate, with the rate of the last fit (the recent rows); none where no rate
+        is followed, or one shown as +0.0 ppm."""
         a, b = self.clock[_A], self.clock[_B]
+        if not self.clock[_FIT_RATE] or abs(b - 1.0) < 0.05e-6:
+            return
         self._warn(
             f"time stamps drift from the {self.rate:g} Hz grid: their step is {(b - 1.0) * 1e6:+.1f} ppm off the "
             f"run card's (a DAQ with its own clock): aligned with a fitted offset and rate (least squares of t_s "
@@ -567,13 +577,16 @@ class Validator:
                          segment[inner:])
             restarted = np.flatnonzero(status == _RESTART)
             for k in restarted.tolist():
-                self.restart_lines.append(int(head["lines"][k]))
+                self.headerless_restarts += 1
+                if len(self.restart_lines) < 5:  # bounded memory: a counter wrapping every 2^16 rows of a long log
+                    self.restart_lines.append(int(head["lines"][k]))
             status[restarted] = _KEEP
             bad = np.flatnonzero(status != _KEEP)
             for k in bad.tolist():
                 records.append((int(head["lines"][k]), _TICK_REASON[int(status[k])], tick_field,
                                 _shown(head["raw"][k])))
             keep = slice(None) if len(bad) == 0 else np.flatnonzero(status == _KEEP)
+            self.rows_kept += n - len(bad)
             parts.append({"sample": head["ticks"][keep], "v_V": head["v_V"][keep], "i_mA": head["i_mA"][keep],
                           "d_mm": head["d_mm"][keep], "segment": segment[keep], "line": head["lines"][keep]})
             self.queue.pop(0)
@@ -593,7 +606,7 @@ class Validator:
         kept, records, lo = [], [], 0
         for p, part in enumerate(chunk.split_at_restarts()):
             if p:
-                k, r = self._restart()
+                k, r = self._restart(int(part.lines[0]) if len(part.lines) else 0)
                 kept.append(k)
                 records.extend(r)
             hi = lo + len(part.lines)
@@ -619,13 +632,28 @@ class Validator:
     def finish(self) -> tuple[dict, list]:
         head, head_records = self._drain_all()
         kept, records = self._judge(final=True)
-        if self.clock[_FIT_RATE] and abs(self.clock[_B] - 1.0) >= 0.05e-6:  # a rate shown as +0.0 ppm is none
-            self._clock_warning()
-        if self.restart_lines:
-            shown = ", ".join(str(x) for x in self.restart_lines[:5]) + (", ..." if len(self.restart_lines) > 5 else "")
-            self._warn(f"the counter started again near 0 without a header on {len(self.restart_lines)} line(s) "
+        self._check_tick_step()
+        self._repeats()
+        self._clock_warning()
+        if self.headerless_restarts:
+            shown = ", ".join(str(x) for x in self.restart_lines) + (", ..." if self.headerless_restarts > 5 else "")
+            self._warn(f"the counter started again near 0 without a header on {self.headerless_restarts} line(s) "
                        f"(line {shown}): a logger restart or a counter wrapped; a new segment each")
         return concat_kept([head, kept]), head_records + self._flush(records)
+
+    def _check_tick_step(self) -> None:
+        """An ADC log whose counter skips ticks between most of its rows, more ticks than it has bad rows (``0, 2, 4,
+        ...``: a logger writing every second sample; ``0, 1000, 2000, ...``: a time stamp in microseconds) does not
+        count samples at the run card's rate: rejected naming ``sample`` (its rows were kept, one segment each: a run
+        without a window). A physical-unit log's step is checked on its stamps (``_fit_clock``)."""
+        gaps, missing = int(self.tick_state[3]), int(self.tick_state[4])
+        if (self.fmt.variant != "adc" or self.rows_kept < MIN_ROWS_STEP_CHECK or 2 * gaps <= self.rows_kept
+                or missing <= self.rows_in - self.rows_kept):
+            return
+        raise IngestError(self.fmt.path, f"sample: the counter skips ticks between most rows ({gaps} gaps, "
+                          f"{missing} missing ticks, among {self.rows_kept} rows kept): it must count samples at the "
+                          f"run card's sample_rate_Hz = {self.rate:g}, one a sample (a logger writing every Nth "
+                          "sample, or a time stamp in another unit?)", line=self.fmt.header_line, field="sample")
 
     def _one_recording(self, t_s: np.ndarray, lines: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The fit's stamps up to the first that falls back near 0 (where the stamps may start again without a
@@ -678,7 +706,7 @@ class Validator:
             records.extend(flushed)
         return concat_kept(parts), records
 
-    def _restart(self) -> tuple[dict, list]:
+    def _restart(self, first_line: int) -> tuple[dict, list]:
         """A repeated header: the logger restarted. The rows so far are judged without look-ahead past it; the
         new recording's counter is judged afresh (it may start again from 0), in a new segment; a physical-unit
         recording's clock is fitted afresh on its own first rows (a DAQ started again puts its first stamp
@@ -689,15 +717,30 @@ class Validator:
             self.tick_state[1] = 0
             self.tick_state[2] += 1
         self.tick_state[8] = 0
+        self._repeats()
+        self.previous_early, self.recording_line = self.early.copy(), first_line
         self.early[:, 0] = 0.0
         if self.fmt.variant == "physical":
             self._forget_clock()
         return concat_kept([head, kept]), head_records + self._flush(records)
 
+    def _repeats(self) -> None:
+        """A warning where the recording after a repeated header began with the rows the one before it began with
+        (their first HISTORY_TICKS ticks, values varying): the same export joined on twice (``cat a.csv a.csv``).
+        Its rows are kept: telling every row of it from a new recording would mean remembering every row."""
+        if self.previous_early is None:
+            return
+        before, now = self.previous_early, self.early
+        both = (before[:, 0] == 1.0) & (now[:, 0] == 1.0)
+        if (np.count_nonzero(both) >= TICK_LOOKAHEAD_ROWS and np.array_equal(before[both, 1:], now[both, 1:])
+                and np.ptp(now[both, 1:], axis=0).any()):
+            self.warnings.append(f"the recording from line {self.recording_line} (after a repeated header) begins "
+                                 "with the same rows, ticks and values, as the one before it: the same export joined "
+                                 "on twice? Its rows are kept (only a recording's first rows are compared)")
+
     def _forget_clock(self) -> None:
         """A new recording of a physical-unit log: its clock is fitted afresh on its own first rows."""
-        if self.clock[_FIT_RATE] and abs(self.clock[_B] - 1.0) >= 0.05e-6:
-            self._clock_warning()
+        self._clock_warning()
         self.clock[:] = 0.0
         self.phase = None
 
