@@ -399,24 +399,42 @@ def test_wire_constants_c_matches_the_calibrated_reference(name, tmp_path):
     assert np.mean(ref > 0) > 0.1   # not all clipped by the ReLU: the comparison sees the network
     np.testing.assert_allclose(c_out, ref, atol=1e-4 * constants.D_scale_mm)
     # the same wire set at run time from its physical constants (sma_shared_wire_set): the firmware's route
-    from smasense.export.calibrated import c_calibration_source, c_wire_calibration, c_wire_set, c_wire_set_sources
+    from smasense.export.calibrated import (c_calibration_source, c_wire_calibration, c_wire_set, c_wire_set_sources,
+                                            shipped_parity)
 
     for fname, text in c_wire_set_sources(2, spec.h1_units, spec.last_hidden_units).items():
         (tmp_path / fname).write_text(text)
     setter = compile_shared(tmp_path / f"{PREFIX}_wire_set.c", tmp_path / "wire_set.so")
     calibration = c_wire_calibration(net, norm, calib).astype(np.float32)
-    (tmp_path / "calibration.c").write_text(c_calibration_source("w", calibration, 2, spec.h1_units))
-    compile_shared(tmp_path / "calibration.c", tmp_path / "calibration.so")
+    (tmp_path / f"{PREFIX}_calibration_w.c").write_text(c_calibration_source("w", calibration, 2, spec.h1_units))
     set_fields = c_wire_set(setter, calibration, 95.0, 0.35, 12.0)
     np.testing.assert_allclose(set_fields, fields, rtol=1e-6, atol=1e-7)
-    np.testing.assert_allclose(WireHostModel(lib, 10, 2, set_fields).net(windows), ref, atol=1e-4 * constants.D_scale_mm)
+    # the export's parity runs the SHIPPED files: the baked constants and the calibration as their .c files define
+    # them (a swapped field in either generator fails here), the setter's struct from the physical constants
+    (tmp_path / f"{PREFIX}_wire_w.c").write_text(c_wire_source("w", fields, constants, 2, spec.h1_units))
+    tol = 1e-4 * constants.D_scale_mm
+    build = tmp_path / "build"
+    build.mkdir()
+    figures, _ = shipped_parity(tmp_path, "w", constants, 10, len(fields), windows, ref, build)
+    assert figures["c_net_vs_onnxruntime_max_abs_mm"] <= tol and figures["c_wire_set_vs_onnxruntime_max_abs_mm"] <= tol
+    # ... and the setter's figure is the setter's: a shipped calibration off by 1 % strain in the output bias fails
+    # it alone (the baked constants still agree)
+    off = calibration.copy()
+    off[-1] += 1.0
+    (tmp_path / f"{PREFIX}_calibration_w.c").write_text(c_calibration_source("w", off, 2, spec.h1_units))
+    figures, _ = shipped_parity(tmp_path, "w", constants, 10, len(fields), windows, ref, build)
+    assert figures["c_net_vs_onnxruntime_max_abs_mm"] <= tol
+    assert figures["c_wire_set_vs_onnxruntime_max_abs_mm"] > 100 * tol
     other = WireConstants(120.0, 0.2, 3.0)   # another reading: another wire struct, the Python reference agrees
     with torch.inference_mode():
         ref_other = PhysicalCalibratedNet(net, norm, other, calib)(torch.from_numpy(windows)).numpy()
     np.testing.assert_allclose(WireHostModel(lib, 10, 2, c_wire_set(setter, calibration, 120.0, 0.2, 3.0)).net(windows),
                                ref_other, atol=1e-4 * other.D_scale_mm)
-    for bad in ((0.0, 0.35, 12.0), (float("nan"), 0.35, 12.0), (95.0, float("inf"), 12.0), (95.0, 0.35, -1.0)):
-        assert c_wire_set(setter, calibration, *bad) is None   # refused: the wire is left unchanged
+    # refused, the wire left unchanged: non-finite, zero, negative, subnormal constants (R_cold = 1e-39 divides a
+    # gain to Inf) and constants whose product overflows to Inf
+    for bad in ((0.0, 0.35, 12.0), (float("nan"), 0.35, 12.0), (95.0, float("inf"), 12.0), (95.0, 0.35, -1.0),
+                (1e-39, 0.35, 12.0), (95.0, 1e-45, 12.0), (95.0, 0.35, 3e38)):
+        assert c_wire_set(setter, calibration, *bad) is None, bad
 
 
 def test_output_ridge_refits_the_output_neuron_and_ignores_clipped_windows():
