@@ -106,6 +106,13 @@ def test_held_out_wire_never_enters_shared_training(smoke_data, tmp_path):
                              "R+P+D", "test")
     with pytest.raises(ConfigError, match="held-out wire.s. type2"):
         fit_shared_normalization([split], ["type2"])
+    # ... nor early stopping (the epoch is chosen on the val splits): refused before any training
+    from smasense.nets.shared import train_shared
+
+    train_split = normalized_split(_table(np.random.default_rng(1)), WireCard("type1", 50e-6, 0.2, 23.0, 66.65), SPEC,
+                                   "R+P+D", "train")
+    with pytest.raises(ConfigError, match="early-stopping wires .* held-out wire.s. type2"):
+        train_shared([train_split], [train_split, split], None, None, None, ["type2"], {}, "R+P+D")
     # the extra training wires train the shared model beside the scored ones
     assert check_config(_cfg(common, "calibrate.extra_training_wires=[type2]", "calibrate.validation_wires=[]")) == \
         (["type1", "type2"], [])
@@ -114,16 +121,19 @@ def test_held_out_wire_never_enters_shared_training(smoke_data, tmp_path):
         cfg = _cfg(common, f"paths.models={tmp_path / variant}")
         shared, held = check_config(cfg)
         cards = {w: wire_card(cfg, w, run_card_ambient_C(root / "data" / "interim" / w)) for w in shared}
+        # every split of the held-out wire is garbage: its training, early-stopping (val) and test data
+        held_splits = [root / "data" / "processed" / "type2" / f"{k}.parquet" for k in ("train", "val", "test")]
+        saved = [p.read_bytes() for p in held_splits]
         if variant == "garbage":
-            held_train = root / "data" / "processed" / "type2" / "train.parquet"
-            saved = held_train.read_bytes()
-            held_train.write_bytes(b"not a parquet file")
+            for p in held_splits:
+                p.write_bytes(b"not a parquet file")
         try:
             net, card = ensure_shared(cfg, shared, held, cards)
         finally:
-            if variant == "garbage":
-                held_train.write_bytes(saved)
+            for p, b in zip(held_splits, saved):
+                p.write_bytes(b)
         assert card["training_wires"] == ["type1"] and card["held_out"] == ["type2"]
+        assert card["early_stopping_wires"] == ["type1"] and card["normalization_wires"] == ["type1"]
         weights.append({k: v.clone() for k, v in net.state_dict().items()})
     assert all(torch.equal(weights[0][k], weights[1][k]) for k in weights[0])
 
@@ -202,14 +212,27 @@ def test_fits_and_early_stopping_never_see_the_test_split(smoke_models, tmp_path
         few_shot_fits.append(float(ds.target.abs().max()))
         return real_calibration(net, ds, *args, **kwargs)
 
+    calibrations, real_calibrate_on = [], calibrate.calibrate_on
+
+    def spy_calibrate_on(net, norm, rec, c):   # the last window end each few-shot fit sees [samples]
+        calibrations.append(int(rec.ends.max()))
+        return real_calibrate_on(net, norm, rec, c)
+
     monkeypatch.setattr(train, "fit", spy_fit)
     monkeypatch.setattr(calibrate, "fit_calibration", spy_calibration)
+    monkeypatch.setattr(calibrate, "calibrate_on", spy_calibrate_on)
     moved = [o for o in common if not o.startswith("paths.root=")] + [f"paths.root={tmp_path}"]
     result = run_stage(_cfg(moved, "calibrate.n_jobs=1"))   # one process: the spies see every fit
     assert len(fits) == 5   # the shared model, two references, two models from scratch (20 s)
     assert max(max(f) for f in fits) < 50.0, fits   # mm or % strain: never the test laser's 777 mm
     assert len(few_shot_fits) == 2 * (2 * 3 + 1)   # per wire: 2 lengths x (calib., random, compared), the export
     assert max(few_shot_fits) < 50.0, few_shot_fits
+    # each point of the learning curve sees its seconds only (calibration excitation, random log, compared method;
+    # then the export's 20 s), from either recording
+    rate_Hz = json.loads((tmp_path / "data" / "processed" / "type1" / "spec.json").read_text())["sample_rate_Hz"]
+    seconds = [10, 10, 10, 20, 20, 20, 20] * 2
+    assert all(end < s * rate_Hz for end, s in zip(calibrations, seconds)), (calibrations, rate_Hz)
+    assert sum(end >= 10 * rate_Hz for end in calibrations) >= 6   # the 20 s fits do reach past the first 10 s
     for r in result["wires"].values():   # ... while every score reads the test split
         assert r["reference_rmse_mm"] > 700 and r["zero_shot_rmse_mm"] > 700
 
@@ -312,7 +335,7 @@ def test_calibrated_export_checks_the_shared_onnx_it_copies(smoke_models, tmp_pa
     assert calibrate_wire(cfg, "type1", 20, shared_onnx=good)["checks"]["onnx_parity"]
 
 
-def test_calibrate_errors(smoke_models):
+def test_calibrate_errors(smoke_models, monkeypatch):
     from smasense.nets.calibrate import calibrate_wire, check_recording
     from smasense.nets.shared import WireSplit
 
@@ -326,6 +349,13 @@ def test_calibrate_errors(smoke_models):
                      None, [], 1.0)
     with pytest.raises(SmasenseError, match="never left the cold state"):
         check_recording(cold, 30, cfg.calibrate)
+    # ... and the entry point's calibrate_wire refuses such a recording before any fit or export
+    import smasense.nets.calibrate as calibrate
+
+    monkeypatch.setattr(calibrate, "record_calibration", lambda *args, **kwargs: cold)
+    with pytest.raises(SmasenseError, match="never left the cold state"):
+        calibrate_wire(cfg, "type2", 30)
+    monkeypatch.undo()
     # the entry point: an unknown wire is one clear line naming it and the known ones, no traceback
     run = subprocess.run([sys.executable, "pipelines/calibrate.py", "wire=nope", "seconds=60", *common],
                          capture_output=True, text=True, cwd=Path(__file__).parents[2])

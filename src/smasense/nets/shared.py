@@ -113,11 +113,14 @@ def fit_shared_normalization(splits: list[WireSplit], held_out: list[str] = ()) 
     return Normalization.fit(FEATURES, [np.concatenate([s.x[:, k] for s in splits]) for k in range(len(FEATURES))])
 
 
-def check_held_out(training_wires: list[str], held_out: list[str]) -> None:
-    """A held-out wire must never reach the shared model's training."""
+TRAINING_WIRES = "training wires (calibrate.shared_wires, calibrate.extra_training_wires)"
+
+
+def check_held_out(training_wires: list[str], held_out: list[str], what: str = TRAINING_WIRES) -> None:
+    """A held-out wire must never reach the shared model's training (``what``: the wires' role, for the error)."""
     leak = sorted(set(training_wires) & set(held_out))
     if leak:
-        raise ConfigError(f"the shared model's training wires (calibrate.shared_wires, calibrate.extra_training_wires) "
+        raise ConfigError(f"the shared model's {what} "
                           f"contain held-out wire(s) {', '.join(leak)} (calibrate.validation_wires, "
                           "calibrate.blind_wires): it must never see them")
 
@@ -311,7 +314,9 @@ def train_shared(train: list[WireSplit], val: list[WireSplit], arch: ArchSpec, t
     from smasense.nets.module import SelfSensingModule
     from smasense.nets.train import fit
 
-    check_held_out([s.wire for s in train + val], held_out)
+    check_held_out([s.wire for s in train], held_out)
+    # early stopping picks the epoch by the val splits: a held-out wire there would select the model on it
+    check_held_out([s.wire for s in val], held_out, "early-stopping wires (their validation splits)")
     torch.manual_seed(int(t.seed))
     norm = fit_shared_normalization(train, held_out)
     train_ds, val_ds = pooled_dataset(train, norm), pooled_dataset(val, norm)
