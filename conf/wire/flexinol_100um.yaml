@@ -3,6 +3,8 @@
 # Sources: [DS] Dynalloy "Technical characteristics of Flexinol actuator wires" (data sheet, table of
 # diameters): 0.004" = 0.100 mm, resistance 3.0 ohm/inch (118 ohm/m), pull force 143 g, approx. current
 # for 1 s contraction 200 mA, cooling time 1.1 s (LT, 70 C alloy).
+# The data sheet's ohm/m is cited, not used: R comes from the material's resistivity and the geometry
+# (~7 % above rho/A when cold: martensite, stretched); docs/simulator_card_held_out_wires.md, "Resistance".
 # [CC] Churchill-Chu natural convection of a horizontal cylinder (Incropera, eq. 9.34), as for type2/type3.
 # Thicker Flexinol (0.006" = 410 mA, 0.010" = 1050 mA, 0.012" = 1500 mA) needs more than the seed rig's
 # 200 mA current source (conf/rig/stm32h743.yaml), so 0.004" is the thickest wire this rig can drive.

@@ -6,6 +6,8 @@
 # Sources: [DS] Dynalloy "Technical characteristics of Flexinol actuator wires" (data sheet, table of
 # diameters): 0.001" = 0.025 mm, resistance 36.2 ohm/inch (1425 ohm/m), pull force 7 g at the 172-190 MPa
 # working stress, approx. current for 1 s contraction 45 mA, cooling time 0.18 s (LT, 70 C alloy).
+# The data sheet's ohm/m is cited, not used: R comes from the material's resistivity and the geometry
+# (~7 % above rho/A when cold: martensite, stretched); docs/simulator_card_held_out_wires.md, "Resistance".
 # [CC] Churchill-Chu natural convection of a horizontal cylinder (Incropera, eq. 9.34), as for type2/type3.
 # [SS] limits: the current whose steady state (WireParams.steady_state_temperature_C, full austenite) stays
 # below Flexinol LT's 150 C training limit, as flexinol_25um; the sensing floor about 6.5 % of it, as type1-3.

@@ -5,6 +5,8 @@
 # Only what differs from the material (conf/material/flexinol.yaml) and from the seed's set-up is stated.
 # Sources: [DS] Dynalloy "Technical characteristics of Flexinol actuator wires": 0.002" = 0.050 mm,
 # 12.0 ohm/inch (472 ohm/m), pull force 36 g, 85 mA for a 1 s contraction, cooling time 0.4 s (LT).
+# The data sheet's ohm/m is cited, not used: R comes from the material's resistivity and the geometry
+# (~7 % above rho/A when cold: martensite, stretched); docs/simulator_card_held_out_wires.md, "Resistance".
 # [SS] limits: the current whose steady state (WireParams.steady_state_temperature_C, full austenite) stays
 # below Flexinol LT's 150 C training limit, as flexinol_50um_300mm; the sensing floor as type1.
 defaults:

@@ -2,6 +2,8 @@
 # but 300 mm long: a length change alone. Only what differs from the material and type1 is stated.
 # Sources: [DS] Dynalloy "Technical characteristics of Flexinol actuator wires": 0.002" = 0.050 mm,
 # 12.0 ohm/inch (472 ohm/m), pull force 36 g, 85 mA for a 1 s contraction, cooling time 0.4 s (LT).
+# The data sheet's ohm/m is cited, not used: R comes from the material's resistivity and the geometry
+# (~7 % above rho/A when cold: martensite, stretched); docs/simulator_card_held_out_wires.md, "Resistance".
 defaults:
   - /material@material: flexinol
   - _self_
