@@ -9,6 +9,9 @@ defaults:
   - _self_
 
 seconds: 60           # with `wire=`: seconds of laser data of the calibration excitation (0: zero-shot)
+R_cold_ohm: null       # with `wire=` and seconds=0: a new wire's cold-resistance reading [ohm]; no logs needed,
+                       # the zero-shot export is written unscored (no laser data)
+ambient_C: null        # with R_cold_ohm: the run's ambient temperature [C] (null: the rig's, conf/rig)
 
 # The sections this stage reads: its MLflow params and config_hash, and its params in dvc.yaml
 # (tests/test_pipeline_config.py keeps the two equal).

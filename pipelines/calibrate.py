@@ -3,6 +3,7 @@
     python pipelines/calibrate.py                                  # the stage: shared model, curves, exports
     python pipelines/calibrate.py wire=flexinol_100um seconds=60   # calibrate one wire on 60 s of laser data
     python pipelines/calibrate.py wire=flexinol_25um seconds=0     # zero-shot: run card + cold resistance only
+    python pipelines/calibrate.py wire=flexinol_25um seconds=0 R_cold_ohm=178.4   # a new wire, no logs: unscored
 """
 
 import hydra

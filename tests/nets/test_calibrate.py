@@ -335,6 +335,29 @@ def test_calibrated_export_checks_the_shared_onnx_it_copies(smoke_models, tmp_pa
     assert calibrate_wire(cfg, "type1", 20, shared_onnx=good)["checks"]["onnx_parity"]
 
 
+def test_zero_shot_of_a_new_wire_from_its_run_card_and_a_cold_reading(smoke_models):
+    """A wire with no logs at all (no data/processed, no data/interim): `wire=<name> seconds=0 R_cold_ohm=<r>`
+    writes its zero-shot export, parity-checked on a synthetic electrical log and marked unscored."""
+    from smasense.nets.calibrate import run_stage, shared_dir
+
+    root, common = smoke_models
+    wire = "flexinol_25um_150mm"   # a configured wire the smoke profile never simulates
+    assert not (root / "data" / "processed" / wire).exists() and not (root / "data" / "interim" / wire).exists()
+    if not (shared_dir(_cfg(common)) / "shared_card.json").exists():
+        pytest.skip("needs the stage's shared model (test_calibrate_stage_and_calibrated_export)")
+    result = run_stage(_cfg(common, f"wire={wire}", "seconds=0", "R_cold_ohm=334.5"))
+    out = root / "models" / "calibrate" / "exports" / wire
+    on_disk = json.loads((out / "calibrated.json").read_text())
+    assert on_disk == result and all(result["checks"].values()) and result["c_stream_ticks_compared"] > 0
+    assert result["scored"] is False and result["test_rmse_mm"] is None and "unscored" in result["mode"]
+    assert result["constants"]["R_cold_ohm"] == pytest.approx(334.5)
+    assert (out / "c" / f"sma_shared_calibration_{wire}.c").exists()
+    for bad, match in ((["seconds=0", "R_cold_ohm=0"], "not a positive cold-resistance reading"),
+                       (["seconds=30", "R_cold_ohm=334.5"], "calibrates zero-shot")):
+        with pytest.raises(SmasenseError, match=match):
+            run_stage(_cfg(common, f"wire={wire}", *bad))
+
+
 def test_calibrate_errors(smoke_models, monkeypatch):
     from smasense.nets.calibrate import calibrate_wire, check_recording
     from smasense.nets.shared import WireSplit

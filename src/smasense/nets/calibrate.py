@@ -19,7 +19,9 @@
    model's embedded cost beside NN10's on the emulated Cortex-M7.
 
 ``python pipelines/calibrate.py wire=<name> seconds=<s>``: one wire's calibration (``seconds=0``: zero-shot)
-and its calibrated export, with the shared model the stage trained.
+and its calibrated export, with the shared model the stage trained (scored on the wire's test split);
+``wire=<name> seconds=0 R_cold_ohm=<reading>``: a new wire with only its run card and a cold-resistance reading
+(no logs): the zero-shot export, unscored (:func:`zero_shot_from_reading`).
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ from smasense.config import compose_config, stage_params
 from smasense.errors import ConfigError, SmasenseError
 from smasense.features.normalization import Normalization
 from smasense.features.preprocess import FeatureSettings, load_spec, process_run
-from smasense.features.wire_normalization import VARIANTS, WireCard
+from smasense.features.wire_normalization import VARIANTS, WireCard, WireConstants
 from smasense.logs.calibration import card_to_physical
 from smasense.logs.ingest import read_interim
 from smasense.util.io import atomic_write_bytes
@@ -442,6 +444,62 @@ def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_
     return result
 
 
+def parity_log(cfg: DictConfig, wire: str, R_cold_ohm: float, shared_card: dict, seconds: float = 30.0):
+    """A synthetic electrical log for the parity checks of an export without laser data: the calibration
+    excitation's current over the wire's characterization range, and v = i R with R swept 0-10 % above the
+    cold-resistance reading with the current (a heating wire's range). It checks that the ONNX, C and Python
+    implementations agree on the wire's inputs, not what the wire would measure. Returns the physical-unit
+    windows and the raw ``(v_V, i_mA, segment)`` run."""
+    from smasense.features.preprocess import features_from_signals
+    from smasense.features.windows import WindowSpec, gather, valid_window_ends
+    from smasense.rig.params import wire_from_config
+
+    wire_p = wire_from_config(cfg.wires[wire])
+    low, high = wire_p.char_current_min_mA, wire_p.char_current_max_mA
+    rate_Hz = float(shared_card["sample_rate_Hz"])
+    i = calibration_current(seconds, rate_Hz, np.random.default_rng(0), low=low, high=high,
+                            frequency_min_Hz=wire_p.char_frequency_min_Hz, frequency_max_Hz=wire_p.char_frequency_max_Hz)
+    v = 1e-3 * i * R_cold_ohm * (1.0 + 0.1 * (i - low) / (high - low))
+    segment = np.zeros(len(i), np.int32)
+    settings = FeatureSettings.from_config(OmegaConf.create({
+        "sample_rate_Hz": rate_Hz, "window": shared_card["window"], "low_current": shared_card["low_current"],
+        "filter": {k: shared_card["filter"][k] for k in ("window_samples", "sigma_samples")}}))
+    feats = features_from_signals(v, i, segment, settings)
+    x = np.stack([feats[k] for k in shared_card["architecture"]["inputs"]], axis=1)
+    window = WindowSpec(shared_card["window"]["n_samples"], shared_card["window"]["lag_samples"])
+    ends = valid_window_ends(segment, np.all(np.isfinite(x), axis=1), window,
+                             warmup_samples=settings.filter_window_samples)
+    return gather(x, ends, window).astype(np.float32), [(v, i, segment)]
+
+
+def zero_shot_from_reading(cfg: DictConfig, wire: str, R_cold_ohm: float, ambient_C: float | None = None) -> dict:
+    """Zero-shot export of a wire with no laser data and no processed logs: its run card (conf/wire/<wire>.yaml)
+    and one cold-resistance reading. Written UNSCORED (no test split: ``test_rmse_mm`` is None); the parity
+    checks run on :func:`parity_log`."""
+    from smasense.export.calibrated import export_calibrated
+
+    check_wire_known(cfg, wire)
+    if not np.isfinite(R_cold_ohm) or R_cold_ohm <= 0:
+        raise SmasenseError(f"calibrate {wire}: R_cold_ohm = {R_cold_ohm!r} is not a positive cold-resistance reading")
+    ambient_C = float(cfg.rig.ambient.temperature_C if ambient_C is None else ambient_C)
+    card = wire_card(cfg, wire, ambient_C)
+    constants = WireConstants.laser_free(card, float(R_cold_ohm)).for_variant(str(cfg.calibrate.normalization))
+    net, shared_card = load_shared(shared_dir(cfg))
+    windows, logs = parity_log(cfg, wire, float(R_cold_ohm), shared_card)
+    out_dir = Path(cfg.paths.models) / "calibrate" / "exports" / wire
+    result = export_calibrated(net, shared_card, wire, constants, Calibration.identity(net.spec), windows, logs,
+                               out_dir, OmegaConf.to_container(cfg.export.tolerance_mm),
+                               extra={"mode": "zero-shot, unscored (no laser data)", "seconds": 0.0, "scored": False,
+                                      "held_out": wire in held_out_wires(cfg.calibrate),
+                                      "role": wire_role(cfg.calibrate, wire), "test_rmse_mm": None,
+                                      "test_rmse_pct_of_stroke": None, "ambient_C": ambient_C,
+                                      "parity_inputs": "synthetic electrical log (parity_log): implementations "
+                                                       "agree; no accuracy figure"})
+    log.warning("%s: zero-shot export from R_cold = %g ohm at %g C ambient, UNSCORED (no laser data); export in %s",
+                wire, R_cold_ohm, ambient_C, out_dir)
+    return result
+
+
 def _wire_job(cfg: DictConfig, wire: str, card: WireCard, reference: str, shared_onnx: Path) -> tuple[dict, dict]:
     """One wire's learning curve and calibrated export (a joblib job: one core)."""
     torch.set_num_threads(1)
@@ -464,6 +522,11 @@ def run_stage(cfg: DictConfig) -> dict:
 
     c = cfg.calibrate
     if cfg.get("wire"):
+        if cfg.get("R_cold_ohm") is not None:   # a new wire: its run card and a cold-resistance reading only
+            if float(cfg.seconds) != 0:
+                raise ConfigError(f"calibrate: R_cold_ohm= calibrates zero-shot (seconds=0), got seconds={cfg.seconds}; "
+                                  "few-shot needs the wire's logs (data/processed and data/interim)")
+            return zero_shot_from_reading(cfg, str(cfg.wire.name), float(cfg.R_cold_ohm), cfg.get("ambient_C"))
         return calibrate_wire(cfg, str(cfg.wire.name), float(cfg.seconds))
     shared, held = check_config(cfg)
     wires = list(c.shared_wires) + held   # scored per wire; the extra training wires only train the shared model
