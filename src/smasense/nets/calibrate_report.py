@@ -307,7 +307,9 @@ def markdown(result: dict) -> str:
         row = result["normalization_ablation_pct_of_stroke"][v]
         lines.append(f"| {VARIANT_LABELS[v]} | " + " | ".join(f"{row[w]:.1f}" for w in result["wires"]) + " |")
     lines += ["", "## Calibrated exports (" + f"{result['export_seconds']:g} s few-shot)", "",
-              "C wire set at run time: `sma_shared_wire_set` from R_cold, P_scale, D_scale and the calibration.", "",
+              "The C files as shipped, compiled and read back: C net with `sma_shared_wire_<wire>.c`'s constants; "
+              "C wire set at run time: `sma_shared_wire_set` from R_cold, P_scale, D_scale and "
+              "`sma_shared_calibration_<wire>.c`.", "",
               "| wire | test RMSE [mm] | [% stroke] | ONNX vs torch [mm] | C net vs onnxruntime [mm] | "
               "C wire set at run time vs onnxruntime [mm] | C stream vs Python [mm] | checks |",
               "|---|---:|---:|---:|---:|---:|---:|---|"]
