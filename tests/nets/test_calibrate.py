@@ -106,6 +106,13 @@ def test_held_out_wire_never_enters_shared_training(smoke_data, tmp_path):
                              "R+P+D", "test")
     with pytest.raises(ConfigError, match="held-out wire.s. type2"):
         fit_shared_normalization([split], ["type2"])
+    # ... nor early stopping (the epoch is chosen on the val splits): refused before any training
+    from smasense.nets.shared import train_shared
+
+    train_split = normalized_split(_table(np.random.default_rng(1)), WireCard("type1", 50e-6, 0.2, 23.0, 66.65), SPEC,
+                                   "R+P+D", "train")
+    with pytest.raises(ConfigError, match="early-stopping wires .* held-out wire.s. type2"):
+        train_shared([train_split], [train_split, split], None, None, None, ["type2"], {}, "R+P+D")
     # the extra training wires train the shared model beside the scored ones
     assert check_config(_cfg(common, "calibrate.extra_training_wires=[type2]", "calibrate.validation_wires=[]")) == \
         (["type1", "type2"], [])
@@ -114,16 +121,19 @@ def test_held_out_wire_never_enters_shared_training(smoke_data, tmp_path):
         cfg = _cfg(common, f"paths.models={tmp_path / variant}")
         shared, held = check_config(cfg)
         cards = {w: wire_card(cfg, w, run_card_ambient_C(root / "data" / "interim" / w)) for w in shared}
+        # every split of the held-out wire is garbage: its training, early-stopping (val) and test data
+        held_splits = [root / "data" / "processed" / "type2" / f"{k}.parquet" for k in ("train", "val", "test")]
+        saved = [p.read_bytes() for p in held_splits]
         if variant == "garbage":
-            held_train = root / "data" / "processed" / "type2" / "train.parquet"
-            saved = held_train.read_bytes()
-            held_train.write_bytes(b"not a parquet file")
+            for p in held_splits:
+                p.write_bytes(b"not a parquet file")
         try:
             net, card = ensure_shared(cfg, shared, held, cards)
         finally:
-            if variant == "garbage":
-                held_train.write_bytes(saved)
+            for p, b in zip(held_splits, saved):
+                p.write_bytes(b)
         assert card["training_wires"] == ["type1"] and card["held_out"] == ["type2"]
+        assert card["early_stopping_wires"] == ["type1"] and card["normalization_wires"] == ["type1"]
         weights.append({k: v.clone() for k, v in net.state_dict().items()})
     assert all(torch.equal(weights[0][k], weights[1][k]) for k in weights[0])
 
@@ -202,14 +212,27 @@ def test_fits_and_early_stopping_never_see_the_test_split(smoke_models, tmp_path
         few_shot_fits.append(float(ds.target.abs().max()))
         return real_calibration(net, ds, *args, **kwargs)
 
+    calibrations, real_calibrate_on = [], calibrate.calibrate_on
+
+    def spy_calibrate_on(net, norm, rec, c):   # the last window end each few-shot fit sees [samples]
+        calibrations.append(int(rec.ends.max()))
+        return real_calibrate_on(net, norm, rec, c)
+
     monkeypatch.setattr(train, "fit", spy_fit)
     monkeypatch.setattr(calibrate, "fit_calibration", spy_calibration)
+    monkeypatch.setattr(calibrate, "calibrate_on", spy_calibrate_on)
     moved = [o for o in common if not o.startswith("paths.root=")] + [f"paths.root={tmp_path}"]
     result = run_stage(_cfg(moved, "calibrate.n_jobs=1"))   # one process: the spies see every fit
     assert len(fits) == 5   # the shared model, two references, two models from scratch (20 s)
     assert max(max(f) for f in fits) < 50.0, fits   # mm or % strain: never the test laser's 777 mm
     assert len(few_shot_fits) == 2 * (2 * 3 + 1)   # per wire: 2 lengths x (calib., random, compared), the export
     assert max(few_shot_fits) < 50.0, few_shot_fits
+    # each point of the learning curve sees its seconds only (calibration excitation, random log, compared method;
+    # then the export's 20 s), from either recording
+    rate_Hz = json.loads((tmp_path / "data" / "processed" / "type1" / "spec.json").read_text())["sample_rate_Hz"]
+    seconds = [10, 10, 10, 20, 20, 20, 20] * 2
+    assert all(end < s * rate_Hz for end, s in zip(calibrations, seconds)), (calibrations, rate_Hz)
+    assert sum(end >= 10 * rate_Hz for end in calibrations) >= 6   # the 20 s fits do reach past the first 10 s
     for r in result["wires"].values():   # ... while every score reads the test split
         assert r["reference_rmse_mm"] > 700 and r["zero_shot_rmse_mm"] > 700
 
@@ -312,7 +335,30 @@ def test_calibrated_export_checks_the_shared_onnx_it_copies(smoke_models, tmp_pa
     assert calibrate_wire(cfg, "type1", 20, shared_onnx=good)["checks"]["onnx_parity"]
 
 
-def test_calibrate_errors(smoke_models):
+def test_zero_shot_of_a_new_wire_from_its_run_card_and_a_cold_reading(smoke_models):
+    """A wire with no logs at all (no data/processed, no data/interim): `wire=<name> seconds=0 R_cold_ohm=<r>`
+    writes its zero-shot export, parity-checked on a synthetic electrical log and marked unscored."""
+    from smasense.nets.calibrate import run_stage, shared_dir
+
+    root, common = smoke_models
+    wire = "flexinol_25um_150mm"   # a configured wire the smoke profile never simulates
+    assert not (root / "data" / "processed" / wire).exists() and not (root / "data" / "interim" / wire).exists()
+    if not (shared_dir(_cfg(common)) / "shared_card.json").exists():
+        pytest.skip("needs the stage's shared model (test_calibrate_stage_and_calibrated_export)")
+    result = run_stage(_cfg(common, f"wire={wire}", "seconds=0", "R_cold_ohm=334.5"))
+    out = root / "models" / "calibrate" / "exports" / wire
+    on_disk = json.loads((out / "calibrated.json").read_text())
+    assert on_disk == result and all(result["checks"].values()) and result["c_stream_ticks_compared"] > 0
+    assert result["scored"] is False and result["test_rmse_mm"] is None and "unscored" in result["mode"]
+    assert result["constants"]["R_cold_ohm"] == pytest.approx(334.5)
+    assert (out / "c" / f"sma_shared_calibration_{wire}.c").exists()
+    for bad, match in ((["seconds=0", "R_cold_ohm=0"], "not a positive cold-resistance reading"),
+                       (["seconds=30", "R_cold_ohm=334.5"], "calibrates zero-shot")):
+        with pytest.raises(SmasenseError, match=match):
+            run_stage(_cfg(common, f"wire={wire}", *bad))
+
+
+def test_calibrate_errors(smoke_models, monkeypatch):
     from smasense.nets.calibrate import calibrate_wire, check_recording
     from smasense.nets.shared import WireSplit
 
@@ -326,6 +372,13 @@ def test_calibrate_errors(smoke_models):
                      None, [], 1.0)
     with pytest.raises(SmasenseError, match="never left the cold state"):
         check_recording(cold, 30, cfg.calibrate)
+    # ... and the entry point's calibrate_wire refuses such a recording before any fit or export
+    import smasense.nets.calibrate as calibrate
+
+    monkeypatch.setattr(calibrate, "record_calibration", lambda *args, **kwargs: cold)
+    with pytest.raises(SmasenseError, match="never left the cold state"):
+        calibrate_wire(cfg, "type2", 30)
+    monkeypatch.undo()
     # the entry point: an unknown wire is one clear line naming it and the known ones, no traceback
     run = subprocess.run([sys.executable, "pipelines/calibrate.py", "wire=nope", "seconds=60", *common],
                          capture_output=True, text=True, cwd=Path(__file__).parents[2])
@@ -399,24 +452,42 @@ def test_wire_constants_c_matches_the_calibrated_reference(name, tmp_path):
     assert np.mean(ref > 0) > 0.1   # not all clipped by the ReLU: the comparison sees the network
     np.testing.assert_allclose(c_out, ref, atol=1e-4 * constants.D_scale_mm)
     # the same wire set at run time from its physical constants (sma_shared_wire_set): the firmware's route
-    from smasense.export.calibrated import c_calibration_source, c_wire_calibration, c_wire_set, c_wire_set_sources
+    from smasense.export.calibrated import (c_calibration_source, c_wire_calibration, c_wire_set, c_wire_set_sources,
+                                            shipped_parity)
 
     for fname, text in c_wire_set_sources(2, spec.h1_units, spec.last_hidden_units).items():
         (tmp_path / fname).write_text(text)
     setter = compile_shared(tmp_path / f"{PREFIX}_wire_set.c", tmp_path / "wire_set.so")
     calibration = c_wire_calibration(net, norm, calib).astype(np.float32)
-    (tmp_path / "calibration.c").write_text(c_calibration_source("w", calibration, 2, spec.h1_units))
-    compile_shared(tmp_path / "calibration.c", tmp_path / "calibration.so")
+    (tmp_path / f"{PREFIX}_calibration_w.c").write_text(c_calibration_source("w", calibration, 2, spec.h1_units))
     set_fields = c_wire_set(setter, calibration, 95.0, 0.35, 12.0)
     np.testing.assert_allclose(set_fields, fields, rtol=1e-6, atol=1e-7)
-    np.testing.assert_allclose(WireHostModel(lib, 10, 2, set_fields).net(windows), ref, atol=1e-4 * constants.D_scale_mm)
+    # the export's parity runs the SHIPPED files: the baked constants and the calibration as their .c files define
+    # them (a swapped field in either generator fails here), the setter's struct from the physical constants
+    (tmp_path / f"{PREFIX}_wire_w.c").write_text(c_wire_source("w", fields, constants, 2, spec.h1_units))
+    tol = 1e-4 * constants.D_scale_mm
+    build = tmp_path / "build"
+    build.mkdir()
+    figures, _ = shipped_parity(tmp_path, "w", constants, 10, len(fields), windows, ref, build)
+    assert figures["c_net_vs_onnxruntime_max_abs_mm"] <= tol and figures["c_wire_set_vs_onnxruntime_max_abs_mm"] <= tol
+    # ... and the setter's figure is the setter's: a shipped calibration off by 1 % strain in the output bias fails
+    # it alone (the baked constants still agree)
+    off = calibration.copy()
+    off[-1] += 1.0
+    (tmp_path / f"{PREFIX}_calibration_w.c").write_text(c_calibration_source("w", off, 2, spec.h1_units))
+    figures, _ = shipped_parity(tmp_path, "w", constants, 10, len(fields), windows, ref, build)
+    assert figures["c_net_vs_onnxruntime_max_abs_mm"] <= tol
+    assert figures["c_wire_set_vs_onnxruntime_max_abs_mm"] > 100 * tol
     other = WireConstants(120.0, 0.2, 3.0)   # another reading: another wire struct, the Python reference agrees
     with torch.inference_mode():
         ref_other = PhysicalCalibratedNet(net, norm, other, calib)(torch.from_numpy(windows)).numpy()
     np.testing.assert_allclose(WireHostModel(lib, 10, 2, c_wire_set(setter, calibration, 120.0, 0.2, 3.0)).net(windows),
                                ref_other, atol=1e-4 * other.D_scale_mm)
-    for bad in ((0.0, 0.35, 12.0), (float("nan"), 0.35, 12.0), (95.0, float("inf"), 12.0), (95.0, 0.35, -1.0)):
-        assert c_wire_set(setter, calibration, *bad) is None   # refused: the wire is left unchanged
+    # refused, the wire left unchanged: non-finite, zero, negative, subnormal constants (R_cold = 1e-39 divides a
+    # gain to Inf) and constants whose product overflows to Inf
+    for bad in ((0.0, 0.35, 12.0), (float("nan"), 0.35, 12.0), (95.0, float("inf"), 12.0), (95.0, 0.35, -1.0),
+                (1e-39, 0.35, 12.0), (95.0, 1e-45, 12.0), (95.0, 0.35, 3e38)):
+        assert c_wire_set(setter, calibration, *bad) is None, bad
 
 
 def test_output_ridge_refits_the_output_neuron_and_ignores_clipped_windows():
