@@ -213,3 +213,33 @@ def test_a_name_that_cannot_name_an_output_is_a_clear_error(tmp_path, name, card
     report = run_stage(compose_config("ingest", [*overrides, "ingest.on_file_error=skip"]))
     assert report["totals"]["files_rejected"] == 1
     json.dumps(report).encode("utf-8")
+
+
+def test_a_run_id_mlflow_refuses_as_a_name_is_logged_under_a_safe_one(tmp_path):
+    # a log named "run01 (1).csv" (a browser's second download) with no run_id in its card: the run id, the file
+    # stem, went raw into metric names and MLflow's MlflowException 'Invalid value "run01 (1).rows_kept"' ended
+    # the stage
+    import mlflow
+
+    from smasense.tracking.mlflow_utils import mlflow_key
+
+    card = {k: v for k, v in CARD.items() if k != "run_id"}
+    write(tmp_path / "data", adc_lines(30), card=card, name="run01 (1).csv")
+    write(tmp_path / "data", adc_lines(20), card=card, name="run01 [1].csv")
+    report = run_stage(compose_config("ingest", [f"paths.root={tmp_path}"]))
+    assert sorted(e["run_id"] for e in report["files"]) == ["run01 (1)", "run01 [1]"]  # the report keeps them
+    metrics = mlflow.search_runs(experiment_names=["ingest"], output_format="list")[0].data.metrics
+    assert metrics[f"{mlflow_key('run01 (1)')}.rows_kept"] == 30
+    assert metrics[f"{mlflow_key('run01 [1]')}.rows_kept"] == 20  # distinct names stay distinct
+
+
+@pytest.mark.parametrize("name", ["run01 (1)", "a#b+c[d],e", "x/../y", "..", "", "näme:1", "ok_name-2.v 3"])
+def test_mlflow_key_gives_names_mlflow_takes(name):
+    from mlflow.utils.validation import _validate_metric_name, _validate_param_name
+
+    from smasense.tracking.mlflow_utils import mlflow_key
+
+    key = mlflow_key(name)
+    _validate_metric_name(key)
+    _validate_param_name(key)
+    assert (key == name) == (name == "ok_name-2.v 3")  # a valid name is kept as it is

@@ -11,6 +11,7 @@ import contextlib
 import hashlib
 import json
 import os
+import re
 import subprocess
 import time
 from pathlib import Path
@@ -46,6 +47,59 @@ def flatten(cfg: Mapping | DictConfig, prefix: str = "") -> dict[str, Any]:
         else:
             out[name] = str(value)[:6000]
     return out
+
+
+# MLflow takes metric, param and tag names of letters, digits, '_', '-', '.', ' ', ':' and '/' (':' not on
+# Windows; '/' makes path rules apply). Names are built from data (run ids are file stems: "run01 (1)"), so each
+# '.'-separated part with any other character is made safe here, the one place for it.
+_UNSAFE_IN_KEY = re.compile(r"[^A-Za-z0-9_.\- ]")
+
+
+def mlflow_key(name: str) -> str:
+    """``name`` as a valid MLflow metric/param/tag name, readable and distinct: in each ``.``-separated part, a
+    character MLflow refuses becomes ``_`` and the part gains ``-`` and a short hash of its original text (so
+    ``run01 (1)`` and ``run01 [1]`` stay two names). Valid names are returned unchanged."""
+    name = str(name)
+    parts = []
+    for part in name.split("."):
+        safe = _UNSAFE_IN_KEY.sub("_", part)
+        if safe != part:
+            safe = f"{safe}-{hashlib.sha256(part.encode()).hexdigest()[:6]}"
+        parts.append(safe)
+    key = ".".join(parts)
+    if key.startswith(".") or not key.strip("."):  # MLflow refuses names that read as a relative path
+        key = f"_{key}"
+    if len(key) > 250:  # MLflow's key length limit
+        key = f"{key[:243]}-{hashlib.sha256(name.encode()).hexdigest()[:6]}"
+    return key
+
+
+class _SafeKeys:
+    """The ``mlflow`` module as a stage sees it: metric, param and tag names pass through ``mlflow_key``."""
+
+    def __init__(self, mlflow_module):
+        self._mlflow = mlflow_module
+
+    def __getattr__(self, attr):
+        return getattr(self._mlflow, attr)
+
+    def log_metric(self, key, value, *args, **kwargs):
+        return self._mlflow.log_metric(mlflow_key(key), value, *args, **kwargs)
+
+    def log_metrics(self, metrics, *args, **kwargs):
+        return self._mlflow.log_metrics({mlflow_key(k): v for k, v in metrics.items()}, *args, **kwargs)
+
+    def log_param(self, key, value, *args, **kwargs):
+        return self._mlflow.log_param(mlflow_key(key), value, *args, **kwargs)
+
+    def log_params(self, params, *args, **kwargs):
+        return self._mlflow.log_params({mlflow_key(k): v for k, v in params.items()}, *args, **kwargs)
+
+    def set_tag(self, key, value, *args, **kwargs):
+        return self._mlflow.set_tag(mlflow_key(key), value, *args, **kwargs)
+
+    def set_tags(self, tags, *args, **kwargs):
+        return self._mlflow.set_tags({mlflow_key(k): v for k, v in tags.items()}, *args, **kwargs)
 
 
 def git_commit() -> str:
@@ -140,7 +194,8 @@ def _log_inputs_once_more_on_a_race(client, run_id: str, inputs: list) -> None:
 @contextlib.contextmanager
 def stage_run(tracking_cfg: Mapping | DictConfig, run_name: str, params: Mapping | None = None,
               tags: Mapping[str, str] | None = None) -> Iterator[Any]:
-    """Start an MLflow run in the stage's experiment; yields the ``mlflow`` module, or None if disabled."""
+    """Start an MLflow run in the stage's experiment; yields the ``mlflow`` module (whose metric, param and tag
+    names pass through ``mlflow_key``), or None if disabled."""
     if not tracking_cfg.get("enabled", True):
         yield None
         return
@@ -150,7 +205,8 @@ def stage_run(tracking_cfg: Mapping | DictConfig, run_name: str, params: Mapping
     mlflow.set_tracking_uri(uri)
     mlflow.set_experiment(experiment_id=experiment_id(mlflow.MlflowClient(uri), tracking_cfg.get("experiment", "default")))
     tags = {**run_tags(params), **dict(tags or {})}
-    with mlflow.start_run(run_name=run_name, tags=tags):
+    safe = _SafeKeys(mlflow)
+    with mlflow.start_run(run_name=run_name, tags={mlflow_key(k): v for k, v in tags.items()}):
         if params:
-            mlflow.log_params(flatten(params))
-        yield mlflow
+            safe.log_params(flatten(params))
+        yield safe
