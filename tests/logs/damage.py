@@ -188,12 +188,15 @@ def _oracle_fields(raw: bytes, header: list[str], delimiter: str, decimal: str) 
     """The four values a line says, read independently of the reader (csv module and ``float``)."""
     text = raw.decode("utf-8")
     text = text[:-1] if text.endswith("\r") else text
-    fields = [f.strip(" \t").strip('"').strip(" \t")
+    fields = [f.strip(" ").strip('"').strip(" ")
               for f in next(csv.reader([text], delimiter=delimiter, skipinitialspace=True))]
     if len(fields) == len(header) + 1 and fields[-1] == "":
         fields = fields[:-1]
     assert len(fields) == len(header), (raw, header)
     names = ADC_HEADER if set(ADC_HEADER) <= set(header) else PHYSICAL_HEADER
+    # the valid logs have no tab in a field nor a '+': one there is damage, not a habit (float() would strip the
+    # tab and read the sign, counting a row kept wrong as correct)
+    assert not any("\t" in f or f.startswith("+") for f in fields), ("kept a damaged line", raw)
     return [float(fields[header.index(c)].replace(decimal, ".")) for c in names]
 
 

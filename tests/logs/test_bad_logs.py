@@ -317,3 +317,32 @@ def test_an_adc_count_ending_in_a_bare_decimal_mark_is_quarantined(tmp_path, del
     result, entry = ingest(write(tmp_path, lines))
     assert [(r[0], r[1], r[2], r[3]) for r in result.quarantine] == [(14, "non_numeric", "laser_adc", damaged[-5:])]
     assert entry["rows_kept"] == N - 1
+
+
+@pytest.mark.parametrize("damaged, reason", [
+    ("23,10023,20023,\t023", "malformed_row"),   # a digit damaged into a tab: kept as laser 23 ("tabs stripped")
+    ("23,10023,20023,302\t", "malformed_row"),   # the last digit
+    ("23,10023,\t0023,13023", "malformed_row"),
+    ("23,10023,+0023,13023", "non_numeric"),     # into a '+': kept as 23 with no warning at all
+    ("23,10023,-0023,13023", "adc_out_of_range"),
+])
+def test_a_digit_damaged_into_a_tab_or_sign_quarantines_its_row(tmp_path, damaged, reason):
+    lines = adc_lines(50)
+    lines[24] = damaged
+    result, entry = ingest(write(tmp_path, lines))
+    assert only_quarantined(result)[:2] == (25, reason) and entry["rows_kept"] == 49
+    assert not any("tabs around fields" in w for w in entry["warnings"])
+
+
+def test_tabs_and_plus_signs_are_repaired_where_they_are_the_files_habit(tmp_path):
+    tabbed = [lines.replace(",", ",\t") for lines in adc_lines(50)]  # every row: a habit, not damage
+    result, entry = ingest(write(tmp_path, tabbed))
+    assert entry["rows_kept"] == 50 and any(w.startswith("tabs around fields stripped") for w in entry["warnings"])
+    signed = physical_lines(50)
+    signed[1:] = [",".join(f if f.startswith("-") else f"+{f}" for f in line.split(",")) for line in signed[1:]]
+    result, entry = ingest(write(tmp_path, signed, name="signed.csv"))
+    assert entry["rows_kept"] == 50  # printf("%+f"): every number signed
+    lonely = physical_lines(50)
+    lonely[24] = lonely[24].replace(",", ",+", 1)  # one '+' where no row has one: a digit damaged into it
+    result, entry = ingest(write(tmp_path, lonely, name="lonely.csv"))
+    assert only_quarantined(result)[:2] == (25, "malformed_row") and "'+'" in only_quarantined(result)[3]

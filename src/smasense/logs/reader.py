@@ -42,6 +42,9 @@ PARQUET_BATCH_ROWS = 1 << 18
 OK, MISSING, NON_NUMERIC = 0, 1, 2
 # what the scanner saw on a line it accepted (bit flags), and "leave this line to the reference path"
 _SPACE, _CR, _QUOTE, _TRAILING, _SLOW = 1, 2, 4, 8, 128
+# a '+' before a number; a tab in or around a field of a ',' or ';' file (the reference path's only: the scanner
+# leaves such lines to it)
+_PLUS, _TAB = 16, 32
 # a per-line repair is applied where the file shows it as a habit, judged on its first rows (``_odd_repairs``)
 HABIT_ROWS = 1000
 HABIT_SAMPLE_BYTES = 65536
@@ -533,6 +536,8 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
                 while p < n and buf[p] != delimiter and buf[p] != 34 and buf[p] != 13 and buf[p] != 10:
                     p += 1
             else:
+                if p < n and buf[p] == 43:  # a '+': left to the reference path where odd
+                    fl |= _PLUS
                 # the common case first: a plain integer of at most 15 digits ended by a delimiter or line end
                 q = p
                 mant = 0
@@ -597,7 +602,7 @@ def parse_tokens(tokens: list[str], decimal: str = ".", counts: bool = False) ->
     """Values and field states of text fields: the one definition of what a field means. ``counts``: the fields
     are ADC counts and ticks, integers: one that ends in a bare decimal mark (``1301.``) is not a number (a last
     digit damaged into the mark, or a stray comma in a decimal-comma file: kept, it was a count ten times too
-    small), whereas ``13012.0`` is."""
+    small), whereas ``13012.0`` is; nor is one with a '+' (``+0028``: a digit damaged into it; a negative count is out of range)."""
     pattern = _number_pattern(decimal)
     values = np.full(len(tokens), np.nan)
     state = np.zeros(len(tokens), dtype=np.uint8)
@@ -608,7 +613,7 @@ def parse_tokens(tokens: list[str], decimal: str = ".", counts: bool = False) ->
             state[k] = MISSING
         elif low in _INF_TOKENS:
             values[k] = _INF_TOKENS[low]
-        elif counts and token.endswith(decimal):
+        elif counts and (token.endswith(decimal) or token.startswith("+")):
             state[k] = NON_NUMERIC
         elif pattern.fullmatch(token):
             values[k] = float(token.replace(decimal, ".") if decimal != "." else token)
@@ -860,20 +865,27 @@ class _ChunkBuilder:
         (spaces only in or around the fields that are read: an ignored column's text, ``"heater on"``, is its own)."""
         delimiter = self.fmt.delimiter.encode()
         body = raw[:-1] if raw.endswith(b"\r") else raw
-        seen = [self._space_in_read_fields(body), body is not raw, b'"' in body,
-                body.rstrip(b" \t").endswith(delimiter) and body.count(delimiter) >= len(self.fmt.header)]
+        seen = [self._in_read_fields(body, " "), body is not raw, b'"' in body,
+                body.rstrip(b" \t").endswith(delimiter) and body.count(delimiter) >= len(self.fmt.header),
+                self.fmt.variant == "physical" and self._in_read_fields(body, "+", leading=True),
+                self.fmt.delimiter != "\t" and self._in_read_fields(body, "\t")]
         return sum(1 << bit for bit, found in enumerate(seen) if found)
 
-    def _space_in_read_fields(self, body: bytes) -> bool:
-        if b" " not in body:
+    def _in_read_fields(self, body: bytes, char: str, leading: bool = False) -> bool:
+        """Whether ``char`` is in (``leading``: begins, after spaces and quotes) a field that is read (an ignored
+        column's text, ``"heater on"``, is its own)."""
+        if char.encode() not in body:
             return False
-        if (self.fmt.slot >= 0).all():
+        if (self.fmt.slot >= 0).all() and not leading:
             return True
         try:
             fields = next(csv.reader([body.decode("utf-8", errors="replace")], delimiter=self.fmt.delimiter))
         except (csv.Error, StopIteration):
             return True
-        return any(" " in fields[k] for k in range(len(fields)) if k >= len(self.fmt.slot) or self.fmt.slot[k] >= 0)
+        read = [fields[k] for k in range(len(fields)) if k >= len(self.fmt.slot) or self.fmt.slot[k] >= 0]
+        if leading:  # before a number only ('+nan', '+inf' are their own tokens)
+            return any(f.strip(' "')[:1] == char and f.strip(' "')[1:2] in "0123456789.," for f in read)
+        return any(char in f for f in read)
 
     def _new_recording(self, kind: str, content: object, raw: bytes, line: int, after: int) -> bool:
         """A repeated header (``kind`` "header", or "remap": ``content`` its LogFormat) starts a recording, perhaps
@@ -891,8 +903,8 @@ class _ChunkBuilder:
         return changed
 
     def _odd_repairs(self, sample: bytes, header_trailing: bool) -> int:
-        """The per-line repairs that could hide damage (a digit flipped into a space, the last one into a
-        delimiter: ``12,10012,20012,1301,``) and that the recording does not show as a habit: fewer than a quarter
+        """The per-line repairs that could hide damage (a digit flipped into a space, a tab or a '+', the last one
+        into a delimiter: ``12,10012,20012,1301,``) and that the recording does not show as a habit: fewer than a quarter
         of its first rows (up to HABIT_ROWS, read from the file, so the same in any read blocks; up to the next
         header: a second export joined on is judged by its own rows) have them, and its header does not end in a
         delimiter (``header_trailing``). A line with one of these is quarantined, not repaired."""
@@ -903,8 +915,8 @@ class _ChunkBuilder:
                 break
             if r.strip(b" \t\r"):
                 rows.append(r)
-        odd = 0
-        for bit in (_SPACE, _TRAILING):
+        odd = _PLUS if self.fmt.variant == "adc" else 0  # a count is written unsigned: '+0028' is damage (non-numeric)
+        for bit in (_SPACE, _TRAILING, _TAB) + ((_PLUS,) if self.fmt.variant == "physical" else ()):
             shown = sum(bool(self._repairs_of(r) & bit) for r in rows)
             habit = (bit == _TRAILING and header_trailing) or (bit == _SPACE and self._fixed_width(rows))
             if not habit and 4 * shown < len(rows):
@@ -930,8 +942,9 @@ class _ChunkBuilder:
 
     def _odd_words(self, raw: bytes) -> str:
         bits = self._repairs_of(raw) & self.odd
-        return " and ".join(words for bit, words in ((_SPACE, "a space in a field"),
-                                                      (_TRAILING, "a trailing delimiter")) if bits & bit)
+        return " and ".join(words for bit, words in ((_SPACE, "a space in a field"), (_TRAILING, "a trailing delimiter"),
+                                                      (_TAB, "a tab in a field"), (_PLUS, "a '+' sign"))
+                            if bits & bit)
 
     def _count_repairs(self, raw: bytes, line: int) -> None:
         """The repairs of a row the reference path read, counted as the scanner counts its own (a line with
