@@ -343,5 +343,7 @@ def check_damaged_log(folder: Path, data: bytes, valid, local_only: bool, block_
         reader.BLOCK_BYTES = saved
     assert not isinstance(other, IngestError), other
     np.testing.assert_array_equal(other[0].lines, result.lines)
+    for column in ("sample", "v_V", "i_mA", "d_mm", "segment"):  # the rows' every output, segments too
+        np.testing.assert_array_equal(getattr(other[0], column), getattr(result, column), err_msg=column)
     assert other[0].quarantine == result.quarantine
     return "rows"

@@ -22,6 +22,7 @@ def same_rows(a, b):
     np.testing.assert_array_equal(a.v_V, b.v_V)
     np.testing.assert_array_equal(a.i_mA, b.i_mA)
     np.testing.assert_array_equal(a.d_mm, b.d_mm)
+    np.testing.assert_array_equal(a.segment, b.segment)  # a segment counted per block passed every other check
 
 
 def warned(entry, words):
