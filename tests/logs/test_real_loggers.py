@@ -886,3 +886,25 @@ def test_a_header_in_another_order_on_the_line_of_a_row_cut_off_is_found(tmp_pat
     assert [r[1] for r in result.quarantine] == ["malformed_row"] and entry["rows_kept"] == 60
     assert result.sample[30:].tolist() == list(range(30))
     np.testing.assert_array_equal(result.v_V[30:], result.v_V[:30])
+
+
+# ---------------------------------------------------------------- the review of issue 14 (round 6)
+
+def test_a_habit_starting_after_the_rows_it_is_judged_on_is_said_once_for_the_file(tmp_path):
+    # fixed-width columns whose padding starts after the first 1000 rows (a channel falling below 10000 counts
+    # late in the run): half the rows were quarantined with no file-level warning
+    lines = adc_lines(3000)
+    lines[1501:] = [f"{k}, {9000 + k % 900},20000,13000" for k in range(1500, 3000)]
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["reasons"] == {"malformed_row": 1500}
+    warned(entry, "rows: malformed_row on 1500 of 3000 rows (first line 1502")
+
+
+def test_a_daq_restarted_forward_without_a_header_is_said_once_for_the_file(tmp_path):
+    # a DAQ restarted without a header, its time going on forward at another sub-ms grid offset: its second
+    # recording was quarantined off_sampling_grid row by row, with no file-level warning
+    lines = ["t_s,v_V,i_mA,laser_mm"] + [f"{k / 1000:.4f},5,50,0.1" for k in range(2000)]
+    lines += [f"{5 + k / 1000 + 0.0004:.4f},5,50,0.1" for k in range(2000)]
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["reasons"] == {"off_sampling_grid": 2000}
+    warned(entry, "t_s: off_sampling_grid on 2000 of 4000 rows (first line 2002")

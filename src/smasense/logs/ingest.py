@@ -226,9 +226,12 @@ class _FileSink:
 
 
 class _CommonReasons:
-    """A reason that quarantines most of a file's rows in one column (ISO date-times in ``t_s``, a signed ADC's
-    negative counts, a channel in other units): said once for the file with what to check, not only row by row in
-    the quarantine."""
+    """A reason that quarantines a large share of a file's rows (at least COMMON_SHARE) in one column (ISO
+    date-times in ``t_s``, a signed ADC's negative counts, a channel in other units, a habit that starts after the
+    rows it is judged on, a clock restarted without a header): said once for the file with what to check, not only
+    row by row in the quarantine."""
+
+    COMMON_SHARE = 0.25  # a quarter: a habit or restart halfway through a log loses half of it
 
     HINTS = {
         "non_numeric": "the column must hold numbers",
@@ -238,6 +241,12 @@ class _CommonReasons:
         "adc_saturated": "the channel sits at full scale (or the laser at 0): check its range and wiring",
         "out_of_physical_range": "check the column's unit (V, mA, mm) and ingest.physical_range",
         "non_integer": "ADC counts and ticks must be integers: physical units need the header t_s,v_V,i_mA,laser_mm",
+        "malformed_row": "a habit (fixed-width columns, spaces, tabs, a trailing delimiter) that starts after the "
+                         "first 1000 rows it is judged on? (README: raw-log format)",
+        "off_sampling_grid": "a DAQ restarted without a header, at another offset from the 1 kHz grid? write a "
+                             "header at each restart (README: raw-log format)",
+        "duplicate_tick": "a logger restarted without a header? write a header at each restart (README: raw-log "
+                          "format)",
     }
 
     def __init__(self):
@@ -253,7 +262,7 @@ class _CommonReasons:
     def warnings(self, rows_in: int) -> list[str]:
         out = []
         for (reason, fld), n in self.count.items():
-            if 2 * n > rows_in:
+            if n >= self.COMMON_SHARE * rows_in:
                 line, value = self.first[(reason, fld)]
                 hint = self.HINTS[reason]
                 if reason == "non_numeric":
@@ -261,7 +270,8 @@ class _CommonReasons:
                                + ("a date-time? t_s must be seconds, a number (e.g. 0.001)" if _DATE_TIME.search(value)
                                   else hint))
                 else:
-                    out.append(f"{fld}: {reason} on {n} of {rows_in} rows (first line {line}: {value!r}): {hint}")
+                    out.append(f"{fld or 'rows'}: {reason} on {n} of {rows_in} rows (first line {line}: {value!r}): "
+                               f"{hint}")
         return out
 
 
