@@ -908,3 +908,18 @@ def test_a_daq_restarted_forward_without_a_header_is_said_once_for_the_file(tmp_
     result, entry = ingest(write(tmp_path, lines))
     assert entry["reasons"] == {"off_sampling_grid": 2000}
     warned(entry, "t_s: off_sampling_grid on 2000 of 4000 rows (first line 2002")
+
+
+@pytest.mark.parametrize("first", ["0,10000,20000,13000", "0.000,5.0000,50.000,0.000"])
+def test_a_log_without_a_header_is_told_so(tmp_path, first):
+    # MATLAB's writematrix writes no header: the rejection listed the missing columns without saying why
+    with pytest.raises(IngestError, match=r"line 1: missing column.*no header: the first line must name the columns"):
+        ingest(write(tmp_path, [first, first]))
+
+
+def test_an_unnamed_extra_column_is_named_in_the_warning(tmp_path):
+    # pandas' to_csv writes its index as a first column with an empty name: the warning ended in ": "
+    lines = ["," + adc_lines(20)[0]] + [f"{k},{line}" for k, line in enumerate(adc_lines(20)[1:])]
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_kept"] == 20
+    warned(entry, "ignored unknown column(s): (unnamed)")

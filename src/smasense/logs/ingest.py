@@ -193,7 +193,7 @@ class _FileSink:
         # about 6 % smaller (1.8 M ADC rows: 0.32 s against 0.43 s, 20.5 MB against 19.4 MB)
         self.writer = pq.ParquetWriter(self.interim.tmp, schema, compression="zstd", use_dictionary=False)
         self.schema = schema
-        self.quarantine = open(self.quarantine_file.tmp, "w")
+        self.quarantine = open(self.quarantine_file.tmp, "w", encoding="utf-8")  # whatever the locale
         self.quarantine.write(_QUARANTINE_HEADER)
         self.n_records = 0
 
@@ -295,7 +295,7 @@ def _stream_log(path: Path, wire: str, settings: IngestSettings, card: dict, sin
         raise IngestError(path, "header only: no data rows", line=1)
     warnings = [*fmt.repairs, *notes.warnings(), *validator.warnings, *common.warnings(validator.rows_in)]
     if fmt.extra_columns:
-        warnings.append(f"ignored unknown column(s): {', '.join(fmt.extra_columns)}")
+        warnings.append(f"ignored unknown column(s): {', '.join(c or '(unnamed)' for c in fmt.extra_columns)}")
     if "n_samples" in card and card["n_samples"] != validator.rows_in:
         warnings.append(f"run card n_samples = {card['n_samples']}, file has {validator.rows_in} data rows")
     gaps = validator.gaps

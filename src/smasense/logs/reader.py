@@ -195,6 +195,9 @@ def _resolve_variant(path: Path, header: list[str], line: int = 1) -> tuple[str,
                       f"found {shown!r}{_header_hint(header)}", line=line, field=missing[0])
 
 
+_NUMBER_TEXT = re.compile(r"[+-]?(?:[0-9]+(?:[.,][0-9]*)?|[.,][0-9]+)(?:[eE][+-]?[0-9]+)?")
+
+
 def _header_hint(header: list[str]) -> str:
     """What a rejected header most likely did wrong (README "Raw-log format": the habits rejected)."""
     lower = {h.lower() for h in header}
@@ -205,6 +208,8 @@ def _header_hint(header: list[str]) -> str:
         return " (units belong in the run card, not in the header's names)"
     if len(header) == 1 and "|" in header[0]:
         return " (delimiter '|' is not read: use ',', ';' or tab)"
+    if header and all(_NUMBER_TEXT.fullmatch(h) for h in header):  # MATLAB's writematrix, csvwrite, dlmwrite
+        return " (no header: the first line must name the columns, see README)"
     if len(header) < len(ADC_COLUMNS):
         return (" (the header must be the first line, after an optional 'sep=' line: a preamble before it, "
                 "e.g. '# Logger ...' or 'Rate: 1000 Hz', must go)")
