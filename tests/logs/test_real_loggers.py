@@ -17,12 +17,13 @@ def clean(tmp_path):
     return result
 
 
-def same_rows(a, b):
+def same_rows(a, b, segments=True):
     np.testing.assert_array_equal(a.sample, b.sample)
     np.testing.assert_array_equal(a.v_V, b.v_V)
     np.testing.assert_array_equal(a.i_mA, b.i_mA)
     np.testing.assert_array_equal(a.d_mm, b.d_mm)
-    np.testing.assert_array_equal(a.segment, b.segment)  # a segment counted per block passed every other check
+    if segments:  # a segment counted per block passed every other check
+        np.testing.assert_array_equal(a.segment, b.segment)
 
 
 def warned(entry, words):
@@ -308,7 +309,8 @@ def test_comment_blank_and_repeated_header_lines_are_not_rows(tmp_path):
     lines.insert(10, "")
     lines.insert(30, "sample,v_adc,i_adc,laser_adc")  # a logger that restarted into the same file
     result, entry = ingest(write(tmp_path, lines))
-    same_rows(result, clean(tmp_path))
+    same_rows(result, clean(tmp_path), segments=False)  # the repeated header starts a segment, a clean log has one
+    np.testing.assert_array_equal(result.segment, np.repeat([0, 1], [27, N - 27]))
     assert entry["rows_in"] == N
     warned(entry, "1 comment line(s) skipped (line 2)")
     warned(entry, "1 blank line(s) skipped (line 11)")
