@@ -17,11 +17,13 @@ def clean(tmp_path):
     return result
 
 
-def same_rows(a, b):
+def same_rows(a, b, segments=True):
     np.testing.assert_array_equal(a.sample, b.sample)
     np.testing.assert_array_equal(a.v_V, b.v_V)
     np.testing.assert_array_equal(a.i_mA, b.i_mA)
     np.testing.assert_array_equal(a.d_mm, b.d_mm)
+    if segments:  # a segment counted per block passed every other check
+        np.testing.assert_array_equal(a.segment, b.segment)
 
 
 def warned(entry, words):
@@ -307,7 +309,8 @@ def test_comment_blank_and_repeated_header_lines_are_not_rows(tmp_path):
     lines.insert(10, "")
     lines.insert(30, "sample,v_adc,i_adc,laser_adc")  # a logger that restarted into the same file
     result, entry = ingest(write(tmp_path, lines))
-    same_rows(result, clean(tmp_path))
+    same_rows(result, clean(tmp_path), segments=False)  # the repeated header starts a segment, a clean log has one
+    np.testing.assert_array_equal(result.segment, np.repeat([0, 1], [27, N - 27]))
     assert entry["rows_in"] == N
     warned(entry, "1 comment line(s) skipped (line 2)")
     warned(entry, "1 blank line(s) skipped (line 11)")
@@ -885,3 +888,40 @@ def test_a_header_in_another_order_on_the_line_of_a_row_cut_off_is_found(tmp_pat
     assert [r[1] for r in result.quarantine] == ["malformed_row"] and entry["rows_kept"] == 60
     assert result.sample[30:].tolist() == list(range(30))
     np.testing.assert_array_equal(result.v_V[30:], result.v_V[:30])
+
+
+# ---------------------------------------------------------------- the review of issue 14 (round 6)
+
+def test_a_habit_starting_after_the_rows_it_is_judged_on_is_said_once_for_the_file(tmp_path):
+    # fixed-width columns whose padding starts after the first 1000 rows (a channel falling below 10000 counts
+    # late in the run): half the rows were quarantined with no file-level warning
+    lines = adc_lines(3000)
+    lines[1501:] = [f"{k}, {9000 + k % 900},20000,13000" for k in range(1500, 3000)]
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["reasons"] == {"malformed_row": 1500}
+    warned(entry, "rows: malformed_row on 1500 of 3000 rows (first line 1502")
+
+
+def test_a_daq_restarted_forward_without_a_header_is_said_once_for_the_file(tmp_path):
+    # a DAQ restarted without a header, its time going on forward at another sub-ms grid offset: its second
+    # recording was quarantined off_sampling_grid row by row, with no file-level warning
+    lines = ["t_s,v_V,i_mA,laser_mm"] + [f"{k / 1000:.4f},5,50,0.1" for k in range(2000)]
+    lines += [f"{5 + k / 1000 + 0.0004:.4f},5,50,0.1" for k in range(2000)]
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["reasons"] == {"off_sampling_grid": 2000}
+    warned(entry, "t_s: off_sampling_grid on 2000 of 4000 rows (first line 2002")
+
+
+@pytest.mark.parametrize("first", ["0,10000,20000,13000", "0.000,5.0000,50.000,0.000"])
+def test_a_log_without_a_header_is_told_so(tmp_path, first):
+    # MATLAB's writematrix writes no header: the rejection listed the missing columns without saying why
+    with pytest.raises(IngestError, match=r"line 1: missing column.*no header: the first line must name the columns"):
+        ingest(write(tmp_path, [first, first]))
+
+
+def test_an_unnamed_extra_column_is_named_in_the_warning(tmp_path):
+    # pandas' to_csv writes its index as a first column with an empty name: the warning ended in ": "
+    lines = ["," + adc_lines(20)[0]] + [f"{k},{line}" for k, line in enumerate(adc_lines(20)[1:])]
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_kept"] == 20
+    warned(entry, "ignored unknown column(s): (unnamed)")
