@@ -358,6 +358,24 @@ def test_zero_shot_of_a_new_wire_from_its_run_card_and_a_cold_reading(smoke_mode
             run_stage(_cfg(common, f"wire={wire}", *bad))
 
 
+def test_a_cold_reading_that_cannot_be_the_wire_is_refused_before_any_work(smoke_models):
+    """A reading in kohm or mohm (1000x off), a non-number, an ambient no lab has: one clear error, before the
+    shared model is even loaded (no export)."""
+    from smasense.nets.calibrate import nominal_cold_resistance_ohm, run_stage
+
+    _, common = smoke_models
+    wire = "flexinol_25um_150mm"
+    nominal = nominal_cold_resistance_ohm(_cfg(common), wire, 22.0)
+    assert 300 < nominal < 340   # rho_M L / A of 25 um over 150 mm; the simulated wire reads 334.5 ohm cold
+    for bad, error, match in ((["R_cold_ohm=0.3345"], SmasenseError, r"0\.001\d*x the"),
+                              (["R_cold_ohm=334500"], SmasenseError, r"e\+03x the"),
+                              (["R_cold_ohm=abc"], ConfigError, "R_cold_ohm='abc' is not a number"),
+                              (["R_cold_ohm=334.5", "ambient_C=abc"], ConfigError, "ambient_C='abc' is not a number"),
+                              (["R_cold_ohm=334.5", "ambient_C=500"], SmasenseError, "no lab's ambient")):
+        with pytest.raises(error, match=match):
+            run_stage(_cfg(common, f"wire={wire}", "seconds=0", *bad))
+
+
 def test_calibrate_errors(smoke_models, monkeypatch):
     from smasense.nets.calibrate import calibrate_wire, check_recording
     from smasense.nets.shared import WireSplit

@@ -472,6 +472,41 @@ def parity_log(cfg: DictConfig, wire: str, R_cold_ohm: float, shared_card: dict,
     return gather(x, ends, window).astype(np.float32), [(v, i, segment)]
 
 
+# A cold reading this far from the material's cold resistance over the wire's geometry is refused: the data
+# sheets' ohm/m and the simulator's resistivity differ by up to 1.6x (docs/simulator_card_held_out_wires.md,
+# "Resistance"), a reading in kohm or mohm by 1000x.
+COLD_READING_MAX_FACTOR = 3.0
+
+
+def nominal_cold_resistance_ohm(cfg: DictConfig, wire: str, ambient_C: float) -> float:
+    """The wire's cold resistance from its material and geometry (martensite at ambient, rho L / A) [ohm]."""
+    from smasense.rig.params import wire_from_config
+
+    w = wire_from_config(cfg.wires[wire], ambient_C=ambient_C)
+    return w.resistivity_ohm_m(1.0, ambient_C) * w.length_austenite_m / (np.pi * w.diameter_m ** 2 / 4.0)
+
+
+def check_cold_reading(cfg: DictConfig, wire: str, R_cold_ohm: float, ambient_C: float) -> None:
+    """Refuse a cold-resistance reading that cannot be this wire's (wrong units, wrong wire, an open lead)."""
+    nominal = nominal_cold_resistance_ohm(cfg, wire, ambient_C)
+    if not nominal / COLD_READING_MAX_FACTOR <= R_cold_ohm <= nominal * COLD_READING_MAX_FACTOR:
+        raise SmasenseError(
+            f"calibrate {wire}: R_cold_ohm = {R_cold_ohm:g} ohm is {R_cold_ohm / nominal:.3g}x the {nominal:.4g} ohm "
+            f"its material and geometry give (accepted: 1/{COLD_READING_MAX_FACTOR:g}x to {COLD_READING_MAX_FACTOR:g}x): "
+            "a reading in ohm of this wire, cold, carrying only a small sensing current?")
+
+
+def number_option(cfg: DictConfig, key: str) -> float | None:
+    """``cfg.<key>`` as a float (None if unset), or a ConfigError naming the key."""
+    value = cfg.get(key)
+    if value is None:
+        return None
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"calibrate: {key}={value!r} is not a number") from None
+
+
 def zero_shot_from_reading(cfg: DictConfig, wire: str, R_cold_ohm: float, ambient_C: float | None = None) -> dict:
     """Zero-shot export of a wire with no laser data and no processed logs: its run card (conf/wire/<wire>.yaml)
     and one cold-resistance reading. Written UNSCORED (no test split: ``test_rmse_mm`` is None); the parity
@@ -482,6 +517,9 @@ def zero_shot_from_reading(cfg: DictConfig, wire: str, R_cold_ohm: float, ambien
     if not np.isfinite(R_cold_ohm) or R_cold_ohm <= 0:
         raise SmasenseError(f"calibrate {wire}: R_cold_ohm = {R_cold_ohm!r} is not a positive cold-resistance reading")
     ambient_C = float(cfg.rig.ambient.temperature_C if ambient_C is None else ambient_C)
+    if not -40.0 <= ambient_C <= 80.0:
+        raise SmasenseError(f"calibrate {wire}: ambient_C = {ambient_C:g} C is no lab's ambient (-40 to 80 C)")
+    check_cold_reading(cfg, wire, float(R_cold_ohm), ambient_C)
     card = wire_card(cfg, wire, ambient_C)
     constants = WireConstants.laser_free(card, float(R_cold_ohm)).for_variant(str(cfg.calibrate.normalization))
     net, shared_card = load_shared(shared_dir(cfg))
@@ -522,11 +560,12 @@ def run_stage(cfg: DictConfig) -> dict:
 
     c = cfg.calibrate
     if cfg.get("wire"):
-        if cfg.get("R_cold_ohm") is not None:   # a new wire: its run card and a cold-resistance reading only
+        R_cold_ohm, ambient_C = number_option(cfg, "R_cold_ohm"), number_option(cfg, "ambient_C")
+        if R_cold_ohm is not None:   # a new wire: its run card and a cold-resistance reading only
             if float(cfg.seconds) != 0:
                 raise ConfigError(f"calibrate: R_cold_ohm= calibrates zero-shot (seconds=0), got seconds={cfg.seconds}; "
                                   "few-shot needs the wire's logs (data/processed and data/interim)")
-            return zero_shot_from_reading(cfg, str(cfg.wire.name), float(cfg.R_cold_ohm), cfg.get("ambient_C"))
+            return zero_shot_from_reading(cfg, str(cfg.wire.name), R_cold_ohm, ambient_C)
         return calibrate_wire(cfg, str(cfg.wire.name), float(cfg.seconds))
     shared, held = check_config(cfg)
     wires = list(c.shared_wires) + held   # scored per wire; the extra training wires only train the shared model
