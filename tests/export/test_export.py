@@ -196,6 +196,11 @@ def test_export_stage_on_trained_models(smoke_models):
     from smasense.export.stage import run_stage
 
     root, common = smoke_models
+    # the calibrate stage's shared model has a model card too: it is no wire's model (it was exported as wire
+    # "calibrate" when the export stage ran after calibrate)
+    stray = root / "models" / "calibrate" / "not_a_wire_model"
+    stray.mkdir(parents=True, exist_ok=True)
+    (stray / "model_card.json").write_text(json.dumps({"model": "nn10"}))
     result = run_stage(compose_config("export", [*common, "export.mcu.enabled=false"]))
     names = sorted(r["model"] for r in result["export"]["models"])
     assert names == ["nn01", "nn10"]

@@ -292,8 +292,10 @@ def run_stage(cfg: DictConfig) -> dict:
 
     models_root, out_root = Path(cfg.paths.models), Path(cfg.paths.models) / "exports"
     processed, interim, reports = Path(cfg.paths.processed), Path(cfg.paths.interim), Path(cfg.paths.reports)
+    # every configured wire's folder under models/: not exports/, nor the calibrate and aggregate stages' own
+    # models (the shared model there has a model card too, and no wire of that name)
     wires = list(cfg.export.wires) if cfg.export.wires else \
-        sorted(p.name for p in models_root.iterdir() if p.is_dir() and p.name != "exports")
+        sorted(p.name for p in models_root.iterdir() if p.is_dir() and p.name in cfg.wires)
     jobs = [(w, d) for w in wires for d in sorted((models_root / w).glob("*/model_card.json"))]
     jobs = [(w, c.parent) for w, c in jobs if not cfg.export.models or c.parent.name in cfg.export.models]
     if not jobs:
