@@ -10,6 +10,7 @@ import sys
 import numpy as np
 import pytest
 
+from smasense.errors import SmasenseError
 from smasense.paths import repo_root
 
 
@@ -107,6 +108,15 @@ def test_table1_rows_beside_their_baselines(smoke_sweep):
     assert md.count("**FAILED FIT**") == len(table["failed_fits"])
 
 
+def _table1_here(models, reports, root, *overrides) -> dict:
+    """The table1 stage in this process (the entry point's exit codes are tested once, below)."""
+    from smasense.config import compose_config
+    from smasense.nets.table1 import run_stage
+
+    return run_stage(compose_config("table1", ["profile=smoke", f"paths.models={models}", f"paths.reports={reports}",
+                                               f"paths.processed={root / 'data' / 'processed'}", *overrides]))
+
+
 def _table1(models, reports, root, uri, cwd, *overrides) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, str(repo_root() / "pipelines" / "table1.py"), "profile=smoke",
                            f"paths.models={models}", f"paths.reports={reports}",
@@ -127,11 +137,12 @@ def test_table1_stops_on_a_failed_nn10_and_only_then(smoke_sweep, tmp_path):
     models = tmp_path / "models"
     shutil.copytree(out / "models" / "type1", models / "type1")
     make_dead(models / "type1" / "nn10", root / "data" / "processed" / "type1")
-    for required, exit_code in (("[]", 0), ("[nn10]", 2)):
-        reports = tmp_path / f"reports_{exit_code}"
-        result = _table1(models, reports, root, uri, tmp_path, f"baselines.required={required}",
-                         "baselines.min_improvement=0.0")
-        assert result.returncode == exit_code, result.stderr[-2000:]
+    # not required: reported, not fatal (in this process); required: the entry point exits 2 with one clear line
+    table = _table1_here(models, tmp_path / "reports_0", root, "baselines.required=[]", "baselines.min_improvement=0.0")
+    assert any(m.startswith("nn10:") for m in table["failed_fits"])
+    reports = tmp_path / "reports_2"
+    result = _table1(models, reports, root, uri, tmp_path, "baselines.required=[nn10]", "baselines.min_improvement=0.0")
+    assert result.returncode == 2, result.stderr[-2000:]
     assert "nn10: val RMSE" in result.stderr + result.stdout and "a failed fit" in result.stderr + result.stdout
     assert "Traceback" not in result.stderr
     assert "**FAILED FIT**" in (reports / "table1.md").read_text()  # the report says why
@@ -149,15 +160,13 @@ def test_table1_judges_the_saved_weights_not_the_card(smoke_sweep, tmp_path):
     card = json.loads(card_path.read_text())
     card["metrics"]["val_rmse_mm"] = 1.0e-6
     card_path.write_text(json.dumps(card))
-    result = _table1(models, tmp_path / "reports", root, uri, tmp_path, "baselines.required=[]")
-    assert result.returncode == 2, result.stderr[-2000:]
-    assert "its card says 0.000001 mm" in result.stderr + result.stdout and "nn10" in result.stderr + result.stdout
-    assert "Traceback" not in result.stderr
+    with pytest.raises(SmasenseError, match=r"its card says 0\.000001 mm") as stopped:  # the entry point: exit 2
+        _table1_here(models, tmp_path / "reports", root, "baselines.required=[]")
+    assert "nn10" in str(stopped.value)
 
 
 def test_table1_rejects_an_unknown_judge_split_before_any_work(smoke_sweep, tmp_path):
-    out, uri, root = smoke_sweep
-    result = _table1(out / "models", tmp_path / "reports", root, uri, tmp_path, "baselines.judge_split=vall")
-    said = result.stdout + result.stderr
-    assert result.returncode == 2 and "baselines.judge_split must be one of val, test, got 'vall'" in said
-    assert "Traceback" not in said and not (tmp_path / "reports").exists()
+    out, _, root = smoke_sweep
+    with pytest.raises(SmasenseError, match="baselines.judge_split must be one of val, test, got 'vall'"):
+        _table1_here(out / "models", tmp_path / "reports", root, "baselines.judge_split=vall")
+    assert not (tmp_path / "reports").exists()
