@@ -70,7 +70,7 @@ def collect_round(cfg: DictConfig, ctx, rig0, round_index: int, raw_dir: Path) -
     a = cfg.aggregate
     runs = [(cfg, ctx, rig0, round_index, ci, name, j, raw_dir)
             for ci, name in enumerate(a.controllers) for j in range(int(a.runs_per_controller))]
-    return map_jobs(collect_run, runs, int(a.n_jobs))
+    return map_jobs(collect_run, runs, int(a.n_jobs), progress=f"aggregate round {round_index}: closed-loop runs")
 
 
 def collect_run(cfg: DictConfig, ctx, rig0, round_index: int, ci: int, name: str, j: int, raw_dir: Path) -> str:
@@ -181,7 +181,7 @@ def evaluate(cfg: DictConfig, models_dir: Path, processed_dir: Path, rig0, build
     n_jobs = max(1, min(int(a.n_jobs), len(jobs)))
     chunks = [jobs[k::n_jobs] for k in range(n_jobs)]
     scored = map_jobs(evaluate_runs, [(view, ctx, rig0, chunk, build / f"job{k}") for k, chunk in enumerate(chunks)],
-                      n_jobs)
+                      n_jobs, progress="aggregate: evaluation")
     rows = {(r["controller"], r["scenario"]): r for chunk in scored for r in chunk}
     per_controller = {}
     for name in a.controllers:

@@ -152,7 +152,7 @@ def run_stage(cfg: DictConfig) -> dict:
         # one study per controller, independent and seeded: side by side on the cores, the same results
         studies = map_jobs(tune_controller, [(view, ctx, rig0, name, int(t.n_trials), int(t.seed) + i,
                                               Path(tmp) / name) for i, name in enumerate(t.controllers)],
-                           int(t.n_jobs))
+                           int(t.n_jobs), progress="tune: one study per controller")
         for name, study in zip(t.controllers, studies):
             result[name] = study
             rmse = {k: result[name][k] for k in ("tuning_rmse_mm", "seed_tuning_rmse_mm", "laser_tuning_rmse_mm",

@@ -315,7 +315,7 @@ def run_stage(cfg: DictConfig) -> dict:
         checked = map_jobs(export_job, [
             (model_dir, out_root / wire / model_dir.name, processed / wire, interim / wire, cfg,
              mcu["available"] and (not cfg.export.mcu.models or model_dir.name in cfg.export.mcu.models))
-            for wire, model_dir in jobs], int(cfg.export.n_jobs))
+            for wire, model_dir in jobs], int(cfg.export.n_jobs), progress="export")
         for (wire, model_dir), one in zip(jobs, checked):
             results.append(publish(one, mlf, cfg))
             prof = one["profile"]

@@ -44,6 +44,7 @@ from smasense.features.wire_normalization import VARIANTS, WireCard, WireConstan
 from smasense.logs.calibration import card_to_physical
 from smasense.logs.ingest import read_interim
 from smasense.util.io import atomic_write_bytes
+from smasense.util.parallel import map_jobs
 from smasense.nets.architectures import ArchSpec
 from smasense.nets.shared import (Calibration, WireSplit, check_held_out, fit_calibration, fit_shared_normalization,
                                   load_shared, load_wire_split, normalized_split, pooled_dataset, predict_mm,
@@ -551,9 +552,12 @@ def _wire_job(cfg: DictConfig, wire: str, card: WireCard, reference: str, shared
     return curve, {k: export[k] for k in keep}
 
 
-def run_stage(cfg: DictConfig) -> dict:
-    from joblib import Parallel, delayed
+def _call(fn, *args):
+    """``fn(*args)``: lets one ``map_jobs`` run the shared training beside the reference trainings."""
+    return fn(*args)
 
+
+def run_stage(cfg: DictConfig) -> dict:
     from smasense.export.calibrated import export_shared_onnx
     from smasense.nets import calibrate_report
     from smasense.tracking.mlflow_utils import stage_run
@@ -573,8 +577,8 @@ def run_stage(cfg: DictConfig) -> dict:
     # Every training is independent of the others: the shared model beside the references, one core each.
     timer = time.perf_counter()
     refs, to_train = references(cfg, wires)
-    Parallel(n_jobs=int(c.n_jobs))([delayed(_shared_job)(cfg, shared, held, cards)]
-                                   + [delayed(_train_reference)(o) for o in to_train])
+    map_jobs(_call, [(_shared_job, cfg, shared, held, cards), *((_train_reference, o) for o in to_train)],
+             int(c.n_jobs), progress="calibrate: shared and reference trainings")
     net, shared_card = load_shared(shared_dir(cfg))
     stage_s = {"shared and reference trainings": time.perf_counter() - timer}
     result: dict = {"shared_wires": list(c.shared_wires), "extra_training_wires": list(c.extra_training_wires),
@@ -586,8 +590,8 @@ def run_stage(cfg: DictConfig) -> dict:
                     "wires": {}}
     timer = time.perf_counter()
     shared_onnx = export_shared_onnx(net, shared_card, shared_dir(cfg) / "model.onnx")   # one file for every wire
-    jobs = Parallel(n_jobs=int(c.n_jobs))(delayed(_wire_job)(cfg, w, cards[w], str(refs[w]), shared_onnx)
-                                          for w in wires)
+    jobs = map_jobs(_wire_job, [(cfg, w, cards[w], str(refs[w]), shared_onnx) for w in wires], int(c.n_jobs),
+                    progress="calibrate: learning curves and exports")
     stage_s["learning curves and exports"] = time.perf_counter() - timer
     for w, (curve, export) in zip(wires, jobs):
         result["wires"][w] = curve
