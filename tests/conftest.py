@@ -12,8 +12,9 @@ os.environ.setdefault("DVC_NO_ANALYTICS", "1")
 
 
 def pytest_collection_modifyitems(config, items):
-    """The end-to-end pipeline (the longest file by far) first: pytest-xdist hands out files in this order, so it
-    runs on one worker beside all the others instead of after them."""
+    """The end-to-end pipeline (the longest file by far) first: pytest-xdist hands out files in this order
+    (``--no-loadscope-reorder`` in pyproject.toml), so it runs on one worker beside all the others instead of
+    after them."""
     items.sort(key=lambda item: not item.nodeid.startswith("tests/e2e/"))  # stable: the rest keep their order
 
 
