@@ -128,6 +128,16 @@ def test_edge_inputs_never_give_nan_or_inf(tmp_path, case):
     assert np.isfinite(host.net(np.full((1, 10, 2), 1e30, np.float32))).all()
 
 
+def test_a_weight_that_is_not_finite_is_an_error_not_a_zero_in_the_c():
+    import torch
+
+    net, card = random_model("nn10")
+    with torch.no_grad():
+        next(net.parameters()).view(-1)[3] = float("nan")   # a diverged training
+    with pytest.raises(SmasenseError, match="constants are not finite"):
+        generate_c(net, card, "sma_nn10")
+
+
 def test_generated_c_has_no_dynamic_memory_or_libraries(tmp_path):
     net, card = random_model("nn11")
     files = generate_c(net, card, "sma_nn11")

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from smasense.errors import SmasenseError
 from smasense.features.filter import half_gaussian_weights
 from smasense.nets.architectures import SelfSensingNet
 from smasense.nets.layers import Dense, Elman
@@ -32,8 +33,14 @@ INPUT_CLAMP_STD = 10.0  # streaming inputs are clamped to the training mean +- 1
 
 
 def _floats(values) -> str:
+    """``values`` as C float literals, six to a line. A NaN or infinity has no C literal and is no model's
+    constant (a diverged training, a zero standard deviation): an error, never a silent 0.0f."""
     flat = np.asarray(values, dtype=np.float32).ravel()
-    items = [f"{float(v)!r}f" if np.isfinite(v) else "0.0f" for v in flat]
+    bad = np.flatnonzero(~np.isfinite(flat))
+    if bad.size:
+        raise SmasenseError(f"C export: {bad.size} of {flat.size} constants are not finite (first at index "
+                            f"{bad[0]}: {flat[bad[0]]}): a diverged training or a zero spread in the data")
+    items = [f"{float(v)!r}f" for v in flat]
     return ",\n    ".join(", ".join(items[i:i + 6]) for i in range(0, len(items), 6))
 
 
