@@ -138,11 +138,17 @@ def test_held_out_wire_never_enters_shared_training(smoke_data, tmp_path):
     assert all(torch.equal(weights[0][k], weights[1][k]) for k in weights[0])
 
 
-def test_calibrate_stage_and_calibrated_export(smoke_models):
+@pytest.fixture(scope="module")
+def calibrated(smoke_models):
+    """The calibrate stage run once on the smoke data: its result, and the shared model the tests below use."""
     from smasense.nets.calibrate import run_stage
 
     root, common = smoke_models
-    result = run_stage(_cfg(common))
+    return run_stage(_cfg(common)), root, common
+
+
+def test_calibrate_stage_and_calibrated_export(calibrated):
+    result, root, common = calibrated
     assert set(result["wires"]) == {"type1", "type2"} and result["wires"]["type2"]["held_out"]
     for r in result["wires"].values():
         assert [row["seconds"] for row in r["curve"]] == [10.0, 20.0]
@@ -312,7 +318,7 @@ def test_calibrated_c_takes_the_wire_constants(smoke_models, tmp_path):
     assert not np.allclose(outs[0], outs[1])
 
 
-def test_calibrated_export_checks_the_shared_onnx_it_copies(smoke_models, tmp_path):
+def test_calibrated_export_checks_the_shared_onnx_it_copies(calibrated, tmp_path):
     """The shared ONNX file every calibrated export copies is checked against the wire's torch model: one of
     another network (a weight changed) fails the export."""
     import onnx
@@ -320,11 +326,9 @@ def test_calibrated_export_checks_the_shared_onnx_it_copies(smoke_models, tmp_pa
 
     from smasense.nets.calibrate import calibrate_wire, shared_dir
 
-    root, common = smoke_models
+    _, root, common = calibrated
     cfg = _cfg(common, f"paths.models={root / 'models'}")
     good = shared_dir(cfg) / "model.onnx"
-    if not good.exists():
-        pytest.skip("needs the stage's shared model (test_calibrate_stage_and_calibrated_export)")
     model = onnx.load(str(good))
     weight = max(model.graph.initializer, key=lambda w: np.prod(w.dims))
     weight.CopyFrom(numpy_helper.from_array(numpy_helper.to_array(weight) + np.float32(0.5), weight.name))
@@ -335,16 +339,15 @@ def test_calibrated_export_checks_the_shared_onnx_it_copies(smoke_models, tmp_pa
     assert calibrate_wire(cfg, "type1", 20, shared_onnx=good)["checks"]["onnx_parity"]
 
 
-def test_zero_shot_of_a_new_wire_from_its_run_card_and_a_cold_reading(smoke_models):
+def test_zero_shot_of_a_new_wire_from_its_run_card_and_a_cold_reading(calibrated):
     """A wire with no logs at all (no data/processed, no data/interim): `wire=<name> seconds=0 R_cold_ohm=<r>`
     writes its zero-shot export, parity-checked on a synthetic electrical log and marked unscored."""
     from smasense.nets.calibrate import run_stage, shared_dir
 
-    root, common = smoke_models
+    _, root, common = calibrated
     wire = "flexinol_25um_150mm"   # a configured wire the smoke profile never simulates
     assert not (root / "data" / "processed" / wire).exists() and not (root / "data" / "interim" / wire).exists()
-    if not (shared_dir(_cfg(common)) / "shared_card.json").exists():
-        pytest.skip("needs the stage's shared model (test_calibrate_stage_and_calibrated_export)")
+    assert (shared_dir(_cfg(common)) / "shared_card.json").exists()
     result = run_stage(_cfg(common, f"wire={wire}", "seconds=0", "R_cold_ohm=334.5"))
     out = root / "models" / "calibrate" / "exports" / wire
     on_disk = json.loads((out / "calibrated.json").read_text())
