@@ -6,6 +6,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from matplotlib.ticker import NullFormatter
 from omegaconf import DictConfig
 
 from smasense.errors import ConfigError
@@ -69,11 +70,17 @@ def learning_curve_figure(result: dict, path: Path) -> Path:
         ax.set_yscale("log")
         ax.set_xticks(s)
         ax.set_xticklabels([f"{x:g}" for x in s])
+        ax.xaxis.set_minor_formatter(NullFormatter())  # the log axis' own labels (2x10^1) overlapped these
         ax.set_xlabel("calibration data [s]")
         ax.set_title(f"{w}{'' if r['role'] == 'training' else ' (' + r['role'] + ')'}", fontsize=9)
         ax.grid(alpha=0.3, which="both")
     axes[0, 0].set_ylabel("test RMSE [mm]")
-    axes[0, -1].legend(fontsize=6)
+    # one legend below the panels (inside the last one it hid that wire's curves)
+    legend = {}   # label -> handle, over every panel (a series may be in some only)
+    for ax in axes[0]:
+        legend.update(zip(*reversed(ax.get_legend_handles_labels())))
+    fig.legend(list(legend.values()), list(legend), loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=5,
+               fontsize=8, frameon=False)
     return save_figure(fig, path)
 
 
