@@ -876,6 +876,26 @@ def test_a_crlf_file_converted_again_is_rejected_saying_so(tmp_path):
 
 
 
+def test_a_log_that_is_a_broken_link_is_the_projects_error(tmp_path):
+    # ingest_file took the log's size before opening it: a bare FileNotFoundError (review rev14f N8)
+    path = write(tmp_path, adc_lines())
+    path.unlink()
+    path.symlink_to(tmp_path / "gone.csv")
+    with pytest.raises(IngestError, match="cannot open"):
+        ingest(path)
+
+
+def test_lf_cr_line_ends_are_rejected_saying_so_and_one_stray_cr_is_a_row(tmp_path):
+    # Arduino's Serial.print("\n\r"): every row started with a CR and all were quarantined malformed, with a hint
+    # that pointed elsewhere (review rev14f N2)
+    with pytest.raises(IngestError, match=r"line 1: lines end in LF CR \(\\n\\r, e\.g\. Arduino"):
+        ingest(write_bytes(tmp_path, text(adc_lines(), "\n\r")))
+    lines = adc_lines()
+    lines[1] = "\r" + lines[1]   # one damaged row is that row's, not the file's line ends
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_quarantined"] == 1 and entry["rows_kept"] == len(lines) - 2
+
+
 @pytest.mark.parametrize("cut", ['"1017", "18284", ', '"'])
 def test_a_header_in_another_order_on_the_line_of_a_row_cut_off_is_found(tmp_path, cut):
     # a quoted export joined on in another column order behind a row cut off (found by scripts/fuzz_ingest.py

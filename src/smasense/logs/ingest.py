@@ -318,7 +318,11 @@ def _stream_log(path: Path, wire: str, settings: IngestSettings, card: dict, sin
 def ingest_file(path: Path, wire: str, settings: IngestSettings) -> tuple[Validated, dict, dict]:
     """Read, check and convert one log in memory; returns the validated rows, its run card and its report entry."""
     card = load_run_card(path, wire, settings.known_wires, settings.sample_rate_Hz)
-    sink = _MemorySink(Path(path).stat().st_size)
+    try:
+        size_bytes = Path(path).stat().st_size
+    except OSError:  # missing or unreadable (a broken link): opening it below says so as the project's error
+        size_bytes = 0
+    sink = _MemorySink(size_bytes)
     entry = _stream_log(Path(path), wire, settings, card, sink)
     kept = sink.kept()
     result = Validated(kept["sample"].astype(np.int64, copy=False), kept["v_V"], kept["i_mA"], kept["d_mm"],

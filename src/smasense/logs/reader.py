@@ -242,6 +242,13 @@ def _excel_separator(head: bytes) -> str | None:
     return match.group(1).decode() if match else None
 
 
+def _lf_cr_line_ends(after_header: bytes, lines: int = 5) -> bool:
+    """Whether the lines after the header's LF begin with a CR (LF CR line ends: ``1,2,3\\n\\r4,5,6``): each of
+    the first ``lines`` whole lines does (two at least), so one row damaged so is no file's habit."""
+    first = after_header.split(b"\n")[:-1][:lines]
+    return len(first) >= 2 and all(r.startswith(b"\r") and r[1:].strip(b"\r") for r in first)
+
+
 def _read_header(path: Path, f) -> LogFormat:
     head = f.read(MAX_LINE_BYTES)
     if not head:
@@ -274,6 +281,10 @@ def _read_header(path: Path, f) -> LogFormat:
     if b"\r" in raw:
         raise IngestError(path, "lines end in CR only (classic Mac): convert the file to LF or CRLF line ends",
                           line=header_line)
+    if end >= 0 and _lf_cr_line_ends(head[end + 1:]):
+        # every row would start with a CR and be lost as malformed: say so once, for the file
+        raise IngestError(path, "lines end in LF CR (\\n\\r, e.g. Arduino's Serial.print(\"\\n\\r\")): convert the "
+                          "file to LF or CRLF line ends (Serial.println writes CRLF)", line=header_line)
     if b"\x00" in raw:
         raise IngestError(path, "the header holds NUL bytes: not a text CSV (UTF-16 without a byte-order "
                           "mark?)", line=header_line)
