@@ -1,6 +1,6 @@
 """Ingest, preprocessing and training-batch throughput on one core, each beside its plain baseline.
 
-    python benchmarks/bench_ingest_preprocess.py [--minutes 30] [--big-GB 2] [--repeat 9]
+    python benchmarks/bench_ingest_preprocess.py [--minutes 30] [--big-GB 2] [--repeat 9] [--names-line-KB 1024]
 
 (without ``nice``, on a machine as quiet as it gets: the ratios are of timings alternated in one run)
 
@@ -11,12 +11,15 @@
    line split and parsed (numbers exactly as Python's ``float``), every row-level check (missing, non-numeric,
    non-integer, ranges, saturation), the tick order judged (jumps, order, duplicates, gaps into segments),
    ADC counts converted to V, mA, mm, every rejected row recorded with its line and reason;
-   ... for the log as written (LF), with CRLF line ends, and in physical units, side by side;
+   ... for the log as written (LF), with CRLF line ends, in physical units, and in physical units as
+   pandas' ``to_csv`` writes float64 (17 significant digits), side by side;
 1a. the same two with their output written as the stage writes it: ingest streamed to its interim Parquet
    (zstd) and quarantine CSV (``ingest_to_files``), pandas ``read_csv`` then ``to_parquet`` (zstd);
 1b. bounded memory: a ``--big-GB`` ADC log (generated in a temporary folder, deleted after) ingested the
    way the stage does it (streamed to its interim Parquet), in a child process: its peak RSS beside the
    child's RSS after imports, and the rows/s;
+1c. damage: a line holding the header repeated to ``--names-line-KB`` (a header is looked for behind a row cut
+   off at each column name: the work must grow with the line, not its square), seconds of the ingest;
 2. preprocessing (R, P, filter, windows of one run) samples/s;
 3. training batches/s of ``window_loader`` against a naive per-sample ``Dataset.__getitem__`` with the
    default DataLoader collation (ratio).
@@ -125,8 +128,10 @@ def big_log_rss(folder: Path, card_from: Path, gigabytes: float) -> None:
 
 
 def variants_of(csv: Path, validated) -> dict[str, Path]:
-    """The benchmark log as written, with CRLF line ends, and in physical units (t_s, V, mA, mm, with the
-    decimals of a DAQ export), each beside its own run card."""
+    """The benchmark log as written, with CRLF line ends, in physical units (t_s, V, mA, mm, with the decimals
+    of a DAQ export), and in physical units as pandas' ``to_csv`` writes float64 columns (the shortest text that
+    reads back as the same float: up to 17 significant digits, ``0.30000000000000004``), each beside its own
+    run card."""
     card = csv.with_name(csv.stem + ".run.yaml").read_text()
     crlf = csv.with_name("crlf.csv")
     crlf.write_bytes(csv.read_bytes().replace(b"\n", b"\r\n"))
@@ -136,9 +141,32 @@ def variants_of(csv: Path, validated) -> dict[str, Path]:
         for k, v, i, d in zip(validated.sample.tolist(), validated.v_V.tolist(), validated.i_mA.tolist(),
                               validated.d_mm.tolist()):
             f.write(f"{k / 1000:.3f},{v:.5f},{i:.4f},{d:.5f}\n")
-    for path in (crlf, physical):
+    pandas_physical = csv.with_name("pandas_physical.csv")
+    pd.DataFrame({"t_s": validated.sample / 1000, "v_V": validated.v_V, "i_mA": validated.i_mA,
+                  "laser_mm": validated.d_mm}).to_csv(pandas_physical, index=False)
+    for path in (crlf, physical, pandas_physical):
         path.with_name(path.stem + ".run.yaml").write_text(card)
-    return {"ADC counts, LF": csv, "ADC counts, CRLF": crlf, "physical units, LF": physical}
+    return {"ADC counts, LF": csv, "ADC counts, CRLF": crlf, "physical units, LF": physical,
+            "physical, pandas to_csv": pandas_physical}
+
+
+def names_line_seconds(folder: Path, card_from: Path, kilobytes: float) -> None:
+    """Ingest of a 50-row ADC log whose one line is a row cut off followed by the header repeated to ``kilobytes``
+    (damage: the names many times over on one line; a header is looked for behind the cut row)."""
+    header = "sample,v_adc,i_adc,laser_adc"
+    names = ",".join([header] * max(1, int(kilobytes * 1024 / (len(header) + 1))))
+    rows = [f"{k},{10000 + k},{20000 + k},{13000 + k}" for k in range(50)]
+    rows[10] = "10,10010," + names
+    path = folder / "names_line.csv"
+    path.write_text("\n".join([header, *rows]) + "\n")
+    path.with_name("names_line.run.yaml").write_text(card_from.read_text().replace("run_id: type1_train",
+                                                                                   "run_id: names_line"))
+    settings = IngestSettings(1000.0, {"v_V": (-1, 30), "i_mA": (-1, 300), "laser_mm": (-1, 11)}, "fail", {"type1"})
+    t0 = time.perf_counter()
+    entry = ingest_file(path, "type1", settings)[2]
+    dt = time.perf_counter() - t0
+    print(f"a line of repeated column names, {len(names) / 1024:,.0f} KiB: ingest {dt:.3f} s "
+          f"({entry['rows_kept']} rows kept, {entry['rows_quarantined']} quarantined)")
 
 
 def best_of(fn, repeat=3):
@@ -170,6 +198,8 @@ def main() -> None:
     ap.add_argument("--batches", type=int, default=200, help="training batches to time (batch size 512)")
     ap.add_argument("--repeat", type=int, default=9, help="timings of ingest and pandas (median, alternately)")
     ap.add_argument("--big-GB", type=float, default=2.0, help="size of the bounded-memory log (0: skip)")
+    ap.add_argument("--names-line-KB", type=float, nargs="*", default=[1024.0],
+                    help="lengths of a line of repeated column names (damage) to time ingest on")
     args = ap.parse_args()
     cfg = compose_config("simulate")
     rig, wire = rig_from_config(cfg.rig), wire_from_config(cfg.wires.type1)
@@ -203,6 +233,8 @@ def main() -> None:
         print(f"with the output written: ingest to interim Parquet + quarantine {n / t_stage:12,.0f} rows/s "
               f"({t_stage:.3f} s), pandas read_csv + to_parquet {n / t_pandas_pq:12,.0f} rows/s "
               f"({t_pandas_pq:.3f} s), ratio {t_pandas_pq / t_stage:.2f}")
+        for kilobytes in args.names_line_KB:
+            names_line_seconds(Path(tmp), csv.with_name("type1_train.run.yaml"), kilobytes)
         if args.big_GB > 0:
             big_log_rss(Path(tmp), csv.with_name("type1_train.run.yaml"), args.big_GB)
 

@@ -56,10 +56,14 @@ def valid_logs(draw, long_physical: bool = False):
     else:
         header = PHYSICAL_HEADER
         offset = draw(st.sampled_from([0.0, 0.0, 0.0004, -0.0002]))
-        rows = [[f"{(start + k * (1 + ppm * 1e-6)) / 1000 + offset:.7f}", f"{rng.uniform(0, 29):.4f}", f"{rng.uniform(0, 299):.3f}",
-                 f"{rng.uniform(-0.9, 10.9):.5f}"] for k in range(n)]
-        rows = [[f.replace(".", decimal) for f in r] for r in rows]
+        numbers = [((start + k * (1 + ppm * 1e-6)) / 1000 + offset, rng.uniform(0, 29), rng.uniform(0, 299),
+                    rng.uniform(-0.9, 10.9)) for k in range(n)]
     order = draw(st.permutations(range(4)))
+    if variant == "physical":  # a DAQ's fixed decimals, or pandas' to_csv of float64 (repr: up to 17 digits)
+        as_pandas = draw(st.sampled_from([False, False, True]))
+        rows = [[repr(float(x)) for x in r] if as_pandas else
+                [f"{r[0]:.7f}", f"{r[1]:.4f}", f"{r[2]:.3f}", f"{r[3]:.5f}"] for r in numbers]
+        rows = [[f.replace(".", decimal) for f in r] for r in rows]
     lines = [(delimiter + space).join(quote + r[i] + quote for i in order) for r in [header] + rows]
     clock = None if variant == "adc" else {"ppm": ppm, "start": start, "offset_s": offset,
                                             "rejected_as": "t_s" if abs(ppm) > MAX_CLOCK_PPM else None}

@@ -61,24 +61,50 @@ DECIMAL_TEXT = st.one_of(
               st.sampled_from(["", "", "", ".", "e1", "e-22", " ", "x", "\r"])),
     st.sampled_from(["-0", "-0.0", "-00.000", "0.0", "00.5", ".5", "5.", "+1.5", "-", "-.5", "--1.0", "1..5"]),
 )
+# long numbers (beyond the exact case: more than 15 significant digits, an exponent beyond 22 or of more than 3
+# digits): what pandas' to_csv writes (repr, 17 digits), subnormals, overflow to inf, -0.0, leading zeros,
+# mantissas of 16 to 40 digits, numbers near the LONG_NUMBER_BYTES limit and beyond it, and the damaged forms
+# that must stay the reference path's (an exponent without digits, two decimal marks, a bare mark)
+LONG_TEXT = st.one_of(
+    st.floats(allow_nan=False, allow_infinity=False).map(repr),
+    st.floats(min_value=0.0, max_value=1e-300, allow_subnormal=True).map(lambda x: f"{x:.17g}"),
+    st.builds(lambda sign, m, e: f"{sign}{m}e{e}", st.sampled_from(["", "-", "+"]),
+              st.integers(10 ** 15, 10 ** 40).map(str), st.integers(-420, 420)),
+    st.builds(lambda sign, z, m, k: f"{sign}{'0' * z}{str(m)[:k]}.{str(m)[k:]}", st.sampled_from(["", "-"]),
+              st.integers(0, 3), st.integers(10 ** 15, 10 ** 25), st.integers(0, 10)),
+    st.builds(lambda z, m: f"0.{'0' * z}{m}", st.integers(0, 50), st.integers(1, 10 ** 19)),
+    st.builds(lambda m, e: f"{m}e{e}", st.sampled_from(["1", "1.5", "-0.0", "9.999999999999999999"]),
+              st.sampled_from(["0005", "-0005", "+0308", "-0324", "00000000000000000001", "400", "-400", "23"])),
+    st.builds(lambda k: "1" * k, st.integers(55, 70)),
+    st.sampled_from(["-0.00000000000000000", "0.30000000000000004e", "0.30000000000000004e+", "1.0000000000000000.4",
+                     "12345678901234567.", "1" * 400, "0." + "0" * 400 + "1", "-0e-400", "4.9406564584124654e-324",
+                     "2.4703282292062328e-324", "1.7976931348623158e308", "1.7976931348623159e308"]),
+)
 ROWS = st.one_of(st.lists(FIELD_TEXT, min_size=3, max_size=5), st.lists(PLAIN_TEXT, min_size=4, max_size=4),
-                 st.lists(DECIMAL_TEXT, min_size=4, max_size=4))
+                 st.lists(DECIMAL_TEXT, min_size=4, max_size=4), st.lists(LONG_TEXT, min_size=4, max_size=4),
+                 st.lists(st.one_of(LONG_TEXT, DECIMAL_TEXT), min_size=4, max_size=4))
 
 
 @settings(max_examples=300, deadline=None, derandomize=True)
 @given(fields=st.lists(ROWS, min_size=1, max_size=20),
-       delimiter=st.sampled_from([",", ";"]), scan=st.sampled_from([reader._scan, reader._scan_decimals_first]))
-def test_the_scanner_reads_exactly_what_the_reference_path_reads(fields, delimiter, scan):
-    """Both scanners (integer lines tried first: ADC logs; decimal lines first: physical units)."""
+       delimiter=st.sampled_from([",", ";"]), scan=st.sampled_from([reader._scan, reader._scan_decimals_first]),
+       localized=st.booleans(), long_capacity=st.sampled_from([None, None, 0, 5]))
+def test_the_scanner_reads_exactly_what_the_reference_path_reads(fields, delimiter, scan, localized, long_capacity):
+    """Both scanners (integer lines tried first: ADC logs; decimal lines first: physical units); ``localized``: a
+    ';' file's numbers written with its decimal comma; ``long_capacity``: room for that many long numbers (the
+    lines past it go to the reference path)."""
     decimal = "," if delimiter == ";" else "."
+    if localized:
+        fields = [[f.replace(".", decimal) for f in row] for row in fields]
     header = ["sample", "v_adc", "i_adc", "laser_adc"]
     fmt = reader.format_from_header(reader.Path("x.csv"), header, [], delimiter, decimal)
     block = "".join(delimiter.join(row) + "\n" for row in fields).encode()
     n = block.count(b"\n") + 2
     values, flags = np.full((n, 4), np.nan), np.zeros(n, np.uint8)
     spans = np.zeros((n, 2), np.int64)
-    count, end = scan(np.frombuffer(block, np.uint8), 0, ord(delimiter), ord(decimal), fmt.slot, values,
-                              flags, spans, np.zeros(8, np.int64), 0)  # every repair a habit
+    count, end = reader.scan_block(scan, np.frombuffer(block, np.uint8), 0, ord(delimiter), ord(decimal), fmt.slot,
+                                   values, flags, spans, np.zeros(8, np.int64), 0,  # every repair a habit
+                                   long_capacity)
     assert end == len(block)
     lines = block.split(b"\n")
     for k in range(count):

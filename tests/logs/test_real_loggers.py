@@ -334,6 +334,71 @@ def test_last_line_without_line_end_is_never_kept(tmp_path):
     assert "no line end" in result.quarantine[0][3] and entry["rows_kept"] == N - 1
 
 
+def long_physical_lines(n=N):
+    """A physical-unit log as pandas' ``to_csv`` writes float64 (repr: up to 17 significant digits)."""
+    return ["t_s,v_V,i_mA,laser_mm"] + [f"{k / 1000!r},{5 + k / 3!r},{50 + k / 7!r},{k / 11!r}" for k in range(n)]
+
+
+def read_notes(path):
+    """The reader's notes of a CSV log, its chunks all read."""
+    _, notes, chunks = reader.iter_csv(path)
+    return notes, list(chunks)
+
+
+@pytest.mark.parametrize("index", [False, True])
+def test_a_pandas_to_csv_physical_log_is_read_exactly_on_the_fast_path(tmp_path, index):
+    # pandas' to_csv of float64 columns writes up to 17 significant digits (0.30000000000000004), and exponents
+    # (3.2e-06): each such line went to the reference path, 0.011 x pandas.read_csv; now it stays on the compiled
+    # scanner, each value float() of its field bit for bit (its index column, unnamed, is ignored)
+    import pandas as pd
+
+    rng = np.random.default_rng(3)
+    k = np.arange(3000)
+    laser_mm = rng.uniform(-0.9, 10.9, k.size) * np.where(k % 7 == 0, 1e-6, 1.0)
+    frame = pd.DataFrame({"t_s": k / 1000, "v_V": rng.uniform(0, 29, k.size), "i_mA": rng.uniform(0, 299, k.size),
+                          "laser_mm": laser_mm})
+    path = write(tmp_path, [])
+    frame.to_csv(path, index=index)
+    rows = [line.split(",")[int(index):] for line in path.read_text().splitlines()[1:]]
+    assert any(len(f.lstrip("-").replace(".", "")) >= 17 for r in rows for f in r)  # the long numbers are there
+    assert any("e-" in f for r in rows for f in r)
+    notes, chunks = read_notes(path)
+    assert notes.slow_lines == 0
+    values = np.concatenate([c.values for c in chunks])
+    expected = np.array([[float(f) for f in r] for r in rows])
+    np.testing.assert_array_equal(values, expected)
+    assert (np.signbit(values) == np.signbit(expected)).all()
+    result, entry = ingest(path)
+    assert entry["rows_kept"] == k.size
+    np.testing.assert_array_equal(result.sample, k)
+    for column, name in (("v_V", "v_V"), ("i_mA", "i_mA"), ("d_mm", "laser_mm")):
+        np.testing.assert_array_equal(getattr(result, column), frame[name].to_numpy())
+
+
+@pytest.mark.parametrize("field, reason", [
+    ("0.30000000000000004e", "non_numeric"),  # an exponent damaged: no digits
+    ("0.30000000000000004e+", "non_numeric"),
+    ("1.0000000000000000.4", "non_numeric"),  # two decimal marks
+    ("0.3000000000000000x4", "non_numeric"),  # a letter in the digits
+    ("12345678901234567.", "out_of_physical_range"),  # a bare decimal mark: the reference path decides
+    ("1" * 400, "out_of_physical_range"),  # 400 digits: past LONG_NUMBER_BYTES, float() reads inf
+    ("--0.30000000000000004", "non_numeric"),
+    ("0.30000000000000004-", "non_numeric"),
+])
+def test_numbers_the_long_number_path_refuses_keep_their_verdicts(tmp_path, field, reason):
+    # the long-number path takes the reference path's grammar only: anything else is left to it, with its verdict
+    lines = long_physical_lines()
+    fields = lines[11].split(",")
+    fields[1] = field
+    lines[11] = ",".join(fields)
+    path = write(tmp_path, lines)
+    notes, _ = read_notes(path)
+    assert notes.slow_lines == 1  # the damaged line alone; the other lines' long numbers are the scanner's
+    result, entry = ingest(path)
+    assert [r[:3] for r in result.quarantine] == [(12, reason, "v_V")]
+    assert entry["rows_kept"] == N - 1
+
+
 def test_hex_and_underscore_numbers_are_not_numbers(tmp_path):
     lines = adc_lines()
     lines[3], lines[4] = "2,0x2712,20002,13002", "3,10_003,20003,13003"
@@ -517,6 +582,31 @@ def test_a_header_on_the_line_of_a_row_cut_off_starts_the_new_recording(tmp_path
     np.testing.assert_array_equal(result.sample, np.r_[np.arange(29), np.arange(20)])
     np.testing.assert_array_equal(result.segment, np.r_[np.zeros(29), np.ones(20)])
     assert not any("without a header" in w for w in entry["warnings"])
+
+
+@pytest.mark.parametrize("last, kept, reasons", [
+    ("sample,v_adc,i_adc,laser_adc", 49, {"malformed_row": 1}),  # the last header starts the new recording
+    ("v_adc,sample,i_adc,laser_adc", 49, {"malformed_row": 1}),  # ... in its own column order
+    ("i_adc,laser_adc,v_adc", 49, {"malformed_row": 1}),  # no header in the rest: one malformed row, no restart
+])
+def test_a_line_of_repeated_column_names_is_searched_in_work_linear_in_its_length(tmp_path, monkeypatch, last, kept,
+                                                                                    reasons):
+    # damage: a row cut off, then the names over and over (a logger looping on its header). A header was looked
+    # for at each name, each try parsing the rest of the line: quadratic (a 1 MiB line, the longest one read,
+    # took hours); only the places where the rest holds each column name once at most (and all but one) can
+    # start a header, so the line is parsed a few times, whatever its length
+    parsed = []
+    parse_line = reader._parse_line
+    monkeypatch.setattr(reader, "_parse_line", lambda raw, fmt: parsed.append(len(raw)) or parse_line(raw, fmt))
+    lines = adc_lines()
+    lines[11] = "10,10010," + ",".join(["sample,v_adc,i_adc,laser_adc"] * 1000 + [last])
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_kept"] == kept and entry["reasons"] == reasons, entry["reasons"]
+    assert result.quarantine[0][:2] == (12, "malformed_row")
+    np.testing.assert_array_equal(result.segment, np.r_[np.zeros(10), np.ones(39)])  # a restart, or the gap
+    restarted = last != "i_adc,laser_adc,v_adc"
+    assert ("cut off by a repeated header" in result.quarantine[0][3]) == restarted, result.quarantine[0][3][:200]
+    assert sum(parsed) <= 3 * len(lines[11]), (len(parsed), sum(parsed))
 
 
 def test_a_physical_log_short_of_good_rows_is_held_in_bounded_memory(tmp_path, monkeypatch):

@@ -132,6 +132,7 @@ class ReadNotes:
     """Per-file counts of what the reader repaired, turned into report warnings at the end."""
 
     flag_lines: dict[int, int] = field(default_factory=dict)   # scanner flag -> lines with it
+    slow_lines: int = 0  # lines the compiled scanner left to the reference path (speed only: the same values)
     skipped: dict[str, list[int]] = field(default_factory=dict)  # kind -> line numbers (first few kept)
     skipped_count: dict[str, int] = field(default_factory=dict)
 
@@ -310,12 +311,23 @@ def _decimal_mark(data: bytes, delimiter: str) -> str:
 _POW10 = np.array([float(10 ** k) for k in range(23)])  # all exact in float64
 
 
+# what ``_parse_number`` made of a number: left to the reference path, converted exactly, or a long number: well
+# formed but beyond the exact case, converted after the scan with the rest of its block (``_convert_long_numbers``)
+_REFUSED, _EXACT, _LONG = 0, 1, 2
+# the longest text of a long number (a 17-digit float with sign and exponent takes 24 bytes); a longer one, 400
+# digits of damage, is left to the reference path (which reads it as ``float`` does)
+LONG_NUMBER_BYTES = 64
+
+
 @njit(cache=True, inline="always")
 def _parse_number(buf, p, e, decimal):
-    """A number at ``buf[p:e]`` in the form the reference path accepts, exactly rounded; (value, end, ok).
+    """A number at ``buf[p:e]`` in the form the reference path accepts (``_number_pattern``): (value, end, kind).
 
-    Only what can be converted exactly here is accepted (up to 15 significant digits, a decimal exponent
-    within 22: Clinger's exact case); anything else is left to the reference path."""
+    ``_EXACT``: converted here, exactly rounded (up to 15 significant digits, a decimal exponent within 22:
+    Clinger's exact case); ``_LONG``: well formed but beyond that case (more digits, a larger exponent), its
+    value left to ``_convert_long_numbers``; ``_REFUSED``: left to the reference path (a bare decimal mark,
+    ``5.``; a mark or exponent without digits; over LONG_NUMBER_BYTES)."""
+    begin = p
     neg = False
     if p < e and (buf[p] == 45 or buf[p] == 43):
         neg = buf[p] == 45
@@ -326,7 +338,7 @@ def _parse_number(buf, p, e, decimal):
     first = p
     mant = 0
     while p < e and 48 <= buf[p] <= 57:
-        mant = mant * 10 + (buf[p] - 48)
+        mant = mant * 10 + (buf[p] - 48)  # wraps past 19 digits: then the number is long, its value unused
         p += 1
     digits = p - first
     seen = p > start
@@ -334,19 +346,18 @@ def _parse_number(buf, p, e, decimal):
     if p < e and buf[p] == decimal:
         p += 1
         first = p
-        while p < e and 48 <= buf[p] <= 57 and digits + (p - first) < 16:
+        while p < e and 48 <= buf[p] <= 57:
             mant = mant * 10 + (buf[p] - 48)
             p += 1
         frac = p - first
         if frac == 0:  # "5.": the reference path decides (for an ADC count it is a damaged last digit)
-            return 0.0, p, False
+            return 0.0, p, _REFUSED
         digits += frac
-        seen = seen or frac > 0
-    if digits > 15 or (p < e and 48 <= buf[p] <= 57):  # beyond exact: the reference path decides
-        return 0.0, p, False
+        seen = True
     if not seen:
-        return 0.0, p, False
+        return 0.0, p, _REFUSED
     exp = 0
+    long_exponent = False
     if p < e and (buf[p] == 101 or buf[p] == 69):
         p += 1
         eneg = False
@@ -355,24 +366,24 @@ def _parse_number(buf, p, e, decimal):
             p += 1
         nexp = 0
         while p < e and 48 <= buf[p] <= 57:
-            exp = exp * 10 + (buf[p] - 48)
+            if nexp < 4:
+                exp = exp * 10 + (buf[p] - 48)
             nexp += 1
             p += 1
-            if nexp > 3:
-                return 0.0, p, False
         if nexp == 0:
-            return 0.0, p, False
+            return 0.0, p, _REFUSED
+        long_exponent = nexp > 3
         if eneg:
             exp = -exp
     e10 = exp - frac
-    if e10 > 22 or e10 < -22:
-        return 0.0, p, False
+    if digits > 15 or long_exponent or e10 > 22 or e10 < -22:
+        return 0.0, p, (_LONG if p - begin <= LONG_NUMBER_BYTES else _REFUSED)
     v = float(mant)
     if e10 >= 0:
         v = v * _POW10[e10]
     else:
         v = v / _POW10[-e10]
-    return (-v if neg else v), p, True
+    return (-v if neg else v), p, _EXACT
 
 
 @njit(cache=True, inline="always")
@@ -476,21 +487,25 @@ def _make_scan(decimals_first: bool):
     a run-time choice slowed the integer lines by 15 %)."""
 
     @njit(cache=True)
-    def scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd):
-        return _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, decimals_first)
+    def scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, longs):
+        return _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, longs,
+                           decimals_first)
 
     return scan
 
 
 @njit(cache=True, inline="always")
-def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, decimals_first):
+def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, longs, decimals_first):
     """Split ``buf[pos:]`` (whole lines) into lines in one pass; parse those in the strict form into ``values``.
 
     ``flags[k]``: the repairs seen on line k, or ``_SLOW`` for a line the reference path must read.
     ``spans[k]``: the byte range of line k, written for those lines and the last one only (the others'
     memory is never touched). ``flag_lines[b]`` counts the lines with flag bit ``b`` (index 7: ``_SLOW``).
     A line with a repair among the bits ``odd`` (not the file's habit) is left to the reference path.
-    Stops at the end of ``buf`` or after ``len(flags)`` lines; returns (lines, position after them)."""
+    ``longs[k]``: (line, column, start, end) of the k-th long number (``_parse_number``) of the lines accepted,
+    whose value ``_convert_long_numbers`` writes; a line with more than ``longs`` holds is left to the reference
+    path. Stops at the end of ``buf`` or after ``len(flags)`` lines; returns (lines, position after them, long
+    numbers)."""
     n = len(buf)
     ncols = len(slot)
     all_mapped = True  # every field is a column (no ignored extra column): the plain form may apply
@@ -498,6 +513,7 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
         all_mapped = all_mapped and slot[c] >= 0
     capacity = len(flags)
     line = 0
+    nlong = 0
     while pos < n and line < capacity:
         if all_mapped:
             if decimals_first:
@@ -524,6 +540,7 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
         fl = 0
         col = 0
         ok = True
+        nlong_before = nlong  # the line's long numbers are taken back if it is left to the reference path
         while True:
             space_before = fl & 1
             while p < n and buf[p] == 32:
@@ -554,9 +571,18 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
                     values[line, slot[col]] = float(mant)
                     p = q
                 else:
-                    v, p, ok = _parse_number(buf, p, n, decimal)
-                    if ok:
+                    at = p
+                    v, p, kind = _parse_number(buf, p, n, decimal)
+                    if kind == _EXACT:
                         values[line, slot[col]] = v
+                    elif kind == _LONG and nlong < len(longs):
+                        longs[nlong, 0] = line
+                        longs[nlong, 1] = slot[col]
+                        longs[nlong, 2] = at
+                        longs[nlong, 3] = p
+                        nlong += 1
+                    else:
+                        ok = False
             if ok and quoted:
                 ok = p < n and buf[p] == 34
                 if ok:  # never step over a line end: the next line is its own
@@ -587,6 +613,7 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
         else:
             flags[line] = 128
             flag_lines[7] += 1
+            nlong = nlong_before
             while p < n and buf[p] != 10:
                 p += 1
         if not ok or p + 1 >= n:
@@ -594,11 +621,49 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
             spans[line, 1] = min(p + 1, n)
         pos = p + 1
         line += 1
-    return line, min(pos, n)
+    return line, min(pos, n), nlong
 
 
 _scan = _make_scan(decimals_first=False)               # ADC counts
 _scan_decimals_first = _make_scan(decimals_first=True)  # physical units
+
+
+@njit(cache=True)
+def _gather_long_numbers(buf, longs, decimal, texts):
+    """The text of each long number into its row of ``texts`` (zero-padded), a decimal comma made a point."""
+    for k in range(len(longs)):
+        at = longs[k, 2]
+        for j in range(longs[k, 3] - at):
+            c = buf[at + j]
+            texts[k, j] = 46 if c == decimal else c
+
+
+def _convert_long_numbers(block: np.ndarray, longs: np.ndarray, decimal: int, values: np.ndarray) -> None:
+    """Write the value of each long number (``longs``: line, column, start, end) into ``values``: all of a block's in
+    one step, exactly rounded, the same bits as Python's ``float`` of the text (what the reference path gives).
+    numpy's cast of bytes to float64 reads each text with CPython's ``PyOS_string_to_double``, the conversion
+    ``float`` uses; its texts are numbers in the reference path's grammar only (``_parse_number``), and
+    ``tests/logs/test_fuzz_ingest.py`` compares the two bit for bit."""
+    if len(longs) == 0:
+        return
+    width = int((longs[:, 3] - longs[:, 2]).max())
+    texts = np.zeros((len(longs), width), dtype=np.uint8)
+    _gather_long_numbers(block, longs, decimal, texts)
+    values[longs[:, 0], longs[:, 1]] = texts.view(f"S{width}")[:, 0].astype(np.float64)
+
+
+def scan_block(scan, block: np.ndarray, pos: int, delimiter: int, decimal: int, slot: np.ndarray, values: np.ndarray,
+               flags: np.ndarray, spans: np.ndarray, flag_lines: np.ndarray, odd: int,
+               long_capacity: int | None = None) -> tuple[int, int]:
+    """``scan`` (``_scan`` or ``_scan_decimals_first``) of ``block`` from ``pos``, its long numbers converted: (lines,
+    position after them). Room for ``long_capacity`` long numbers, by default one per 16 bytes (a 16-digit number
+    and its delimiter take 17; a line with more, ``1e99,1e99,...``, goes to the reference path)."""
+    if long_capacity is None:
+        long_capacity = (len(block) - pos) // 16 + 64
+    longs = np.empty((long_capacity, 4), dtype=np.int32)
+    n, end, nlong = scan(block, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, longs)
+    _convert_long_numbers(block, longs[:nlong], decimal, values)
+    return n, end
 
 
 # ------------------------------------------------------------------------------ the reference path
@@ -780,8 +845,8 @@ class _ChunkBuilder:
             flags = np.empty(capacity, dtype=np.uint8)
             spans = np.empty((capacity, 2), dtype=np.int64)
             slow_before = self.flag_lines[7]
-            n, end = self.scan(block, pos, self.delimiter, self.decimal, self.fmt.slot, values, flags, spans,
-                               self.flag_lines, self.odd)
+            n, end = scan_block(self.scan, block, pos, self.delimiter, self.decimal, self.fmt.slot, values, flags,
+                                spans, self.flag_lines, self.odd)
             any_slow = self.flag_lines[7] > slow_before
             chunk, remap_at = self._chunk(block, self.line, cut_last and end == len(block), values[:n], flags[:n],
                                           spans, any_slow)
@@ -792,6 +857,7 @@ class _ChunkBuilder:
             yield chunk
         for bit, count in enumerate(self.flag_lines[:4].tolist()):
             self.notes.flag_lines[1 << bit] = count
+        self.notes.slow_lines = int(self.flag_lines[7])
 
     def _chunk(self, block: np.ndarray, first_line: int, cut_last: bool, values: np.ndarray, flags: np.ndarray,
                spans: np.ndarray, any_slow: bool) -> tuple[Chunk, int | None]:
@@ -982,7 +1048,10 @@ class _ChunkBuilder:
         the line stays malformed. The header may be in another column order (exports joined), its first name
         quoted: it is looked for from each place a column name starts, the first (the longest rest of the line)
         first."""
+        windows = _header_windows(raw, self.fmt)
         for at in header_starts(raw, {*self.fmt.header, *self.fmt.columns}):
+            if windows is not None and not any(lo < at <= hi for lo, hi in windows):
+                continue  # no header can start there (a line of repeated names: all but the last header's places)
             behind = _parse_line(raw[at:], self.fmt)
             if behind[0] in ("header", "remap"):
                 malformed.append((line, f"a row cut off by a repeated header on its line (a logger restarted after "
@@ -1011,6 +1080,33 @@ class _ChunkBuilder:
                                         "restarted after a power loss in a zero-filled file?)"))
                 return behind
         return "row", fields
+
+
+def _header_windows(raw: bytes, fmt: LogFormat) -> list[tuple[int, int]] | None:
+    """The places a repeated header can start on a line without quotes, one window ``lo < at <= hi`` per delimiter
+    the line could be read in (the file's, and another one it holds: ``_header_in_another_delimiter``): the rest of
+    the line from ``at`` holds each of the variant's column names as a whole field at most once (a name twice is a
+    repeated column: no header, ``format_from_header``), and all but one of them (the first field, cut, may be the
+    last). Every other place is no header, so a line of repeated names (damage) is not parsed once per name
+    (quadratic in its length). None for a line with a quote: where its fields start is the csv module's to say."""
+    if b'"' in raw:
+        return None
+    body = raw[:-1] if raw.endswith(b"\r") else raw  # ``_parse_line`` drops the line's last CR
+    windows = []
+    for delimiter in _DELIMITERS:
+        if delimiter != fmt.delimiter and delimiter.encode() not in body:
+            continue
+        starts: dict[str, list[int]] = {c: [] for c in fmt.columns}  # where each column's whole fields start
+        at = 0
+        for text in body.split(delimiter.encode()):
+            name = text.decode("utf-8", errors="replace").strip(" \t")
+            if name in starts:
+                starts[name].append(at)
+            at += len(text) + 1
+        twice = [places[-2] for places in starts.values() if len(places) >= 2]
+        lasts = sorted(places[-1] if places else -1 for places in starts.values())
+        windows.append((max(twice, default=-1), lasts[1]))
+    return windows
 
 
 def header_starts(raw: bytes, names: set[str]) -> list[int]:
