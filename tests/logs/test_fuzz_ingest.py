@@ -5,6 +5,8 @@ A bounded number of examples here (seconds); ``scripts/fuzz_ingest.py`` runs the
 
 from __future__ import annotations
 
+from decimal import Decimal
+
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -65,8 +67,17 @@ DECIMAL_TEXT = st.one_of(
 # digits): what pandas' to_csv writes (repr, 17 digits), subnormals, overflow to inf, -0.0, leading zeros,
 # mantissas of 16 to 40 digits, numbers near the LONG_NUMBER_BYTES limit and beyond it, and the damaged forms
 # that must stay the reference path's (an exponent without digits, two decimal marks, a bare mark)
+def _near_halfway(x: float, digits: int, nudge: int) -> str:
+    """The midpoint of ``x`` and the next double up, to ``digits`` significant digits, its last digit moved by
+    ``nudge``: the texts whose rounding is hardest to get right."""
+    text = f"{(Decimal(x) + Decimal(float(np.nextafter(x, np.inf)))) / 2:.{digits - 1}e}"
+    mantissa, exponent = text.split("e")
+    return f"{mantissa[:-1]}{(int(mantissa[-1]) + nudge) % 10}e{exponent}"
+
+
 LONG_TEXT = st.one_of(
     st.floats(allow_nan=False, allow_infinity=False).map(repr),
+    st.builds(_near_halfway, st.floats(1e-24, 1e18), st.integers(16, 19), st.sampled_from([0, 0, 1, -1])),
     st.floats(min_value=0.0, max_value=1e-300, allow_subnormal=True).map(lambda x: f"{x:.17g}"),
     st.builds(lambda sign, m, e: f"{sign}{m}e{e}", st.sampled_from(["", "-", "+"]),
               st.integers(10 ** 15, 10 ** 40).map(str), st.integers(-420, 420)),

@@ -22,6 +22,7 @@ rejected as a file: UTF-16/32 text, CR-only line ends, a header without the colu
 from __future__ import annotations
 
 import csv
+import math
 import os
 import re
 from collections.abc import Iterator
@@ -319,6 +320,59 @@ _REFUSED, _EXACT, _LONG = 0, 1, 2
 LONG_NUMBER_BYTES = 64
 
 
+# for ``_divide_pow10``: 5**k (k <= 23: below 2**54) and its bit length; 10**k as integers (k <= 18)
+_POW5 = np.array([5 ** k for k in range(24)], dtype=np.int64)
+_POW5_BITS = np.array([(5 ** k).bit_length() for k in range(24)], dtype=np.int64)
+_POW10_INT = np.array([10 ** k for k in range(19)], dtype=np.int64)
+_INT64_MAX = np.iinfo(np.int64).max
+_MANT_DIGITS = 18  # significant digits of the mantissas ``_divide_pow10`` takes (below 10**18 < 2**63)
+
+
+@njit(cache=True, inline="always")
+def _bit_length(x):
+    """The bits of ``x`` > 0 (as Python's ``int.bit_length``)."""
+    n = 0
+    for shift in (32, 16, 8, 4, 2, 1):
+        if x >> shift:
+            x >>= shift
+            n += shift
+    return n + x
+
+
+@njit(cache=True, inline="always")
+def _divide_pow10(mant, k):
+    """``mant / 10**k`` correctly rounded (to nearest, ties to even: as Python's ``float`` of the text), for
+    0 < mant < 10**18 and 1 <= k <= 23, in exact integer arithmetic: mant / 10**k = (mant / 5**k) * 2**-k, the
+    quotient q = floor(mant * 2**s / 5**k) taken to 54 or more bits by long division (``step`` bits a step, so
+    that the remainder shifted stays below 2**63) with its remainder r; q's bits past the 53rd and r decide the
+    rounding exactly, and the power of two is exact (the value is normal: at least 1e-23)."""
+    d = _POW5[k]
+    s = 54 + _POW5_BITS[k] - _bit_length(mant)
+    if s < 0:
+        s = 0
+    q = mant // d
+    r = mant - q * d
+    step = 63 - _POW5_BITS[k]
+    left = s
+    while left > 0:
+        t = min(step, left)
+        r <<= t
+        qt = r // d
+        r -= qt * d
+        q = (q << t) | qt
+        left -= t
+    drop = _bit_length(q) - 53  # q >= 2**53: at least 1
+    m53 = q >> drop
+    rest = q & ((1 << drop) - 1)
+    half = 1 << (drop - 1)
+    if rest > half or (rest == half and (r > 0 or (m53 & 1) == 1)):
+        m53 += 1
+        if m53 == 1 << 53:
+            m53 >>= 1
+            drop += 1
+    return math.ldexp(float(m53), drop - s - k)
+
+
 @njit(cache=True, inline="always")
 def _parse_number(buf, p, e, decimal):
     """A number at ``buf[p:e]`` in the form the reference path accepts (``_number_pattern``): (value, end, kind).
@@ -337,8 +391,12 @@ def _parse_number(buf, p, e, decimal):
         p += 1
     first = p
     mant = 0
+    wide = False  # more than _MANT_DIGITS significant digits: mant is not the number's (the numpy cast reads it)
     while p < e and 48 <= buf[p] <= 57:
-        mant = mant * 10 + (buf[p] - 48)  # wraps past 19 digits: then the number is long, its value unused
+        if mant < _POW10_INT[_MANT_DIGITS - 1]:
+            mant = mant * 10 + (buf[p] - 48)
+        else:
+            wide = True
         p += 1
     digits = p - first
     seen = p > start
@@ -347,7 +405,10 @@ def _parse_number(buf, p, e, decimal):
         p += 1
         first = p
         while p < e and 48 <= buf[p] <= 57:
-            mant = mant * 10 + (buf[p] - 48)
+            if mant < _POW10_INT[_MANT_DIGITS - 1]:
+                mant = mant * 10 + (buf[p] - 48)
+            else:
+                wide = True
             p += 1
         frac = p - first
         if frac == 0:  # "5.": the reference path decides (for an ADC count it is a damaged last digit)
@@ -377,7 +438,18 @@ def _parse_number(buf, p, e, decimal):
             exp = -exp
     e10 = exp - frac
     if digits > 15 or long_exponent or e10 > 22 or e10 < -22:
-        return 0.0, p, (_LONG if p - begin <= LONG_NUMBER_BYTES else _REFUSED)
+        if wide or long_exponent or e10 > 18 or e10 < -23:
+            return 0.0, p, (_LONG if p - begin <= LONG_NUMBER_BYTES else _REFUSED)
+        # up to 18 significant digits (pandas' to_csv writes 17): exact integer arithmetic
+        if mant == 0:
+            v = 0.0
+        elif e10 < 0:
+            v = _divide_pow10(mant, -e10)
+        elif mant <= _INT64_MAX // _POW10_INT[e10]:
+            v = float(mant * _POW10_INT[e10])  # an int64 to float64 conversion rounds correctly
+        else:
+            return 0.0, p, (_LONG if p - begin <= LONG_NUMBER_BYTES else _REFUSED)
+        return (-v if neg else v), p, _EXACT
     v = float(mant)
     if e10 >= 0:
         v = v * _POW10[e10]
