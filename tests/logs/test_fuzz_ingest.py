@@ -5,7 +5,7 @@ A bounded number of examples here (seconds); ``scripts/fuzz_ingest.py`` runs the
 
 from __future__ import annotations
 
-from decimal import Decimal
+from decimal import Decimal, localcontext
 
 import numpy as np
 from hypothesis import HealthCheck, given, settings
@@ -75,7 +75,16 @@ def _near_halfway(x: float, digits: int, nudge: int) -> str:
     return f"{mantissa[:-1]}{(int(mantissa[-1]) + nudge) % 10}e{exponent}"
 
 
+def _exact_tie(x: float) -> str:
+    """The exact midpoint of ``x`` (2**49 to 2**54: few enough digits) and the next double up: a tie, rounded to
+    the even one."""
+    with localcontext() as exact:
+        exact.prec = 100
+        return str((Decimal(x) + Decimal(float(np.nextafter(x, np.inf)))) / 2)
+
+
 LONG_TEXT = st.one_of(
+    st.floats(2.0 ** 49, 2.0 ** 54).map(_exact_tie),
     st.floats(allow_nan=False, allow_infinity=False).map(repr),
     st.builds(_near_halfway, st.floats(1e-24, 1e18), st.integers(16, 19), st.sampled_from([0, 0, 1, -1])),
     st.floats(min_value=0.0, max_value=1e-300, allow_subnormal=True).map(lambda x: f"{x:.17g}"),
