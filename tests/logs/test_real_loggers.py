@@ -247,15 +247,17 @@ def test_crlf_lines_are_read_by_the_plain_scanner():
 
 
 def test_physical_unit_lines_are_read_by_the_decimal_scanner():
-    # a DAQ's decimals must not fall to the general scanner (physical-unit ingest ran at 0.68 x pandas); the
-    # forms beyond its exact case (16 digits, exponents, "5.", ".5", "+") are left to the general one
+    # a DAQ's decimals must not fall to the general scanner (physical-unit ingest ran at 0.68 x pandas), nor
+    # pandas' 17 digits; the other forms (over 18 digits, exponents, "5.", ".5", "+") are left to the general one
     slot = np.arange(4, dtype=np.int64)
     values = np.zeros((1, 4))
-    for buf in (b"0.001,-0.0,123456789012.345,00.5\r\n", b"0.001,-0.0,123456789012.345,00.5\n"):
+    for buf in (b"0.001,-0.0,123456789012.345,00.5\r\n", b"0.001,-0.0,123456789012.345,00.5\n",
+                b"0.30000000000000004,-12.345678901234567,5.1234567890123457,123456789012345678\n"):
         end = reader._decimal_line(np.frombuffer(buf, np.uint8), 0, ord(","), ord("."), slot, values, 0)
-        assert end == len(buf) and values.tolist() == [[0.001, -0.0, 123456789012.345, 0.5]]
-        assert np.signbit(values[0, 1])
-    for odd in (b"123456789012345.6", b"1.5e3", b"5.", b".5", b"+1.5", b"-"):
+        expected = [float(f) for f in buf.decode().strip().split(",")]
+        assert end == len(buf) and values[0].tolist() == expected
+        assert (np.signbit(values[0]) == np.signbit(expected)).all()
+    for odd in (b"1234567890123456.789", b"1.5e3", b"5.", b".5", b"+1.5", b"-"):
         buf = b"1.0,2.0,3.0," + odd + b"\n"
         assert reader._decimal_line(np.frombuffer(buf, np.uint8), 0, ord(","), ord("."), slot, values, 0) == -1, odd
 

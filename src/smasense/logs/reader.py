@@ -496,13 +496,14 @@ def _plain_line(buf, pos, delimiter, slot, values, line):
 @njit(cache=True, inline="always")
 def _decimal_line(buf, pos, delimiter, decimal, slot, values, line):
     """The next commonest lines, a DAQ's physical units: plain decimal numbers (``[-]digits[<decimal>digits]``,
-    at most 15 digits in all, leading zeros counted) between delimiters, ended by LF or CRLF. Returns the
+    at most 18 digits in all, leading zeros counted) between delimiters, ended by LF or CRLF. Returns the
     position after the LF, or -1 (the general scanner decides), as ``_plain_line`` does; a function of its own
     so that the integer lines of ADC logs keep their shorter loop (the two in one ran ADC logs 30 % slower).
 
     Exact as Python's ``float``: the digits make an integer m < 10**15 < 2**53 and the point a power of ten
     10**k with k <= 15 <= 22, both exact in float64, so the one correctly rounded division m / 10**k is the
-    correctly rounded value of the text (Clinger's exact case); "-0.0" gives -0.0, as ``float`` does."""
+    correctly rounded value of the text (Clinger's exact case); "-0.0" gives -0.0, as ``float`` does. 16 to 18
+    digits (pandas' ``to_csv`` of float64): ``_divide_pow10``, exact integer arithmetic."""
     n = len(buf)
     ncols = len(slot)
     p = pos
@@ -533,10 +534,15 @@ def _decimal_line(buf, pos, delimiter, decimal, slot, values, line):
             if frac == 0 or q >= n:  # "5." is left to the general scanner
                 return -1
             width += frac
-            v = float(mant) / _POW10[frac] if width <= 15 else 0.0
+            if width <= 15:
+                v = float(mant) / _POW10[frac]
+            elif width <= _MANT_DIGITS:  # pandas' to_csv writes 17 digits: exact integer arithmetic
+                v = _divide_pow10(mant, frac) if mant else 0.0
+            else:
+                return -1
+        elif width <= _MANT_DIGITS:
+            v = float(mant)  # an int64 to float64 conversion rounds correctly
         else:
-            v = float(mant)
-        if width > 15:
             return -1
         if col + 1 < ncols:
             if buf[q] != delimiter:
