@@ -247,7 +247,7 @@ def _excel_separator(head: bytes) -> str | None:
 def _lf_cr_line_ends(after_header: bytes, lines: int = 5) -> bool:
     """Whether the lines after the header's LF begin with a CR (LF CR line ends: ``1,2,3\\n\\r4,5,6``): each of
     the first ``lines`` whole lines does (two at least), so one row damaged so is no file's habit."""
-    first = after_header.split(b"\n")[:-1][:lines]
+    first = after_header.split(b"\n", lines)[:-1]   # the first whole lines only (the head is up to 1 MiB)
     return len(first) >= 2 and all(r.startswith(b"\r") and r[1:].strip(b"\r") for r in first)
 
 
@@ -1076,8 +1076,9 @@ class _ChunkBuilder:
             if r.strip(b" \t\r"):
                 rows.append(r)
         odd = _PLUS if self.fmt.variant == "adc" else 0  # a count is written unsigned: '+0028' is damage (non-numeric)
+        repairs = [self._repairs_of(r) for r in rows]  # once per row (it was once per row and bit: a third of ingest)
         for bit in (_SPACE, _TRAILING, _TAB) + ((_PLUS,) if self.fmt.variant == "physical" else ()):
-            shown = sum(bool(self._repairs_of(r) & bit) for r in rows)
+            shown = sum(bool(rep & bit) for rep in repairs)
             habit = (bit == _TRAILING and header_trailing) or (bit == _SPACE and self._fixed_width(rows))
             if not habit and 4 * shown < len(rows):
                 odd |= bit
