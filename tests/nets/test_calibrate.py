@@ -286,7 +286,7 @@ def test_targets_judge_each_group_at_the_target_seconds_against_each_wires_own_r
         targets(result, OmegaConf.merge(t, {"few_shot_seconds": 45}))
 
 
-def test_calibrated_c_takes_the_wire_constants(smoke_models, tmp_path):
+def test_calibrated_c_takes_the_wire_constants(calibrated, tmp_path):
     """The same C binary gives another answer for another wire's constants, and the torch reference agrees."""
     from smasense.export.c_build import compile_shared
     from smasense.export.calibrated import PREFIX, WireHostModel, c_wire_constants
@@ -294,11 +294,9 @@ def test_calibrated_c_takes_the_wire_constants(smoke_models, tmp_path):
     from smasense.nets.calibrate import shared_dir
     from smasense.nets.shared import Calibration, PhysicalCalibratedNet, load_shared
 
-    root, common = smoke_models
+    _, root, common = calibrated
     cfg = _cfg(common)
     exports = root / "models" / "calibrate" / "exports" / "type1" / "c"
-    if not exports.exists():
-        pytest.skip("needs the stage's exports (test_calibrate_stage_and_calibrated_export)")
     net, card = load_shared(shared_dir(cfg))
     norm = Normalization.from_dict(card["normalization"])
     lib = compile_shared(exports / f"{PREFIX}.c", tmp_path / "shared.so")

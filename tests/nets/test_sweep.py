@@ -109,12 +109,14 @@ def test_table1_rows_beside_their_baselines(smoke_sweep):
 
 
 def _table1_here(models, reports, root, *overrides) -> dict:
-    """The table1 stage in this process (the entry point's exit codes are tested once, below)."""
+    """The table1 stage in this process (the entry point's exit codes are tested once, below), not tracked (an
+    MLflow run here would write its artifacts under the working directory)."""
     from smasense.config import compose_config
     from smasense.nets.table1 import run_stage
 
     return run_stage(compose_config("table1", ["profile=smoke", f"paths.models={models}", f"paths.reports={reports}",
-                                               f"paths.processed={root / 'data' / 'processed'}", *overrides]))
+                                               f"paths.processed={root / 'data' / 'processed'}", "tracking.enabled=false",
+                                               *overrides]))
 
 
 def _table1(models, reports, root, uri, cwd, *overrides) -> subprocess.CompletedProcess:
