@@ -339,6 +339,31 @@ _INT64_MAX = np.iinfo(np.int64).max
 _MANT_DIGITS = 18  # significant digits of the mantissas ``_divide_pow10`` takes (below 10**18 < 2**63)
 
 
+# for ``_eisel_lemire``: 10**e for e in _EL_MIN_E10.._EL_MAX_E10 as a 128-bit integer T (2**127 <= T < 2**128,
+# truncated: the largest such T with T * 2**b <= 10**e) in two 64-bit halves, and its binary exponent b
+_EL_MIN_E10, _EL_MAX_E10 = -342, 308  # beyond them an 18-digit number is below 2**-1074 or above the largest double
+
+
+def _pow10_128(e: int) -> tuple[int, int]:
+    """(T, b): 10**e = T * 2**b, rounded down to 128 significant bits (exact for 0 <= e <= 55)."""
+    if e >= 0:
+        bits = (10 ** e).bit_length()
+        return (10 ** e << (128 - bits) if bits <= 128 else 10 ** e >> (bits - 128)), bits - 128
+    d = 10 ** -e
+    shift = 127 + d.bit_length()  # 2**shift // d lies in [2**127, 2**128): d is no power of two
+    return (1 << shift) // d, -shift
+
+
+_EL_POW10 = [_pow10_128(e) for e in range(_EL_MIN_E10, _EL_MAX_E10 + 1)]
+_EL_HI = np.array([t >> 64 for t, _ in _EL_POW10], dtype=np.uint64)
+_EL_LO = np.array([t & (2 ** 64 - 1) for t, _ in _EL_POW10], dtype=np.uint64)
+_EL_BIN_EXP = np.array([b for _, b in _EL_POW10], dtype=np.int64)
+del _EL_POW10
+_U32_MASK, _U32, _U9_MASK, _U_ONE = np.uint64(0xFFFFFFFF), np.uint64(32), np.uint64(0x1FF), np.uint64(1)
+_U_ZERO, _U_THREE, _U_52, _U_63 = np.uint64(0), np.uint64(3), np.uint64(52), np.uint64(63)
+_U_2_53, _U_52_MASK = np.uint64(1 << 53), np.uint64((1 << 52) - 1)
+
+
 @njit(cache=True, inline="always")
 def _bit_length(x):
     """The bits of ``x`` > 0 (as Python's ``int.bit_length``)."""
@@ -385,13 +410,86 @@ def _divide_pow10(mant, k):
 
 
 @njit(cache=True, inline="always")
+def _mul_64x64(a, b):
+    """(high, low) 64-bit halves of the 128-bit product of the uint64s ``a`` and ``b``, from their 32-bit halves
+    (numba has no 128-bit integer)."""
+    a_lo, a_hi = a & _U32_MASK, a >> _U32
+    b_lo, b_hi = b & _U32_MASK, b >> _U32
+    ll, lh, hl = a_lo * b_lo, a_lo * b_hi, a_hi * b_lo
+    mid = (ll >> _U32) + (lh & _U32_MASK) + (hl & _U32_MASK)  # below 3 * 2**32: nothing lost
+    return a_hi * b_hi + (lh >> _U32) + (hl >> _U32) + (mid >> _U32), (mid << _U32) | (ll & _U32_MASK)
+
+
+@njit(cache=True, inline="always")
+def _eisel_lemire(mant, e10):
+    """``mant * 10**e10`` correctly rounded (to nearest, ties to even), for 0 < mant < 2**63 and _EL_MIN_E10 <=
+    e10 <= _EL_MAX_E10; or -1.0 where it cannot decide, and where the result is subnormal or overflows: the
+    caller then takes an exact method.
+
+    The Eisel-Lemire algorithm (D. Lemire, "Number Parsing at a Gigabyte per Second", Software: Practice and
+    Experience 51(8), 2021), as in Go's ``strconv.eiselLemire64``: the mantissa shifted to 64 bits times the
+    high half of the truncated 128-bit 10**e10 (``_EL_HI``) gives the value's leading bits, too low by less than
+    the mantissa (in units of the product's lowest bit). Where adding that could carry into the bits kept (they
+    end in nine ones and the low half can overflow), the low half of 10**e10 is added in; where it still
+    could, or where the product is exactly half way between two doubles (perhaps a tie, which needs the exact
+    value), it gives up. Otherwise the 54 leading bits round correctly to 53 (a 54th bit of 1 rounds up: the
+    value lies above the half way point)."""
+    clz = 64 - _bit_length(mant)
+    m = np.uint64(mant) << np.uint64(clz)
+    i = e10 - _EL_MIN_E10
+    x_hi, x_lo = _mul_64x64(m, _EL_HI[i])
+    if x_hi & _U9_MASK == _U9_MASK and x_lo + m < m:
+        y_hi, y_lo = _mul_64x64(m, _EL_LO[i])
+        merged_lo = x_lo + y_hi
+        if merged_lo < x_lo:
+            x_hi += _U_ONE
+        x_lo = merged_lo
+        if x_hi & _U9_MASK == _U9_MASK and x_lo + _U_ONE == _U_ZERO and y_lo + m < m:
+            return -1.0
+    msb = x_hi >> _U_63
+    m54 = x_hi >> (msb + np.uint64(9))  # the leading 54 bits
+    if x_lo == _U_ZERO and x_hi & _U9_MASK == _U_ZERO and m54 & _U_THREE == _U_ONE:
+        return -1.0
+    m53 = (m54 + (m54 & _U_ONE)) >> _U_ONE
+    e2 = np.int64(msb) + 138 + _EL_BIN_EXP[i] - clz  # value = m53 * 2**e2 (the product's 128 + 10 bits below m53)
+    if m53 == _U_2_53:
+        m53 >>= _U_ONE
+        e2 += 1
+    biased = e2 + 1075  # the double's exponent field (2**52 <= m53 < 2**53): 1..2046 for a normal one
+    if biased < 1 or biased > 2046:
+        return -1.0
+    return np.uint64((np.uint64(biased) << _U_52) | (m53 & _U_52_MASK)).view(np.float64)  # (math.ldexp: 3x slower)
+
+
+@njit(cache=True, inline="always")
+def _decimal_to_double(mant, e10):
+    """``mant * 10**e10`` correctly rounded (as Python's ``float`` of the text), for 0 <= mant < 10**18: by
+    ``_eisel_lemire``, and where it cannot decide by exact integer arithmetic (``_divide_pow10``, or an int64
+    product converted); -1.0 where neither applies (a subnormal or overflowing value, a tie of over 18 digits
+    or beyond 1e18: the caller leaves the text to the numpy cast)."""
+    if mant == 0:
+        return 0.0
+    if e10 < _EL_MIN_E10 or e10 > _EL_MAX_E10:
+        return -1.0
+    v = _eisel_lemire(mant, e10)
+    if v >= 0.0:
+        return v
+    if -23 <= e10 < 0:
+        return _divide_pow10(mant, -e10)
+    if 0 <= e10 <= 18 and mant <= _INT64_MAX // _POW10_INT[e10]:
+        return float(mant * _POW10_INT[e10])  # an int64 to float64 conversion rounds correctly
+    return -1.0
+
+
+@njit(cache=True, inline="always")
 def _parse_number(buf, p, e, decimal):
     """A number at ``buf[p:e]`` in the form the reference path accepts (``_number_pattern``): (value, end, kind).
 
     ``_EXACT``: converted here, exactly rounded (up to 15 significant digits, a decimal exponent within 22:
-    Clinger's exact case); ``_LONG``: well formed but beyond that case (more digits, a larger exponent), its
-    value left to ``_convert_long_numbers``; ``_REFUSED``: left to the reference path (a bare decimal mark,
-    ``5.``; a mark or exponent without digits; over LONG_NUMBER_BYTES)."""
+    Clinger's exact case; up to 18 digits of a normal value: ``_decimal_to_double``); ``_LONG``: well formed
+    but beyond those (more digits, an exponent of over 3 digits, a subnormal or overflowing value, a rare
+    tie), its value left to ``_convert_long_numbers``; ``_REFUSED``: left to the reference path (a bare
+    decimal mark, ``5.``; a mark or exponent without digits; over LONG_NUMBER_BYTES)."""
     begin = p
     neg = False
     if p < e and (buf[p] == 45 or buf[p] == 43):
@@ -449,16 +547,9 @@ def _parse_number(buf, p, e, decimal):
             exp = -exp
     e10 = exp - frac
     if digits > 15 or long_exponent or e10 > 22 or e10 < -22:
-        if wide or long_exponent or e10 > 18 or e10 < -23:
-            return 0.0, p, (_LONG if p - begin <= LONG_NUMBER_BYTES else _REFUSED)
-        # up to 18 significant digits (pandas' to_csv writes 17): exact integer arithmetic
-        if mant == 0:
-            v = 0.0
-        elif e10 < 0:
-            v = _divide_pow10(mant, -e10)
-        elif mant <= _INT64_MAX // _POW10_INT[e10]:
-            v = float(mant * _POW10_INT[e10])  # an int64 to float64 conversion rounds correctly
-        else:
+        # up to 18 significant digits (pandas' to_csv writes 17), a normal value: exact, compiled
+        v = -1.0 if wide or long_exponent else _decimal_to_double(mant, e10)
+        if v < 0.0:
             return 0.0, p, (_LONG if p - begin <= LONG_NUMBER_BYTES else _REFUSED)
         return (-v if neg else v), p, _EXACT
     v = float(mant)
@@ -507,14 +598,15 @@ def _plain_line(buf, pos, delimiter, slot, values, line):
 @njit(cache=True, inline="always")
 def _decimal_line(buf, pos, delimiter, decimal, slot, values, line):
     """The next commonest lines, a DAQ's physical units: plain decimal numbers (``[-]digits[<decimal>digits]``,
-    at most 18 digits in all, leading zeros counted) between delimiters, ended by LF or CRLF. Returns the
-    position after the LF, or -1 (the general scanner decides), as ``_plain_line`` does; a function of its own
-    so that the integer lines of ADC logs keep their shorter loop (the two in one ran ADC logs 30 % slower).
+    at most 18 digits in all, leading zeros counted but those of a number below 1, ``0.000123``) between
+    delimiters, ended by LF or CRLF. Returns the position after the LF, or -1 (the general scanner decides), as
+    ``_plain_line`` does; a function of its own so that the integer lines of ADC logs keep their shorter loop
+    (the two in one ran ADC logs 30 % slower).
 
-    Exact as Python's ``float``: the digits make an integer m < 10**15 < 2**53 and the point a power of ten
-    10**k with k <= 15 <= 22, both exact in float64, so the one correctly rounded division m / 10**k is the
-    correctly rounded value of the text (Clinger's exact case); "-0.0" gives -0.0, as ``float`` does. 16 to 18
-    digits (pandas' ``to_csv`` of float64): ``_divide_pow10``, exact integer arithmetic."""
+    Exact as Python's ``float``: up to 15 digits the digits make an integer m < 10**15 < 2**53 and the point a
+    power of ten 10**k with k <= 22, both exact in float64, so the one correctly rounded division m / 10**k is
+    the correctly rounded value of the text (Clinger's exact case); "-0.0" gives -0.0, as ``float`` does. 16 to
+    18 digits (pandas' ``to_csv`` of float64 writes 17): ``_decimal_to_double``."""
     n = len(buf)
     ncols = len(slot)
     p = pos
@@ -535,6 +627,10 @@ def _decimal_line(buf, pos, delimiter, decimal, slot, values, line):
         if buf[q] == decimal:  # the fraction digits continue the integer; the point is a power of ten
             q += 1
             f = q
+            if mant == 0:  # below 1 (pandas writes 0.0024434410620279845): its leading zeros are not digits of m
+                while q < n and buf[q] == 48:
+                    q += 1
+                width = f - q  # (the fraction's digits are added below)
             while q < n:
                 digit = np.int64(buf[q]) - 48
                 if digit < 0 or digit > 9:
@@ -545,10 +641,12 @@ def _decimal_line(buf, pos, delimiter, decimal, slot, values, line):
             if frac == 0 or q >= n:  # "5." is left to the general scanner
                 return -1
             width += frac
-            if width <= 15:
+            if width <= 15 and frac <= 22:
                 v = float(mant) / _POW10[frac]
-            elif width <= _MANT_DIGITS:  # pandas' to_csv writes 17 digits: exact integer arithmetic
-                v = _divide_pow10(mant, frac) if mant else 0.0
+            elif width <= _MANT_DIGITS:
+                v = _decimal_to_double(mant, -frac)
+                if v < 0.0:  # subnormal, or a rare tie: a long number, the general scanner's
+                    return -1
             else:
                 return -1
         elif width <= _MANT_DIGITS:
@@ -732,13 +830,16 @@ def _convert_long_numbers(block: np.ndarray, longs: np.ndarray, decimal: int, va
     one step, exactly rounded, the same bits as Python's ``float`` of the text (what the reference path gives).
     numpy's cast of bytes to float64 reads each text with CPython's ``PyOS_string_to_double``, the conversion
     ``float`` uses; its texts are numbers in the reference path's grammar only (``_parse_number``), and
-    ``tests/logs/test_fuzz_ingest.py`` compares the two bit for bit."""
+    ``tests/logs/test_fuzz_ingest.py`` compares the two bit for bit. A text beyond the largest double gives inf,
+    as ``float`` does (the row checks judge it); CPython's parser raises the CPU's overflow flag for some
+    (``999999999999999e310``: its scaling overflows), which numpy would report as a RuntimeWarning."""
     if len(longs) == 0:
         return
     width = int((longs[:, 3] - longs[:, 2]).max())
     texts = np.zeros((len(longs), width), dtype=np.uint8)
     _gather_long_numbers(block, longs, decimal, texts)
-    values[longs[:, 0], longs[:, 1]] = texts.view(f"S{width}")[:, 0].astype(np.float64)
+    with np.errstate(over="ignore"):
+        values[longs[:, 0], longs[:, 1]] = texts.view(f"S{width}")[:, 0].astype(np.float64)
 
 
 def scan_block(scan, block: np.ndarray, pos: int, delimiter: int, decimal: int, slot: np.ndarray, values: np.ndarray,
