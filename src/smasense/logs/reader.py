@@ -409,7 +409,7 @@ def _divide_pow10(mant, k):
     return math.ldexp(float(m53), drop - s - k)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _mul_64x64(a, b):
     """(high, low) 64-bit halves of the 128-bit product of the uint64s ``a`` and ``b``, from their 32-bit halves
     (numba has no 128-bit integer)."""
@@ -420,7 +420,7 @@ def _mul_64x64(a, b):
     return a_hi * b_hi + (lh >> _U32) + (hl >> _U32) + (mid >> _U32), (mid << _U32) | (ll & _U32_MASK)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _eisel_lemire(mant, e10):
     """``mant * 10**e10`` correctly rounded (to nearest, ties to even), for 0 < mant < 2**63 and _EL_MIN_E10 <=
     e10 <= _EL_MAX_E10; or -1.0 where it cannot decide, and where the result is subnormal or overflows: the
@@ -461,7 +461,7 @@ def _eisel_lemire(mant, e10):
     return np.uint64((np.uint64(biased) << _U_52) | (m53 & _U_52_MASK)).view(np.float64)  # (math.ldexp: 3x slower)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _decimal_to_double(mant, e10):
     """``mant * 10**e10`` correctly rounded (as Python's ``float`` of the text), for 0 <= mant < 10**18: by
     ``_eisel_lemire``, and where it cannot decide by exact integer arithmetic (``_divide_pow10``, or an int64
