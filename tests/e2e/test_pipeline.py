@@ -20,6 +20,11 @@ from smasense.paths import repo_root
 
 STAGES = ("simulate", "ingest", "preprocess", "sweep", "crosswire", "export", "table1", "tune", "aggregate", "calibrate",
           "closedloop", "report")
+# The smoke profile with each stage's jobs in its own process: seconds of work per job, where starting worker
+# processes (each imports torch) costs more CPU than it saves, and the suite's other worker has the second core.
+# That the jobs side by side give what one after another gives: tests/control/test_closed_loop.py.
+SMOKE = ("-S", "profile=smoke", *(arg for stage in ("crosswire", "export", "closedloop", "aggregate", "tune",
+                                                       "calibrate") for arg in ("-S", f"{stage}.n_jobs=1")))
 
 
 def _tracked_files(root: Path) -> list[str]:
@@ -45,7 +50,7 @@ def pipeline(tmp_path_factory):
         subprocess.run(cmd, cwd=dst, env=env, check=True, capture_output=True)
     started = time.perf_counter()
     # DVC composes params.yaml from conf/pipeline.yaml with the override, then reproduces every stage
-    result = _dvc(dst, env, "exp", "run", "-S", "profile=smoke")
+    result = _dvc(dst, env, "exp", "run", *SMOKE)
     again = _dvc(dst, env, "repro")
     return dst, env, result.stdout, again.stdout, time.perf_counter() - started
 
@@ -157,8 +162,8 @@ def test_an_experiment_on_a_hydra_key_reruns_only_the_stages_that_read_it(pipeli
     """Last in this module: it changes the reported model. The key is read by one stage, so the experiment
     costs seconds; which stage reads which section is tested for every stage in tests/test_pipeline_config.py."""
     root, env, *_ = pipeline
-    # -S overrides compose from conf/, not from the last params.yaml: profile=smoke is repeated
-    result = _dvc(root, env, "exp", "run", "-S", "profile=smoke", "-S", "report.model=nn08")
+    # -S overrides compose from conf/, not from the last params.yaml: the smoke overrides are repeated
+    result = _dvc(root, env, "exp", "run", *SMOKE, "-S", "report.model=nn08")
     ran = {stage for stage in STAGES if f"Running stage '{stage}'" in result.stdout}
     assert ran == {"report"}, ran  # the reported model is read by the report stage only
     assert yaml.safe_load((root / "params.yaml").read_text())["report"]["model"] == "nn08"

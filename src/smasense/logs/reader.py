@@ -375,7 +375,7 @@ def _bit_length(x):
     return n + x
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _divide_pow10(mant, k):
     """``mant / 10**k`` correctly rounded (to nearest, ties to even: as Python's ``float`` of the text), for
     0 < mant < 10**18 and 1 <= k <= 23, in exact integer arithmetic: mant / 10**k = (mant / 5**k) * 2**-k, the
@@ -481,7 +481,7 @@ def _decimal_to_double(mant, e10):
     return -1.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _parse_number(buf, p, e, decimal):
     """A number at ``buf[p:e]`` in the form the reference path accepts (``_number_pattern``): (value, end, kind).
 
