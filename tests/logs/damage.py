@@ -192,11 +192,17 @@ def _oracle_fields(raw: bytes, header: list[str], delimiter: str, decimal: str) 
     """The four values a line says, read independently of the reader (csv module and ``float``)."""
     text = raw.decode("utf-8")
     text = text[:-1] if text.endswith("\r") else text
-    fields = [f.strip(" ").strip('"').strip(" ")
-              for f in next(csv.reader([text], delimiter=delimiter, skipinitialspace=True))]
-    if len(fields) == len(header) + 1 and fields[-1] == "":
-        fields = fields[:-1]
-    assert len(fields) == len(header), (raw, header)
+    written = next(csv.reader([text], delimiter=delimiter))
+    if len(written) == len(header) + 1 and written[-1].strip(" ") == "":
+        written = written[:-1]
+    assert len(written) == len(header), (raw, header)
+    # the valid logs' habit: (delimiter + space).join(...), space "" or " ": none before the first field, the same
+    # before each of the others, none after any (a space or tab elsewhere is damage: a digit damaged into it)
+    before = [f[:len(f) - len(f.lstrip(" \t"))] for f in written]
+    after = [f[len(f.rstrip(" \t")):] for f in written]
+    assert before[0] == "" and len(set(before[1:])) <= 1 and set(before[1:]) <= {"", " "} and set(after) == {""}, \
+        ("kept a damaged line (spacing)", raw)
+    fields = [f.strip(" ").strip('"') for f in written]
     names = ADC_HEADER if set(ADC_HEADER) <= set(header) else PHYSICAL_HEADER
     # the valid logs have no tab in a field nor a '+': one there is damage, not a habit (float() would strip the
     # tab and read the sign, counting a row kept wrong as correct)
@@ -317,6 +323,7 @@ def check_damaged_log(folder: Path, data: bytes, valid, local_only: bool, block_
     valid_header = _header_of(lines[0].encode(), delimiter)
     stamps_moved = "t_s" in header and "t_s" in valid_header and header.index("t_s") != valid_header.index("t_s")
     in_effect = _headers_in_effect(file_lines, header, delimiter, header_line)
+    grid_shift = None  # the kept rows' ticks less the ticks their stamps are on: the same for every row
     for k, line in enumerate(kept_lines):  # every kept row is exactly what its line says
         tick, v, i, laser = _oracle_fields(file_lines[line - 1], *in_effect[line - 1])
         if set(ADC_HEADER) <= set(header):
@@ -329,7 +336,11 @@ def check_damaged_log(folder: Path, data: bytes, valid, local_only: bool, block_
         else:  # the tick the stamp is on, its clock's offset and rate taken out
             start, ppm, offset_ms = (clock["start"], clock["ppm"], clock["offset_s"] * 1000) if clock else (0, 0, 0)
             on_grid = start + (tick * 1000 - offset_ms - start) / (1 + ppm * 1e-6)
-            assert abs(on_grid - result.sample[k]) <= 0.5, (line, file_lines[line - 1], result.sample[k])
+            # which grid point is a tick is the fitted offset's choice: one fitted near half a sample (0.4 ms
+            # drifting to 0.6 ms over a log too short for its rate to be fitted) may number every row one on
+            grid_shift = round(result.sample[k] - on_grid) if grid_shift is None else grid_shift
+            assert abs(grid_shift) <= 1, (line, file_lines[line - 1], result.sample[k], on_grid)
+            assert abs(on_grid + grid_shift - result.sample[k]) <= 0.5, (line, file_lines[line - 1], result.sample[k])
             expected = [v, i, laser]
         assert [result.v_V[k], result.i_mA[k], result.d_mm[k]] == expected, (line, file_lines[line - 1])
     # the valid logs' rows are all different: a row kept twice is a copy kept (a line repeated, a block sent again)

@@ -37,7 +37,7 @@ def test_spaces_after_the_delimiters_are_stripped(tmp_path):
     result, entry = ingest(write(tmp_path, lines))
     assert entry["rows_kept"] == N
     same_rows(result, clean(tmp_path))
-    warned(entry, "spaces around fields stripped on 50 line(s)")
+    warned(entry, "spaces before numbers stripped on 50 line(s)")
 
 
 def test_utf8_byte_order_mark_is_removed(tmp_path):
@@ -664,7 +664,8 @@ def test_repairs_on_the_reference_path_are_warnings_as_on_the_scanner(tmp_path):
     result, entry = ingest(write_bytes(tmp_path, text(lines, "\r\n")))
     same_rows(result, clean(tmp_path))
     for words in ("spaces or quotes around the header's names removed", f"tabs around fields stripped on {N}",
-                  f"spaces around fields stripped on {N} line(s)", f"CRLF line ends on {N + 0} line(s)",
+                  f"spaces before numbers stripped on {N} line(s)", f"spaces after numbers stripped on {N} line(s)",
+                  f"CRLF line ends on {N + 0} line(s)",
                   f"quotes around fields removed on {N} line(s)"):
         warned(entry, words)
 
@@ -853,7 +854,7 @@ def test_a_per_line_repair_where_the_file_has_no_such_habit_quarantines_the_row(
         monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes)
     result, entry = ingest(write(tmp_path, lines))
     assert [(r[0], r[1], r[3].split(" where")[0]) for r in result.quarantine] == [
-        (14, "malformed_row", "a trailing delimiter"), (15 + 10, "malformed_row", "a space in a field")]
+        (14, "malformed_row", "a trailing delimiter"), (15 + 10, "malformed_row", "a space before laser_adc")]
     # where the file's rows have the habit, the same lines are repaired
     habit = [line + "," for line in adc_lines()]
     habit[13] = "12,10012,20012,13012,"
@@ -931,7 +932,7 @@ def test_spaces_in_an_ignored_text_column_are_no_damage(tmp_path, monkeypatch, b
     lines[1 + 40] = "40,10040,20040, 3040,"
     result, entry = ingest(write(tmp_path, lines))
     assert [(r[0], r[1], r[3].split(" where")[0]) for r in result.quarantine] == [
-        (42, "malformed_row", "a space in a field")]
+        (42, "malformed_row", "a space before laser_adc")]
     assert entry["rows_kept"] == N - 1
 
 
@@ -957,7 +958,7 @@ def test_fixed_width_columns_padding_a_few_rows_are_a_habit(tmp_path, monkeypatc
         for k in range(2000)]
     result, entry = ingest(write(tmp_path, lines))
     assert entry["rows_kept"] == 2000 and entry["gaps"]["count"] == 0
-    warned(entry, "spaces around fields stripped on 100 line(s)")
+    warned(entry, "spaces before numbers stripped on 100 line(s)")
     assert result.d_mm[0] < result.d_mm[1]  # 9000 counts, read as such
 
 

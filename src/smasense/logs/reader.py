@@ -44,14 +44,23 @@ OK, MISSING, NON_NUMERIC = 0, 1, 2
 # what the scanner saw on a line it accepted (bit flags), and "leave this line to the reference path"
 _SPACE, _CR, _QUOTE, _TRAILING, _SLOW = 1, 2, 4, 8, 128
 # a '+' before a number; a tab in or around a field of a ',' or ';' file (the reference path's only: the scanner
-# leaves such lines to it)
-_PLUS, _TAB = 16, 32
+# leaves such lines to it); spaces after a number (``_SPACE``: before one), judged apart: ``1302 `` is a last digit
+# damaged into a space in a file whose habit is a space before each number (``", "``)
+_PLUS, _TAB, _TRAIL_SPACE = 16, 32, 64
+_COUNTED_BITS = (0, 1, 2, 3, 6)  # the scanner's repair bits counted per line (``ReadNotes.flag_lines``)
 # a per-line repair is applied where the file shows it as a habit, judged on its first rows (``_odd_repairs``)
 HABIT_ROWS = 1000
+# a repair (or a field's spacing) is a habit where at least HABIT_MIN_LINES of the header and first rows show it and
+# they are at least HABIT_SHARE of them: one damaged row of a short recording is no habit
+HABIT_MIN_LINES = 2
+HABIT_SHARE = 0.25
+_ANY_SPACES = -1        # a field's spacing the scanner does not check (fixed-width padding, an ignored column)
+_SPACES_SLOW = 1 << 20  # a spacing the scanner never matches (a tab, or several spacings): the reference path judges
 HABIT_SAMPLE_BYTES = 65536
 FIXED_WIDTH_ROWS = 2  # padded fields that show fixed-width columns (``_ChunkBuilder._fixed_width``)
-_REPAIR_WORDS = {_SPACE: "spaces around fields stripped", _CR: "CRLF line ends",
-                 _QUOTE: "quotes around fields removed", _TRAILING: "trailing delimiter dropped"}
+_REPAIR_WORDS = {_SPACE: "spaces before numbers stripped", _CR: "CRLF line ends",
+                 _QUOTE: "quotes around fields removed", _TRAILING: "trailing delimiter dropped",
+                 _TRAIL_SPACE: "spaces after numbers stripped"}
 
 # what a logger writes for "no value"; compared lower-case, after stripping spaces and quotes
 _MISSING_TOKENS = {"", "nan", "+nan", "-nan", "na", "n/a", "#n/a", "null", "none", "nil", "-"}
@@ -576,30 +585,33 @@ def _make_scan(decimals_first: bool):
     a run-time choice slowed the integer lines by 15 %)."""
 
     @njit(cache=True)
-    def scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, longs):
+    def scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, longs, lead, trail):
         return _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, longs,
-                           decimals_first)
+                           decimals_first, lead, trail)
 
     return scan
 
 
 @njit(cache=True, inline="always")
-def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, longs, decimals_first):
+def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, longs, decimals_first,
+                lead, trail):
     """Split ``buf[pos:]`` (whole lines) into lines in one pass; parse those in the strict form into ``values``.
 
     ``flags[k]``: the repairs seen on line k, or ``_SLOW`` for a line the reference path must read.
     ``spans[k]``: the byte range of line k, written for those lines and the last one only (the others'
     memory is never touched). ``flag_lines[b]`` counts the lines with flag bit ``b`` (index 7: ``_SLOW``).
-    A line with a repair among the bits ``odd`` (not the file's habit) is left to the reference path.
+    A line with a repair among the bits ``odd`` (not the file's habit) is left to the reference path, and so is one
+    whose field at position c has other than ``lead[c]`` spaces before its number or ``trail[c]`` after it (the
+    recording's habit, ``_ChunkBuilder._spacing_habit``; ``_ANY_SPACES``: not checked).
     ``longs[k]``: (line, column, start, end) of the k-th long number (``_parse_number``) of the lines accepted,
     whose value ``_convert_long_numbers`` writes; a line with more than ``longs`` holds is left to the reference
     path. Stops at the end of ``buf`` or after ``len(flags)`` lines; returns (lines, position after them, long
     numbers)."""
     n = len(buf)
     ncols = len(slot)
-    all_mapped = True  # every field is a column (no ignored extra column): the plain form may apply
+    all_mapped = True  # every field is a column (no ignored extra column), without spaces: the plain form may apply
     for c in range(ncols):
-        all_mapped = all_mapped and slot[c] >= 0
+        all_mapped = all_mapped and slot[c] >= 0 and lead[c] <= 0 and trail[c] <= 0
     capacity = len(flags)
     line = 0
     nlong = 0
@@ -631,10 +643,10 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
         ok = True
         nlong_before = nlong  # the line's long numbers are taken back if it is left to the reference path
         while True:
-            space_before = fl & 1
+            at_field = p
             while p < n and buf[p] == 32:
                 p += 1
-                fl |= 1
+            spaces_before = p - at_field
             quoted = p < n and buf[p] == 34
             if quoted:
                 p += 1
@@ -678,11 +690,19 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
                     p += 1
             if not ok:
                 break
+            after_field = p
             while p < n and buf[p] == 32:
                 p += 1
-                fl |= 1
-            if col < ncols and slot[col] < 0:  # an ignored column's spaces are its text's, not a repair
-                fl = (fl & ~1) | space_before
+            spaces_after = p - after_field
+            if col <= ncols and ((lead[col] != _ANY_SPACES and spaces_before != lead[col]) or (
+                    trail[col] != _ANY_SPACES and spaces_after != trail[col])):
+                ok = False  # not the recording's spacing (a digit damaged into a space?): the reference path judges
+                break
+            if col >= ncols or slot[col] >= 0:  # an ignored column's spaces are its text's, not a repair
+                if spaces_before:
+                    fl |= _SPACE
+                if spaces_after:
+                    fl |= _TRAIL_SPACE
             col += 1
             if p < n and buf[p] == delimiter and col <= ncols:
                 p += 1
@@ -696,7 +716,7 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
             ok = False
         if ok:
             flags[line] = fl
-            for b in range(4):
+            for b in _COUNTED_BITS:
                 if fl & (1 << b):
                     flag_lines[b] += 1
         else:
@@ -743,14 +763,18 @@ def _convert_long_numbers(block: np.ndarray, longs: np.ndarray, decimal: int, va
 
 def scan_block(scan, block: np.ndarray, pos: int, delimiter: int, decimal: int, slot: np.ndarray, values: np.ndarray,
                flags: np.ndarray, spans: np.ndarray, flag_lines: np.ndarray, odd: int,
-               long_capacity: int | None = None) -> tuple[int, int]:
+               long_capacity: int | None = None, spacing: tuple[np.ndarray, np.ndarray] | None = None
+               ) -> tuple[int, int]:
     """``scan`` (``_scan`` or ``_scan_decimals_first``) of ``block`` from ``pos``, its long numbers converted: (lines,
     position after them). Room for ``long_capacity`` long numbers, by default one per 16 bytes (a 16-digit number
-    and its delimiter take 17; a line with more, ``1e99,1e99,...``, goes to the reference path)."""
+    and its delimiter take 17; a line with more, ``1e99,1e99,...``, goes to the reference path). ``spacing``: the
+    spaces expected before and after each field (``_scan_lines``' ``lead``, ``trail``), by default any."""
     if long_capacity is None:
         long_capacity = (len(block) - pos) // 16 + 64
     longs = np.empty((long_capacity, 4), dtype=np.int32)
-    n, end, nlong = scan(block, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, longs)
+    if spacing is None:
+        spacing = (np.full(len(slot) + 1, _ANY_SPACES, np.int64),) * 2
+    n, end, nlong = scan(block, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, longs, *spacing)
     _convert_long_numbers(block, longs[:nlong], decimal, values)
     return n, end
 
@@ -919,13 +943,19 @@ class _ChunkBuilder:
         self.peek = lambda offset, size: b""
         self.block_offset = 0
         self.odd: int | None = None  # the per-line repairs the file does not show as a habit (set on first read)
+        # the recording's spacing habit (``_spacing_habit``), and the spaces the scanner expects from it
+        self.spacing: tuple = ()
+        self.spacing_arrays: tuple[np.ndarray, np.ndarray] | None = None
+        self.header_text = b""
 
     def chunks(self, block: np.ndarray, cut_last: bool) -> Iterator[Chunk]:
         """The rows of ``block`` (whole lines, or one line without its end if ``cut_last``), in chunks of at
         most ``len(block) // 16 + 64`` lines (one chunk for a block of typical lines)."""
         if self.odd is None:
-            self.odd = self._odd_repairs(self.peek(self.fmt.data_offset, HABIT_SAMPLE_BYTES),
-                                         "trailing delimiter dropped from the header" in self.fmt.repairs)
+            before_rows = self.peek(0, self.fmt.data_offset)
+            header = before_rows.rstrip(b"\n").rsplit(b"\n", 1)[-1]  # behind a 'sep=' line
+            self._judge_habits(self.peek(self.fmt.data_offset, HABIT_SAMPLE_BYTES),
+                               header[len(_UTF8_BOM):] if header.startswith(_UTF8_BOM) else header)
         pos = 0
         while pos < len(block):
             capacity = (len(block) - pos) // 16 + 64
@@ -935,7 +965,7 @@ class _ChunkBuilder:
             spans = np.empty((capacity, 2), dtype=np.int64)
             slow_before = self.flag_lines[7]
             n, end = scan_block(self.scan, block, pos, self.delimiter, self.decimal, self.fmt.slot, values, flags,
-                                spans, self.flag_lines, self.odd)
+                                spans, self.flag_lines, self.odd, spacing=self.spacing_arrays)
             any_slow = self.flag_lines[7] > slow_before
             chunk, remap_at = self._chunk(block, self.line, cut_last and end == len(block), values[:n], flags[:n],
                                           spans, any_slow)
@@ -944,8 +974,8 @@ class _ChunkBuilder:
             else:  # a header of another column order: the lines after it are scanned again with its mapping
                 pos, self.line = int(spans[remap_at, 1]), self.line + remap_at + 1
             yield chunk
-        for bit, count in enumerate(self.flag_lines[:4].tolist()):
-            self.notes.flag_lines[1 << bit] = count
+        for bit in _COUNTED_BITS:
+            self.notes.flag_lines[1 << bit] = int(self.flag_lines[bit])
         self.notes.slow_lines = int(self.flag_lines[7])
 
     def _chunk(self, block: np.ndarray, first_line: int, cut_last: bool, values: np.ndarray, flags: np.ndarray,
@@ -967,6 +997,7 @@ class _ChunkBuilder:
         remap_at = None
         for k in slow.tolist():
             raw = block[spans[k, 0]:spans[k, 1]].tobytes().rstrip(b"\n")
+            self.header_text = raw  # a repeated header's own text on its line (``_header_behind``, ``_header_after``)
             glued = _rows_glued_by_cr(raw, self.fmt, int(lines[k]))
             if len(raw) > MAX_LINE_BYTES:  # damage, as a line too long to be read in blocks is
                 kind, content = "malformed", _LONG_LINE_AT_END if cut_last and k == n - 1 else _LONG_LINE
@@ -989,6 +1020,8 @@ class _ChunkBuilder:
             if kind == "row" and self._repairs_of(raw) & self.odd:
                 kind, content = "malformed", (f"{self._odd_words(raw)} where the file's rows have none (a damaged "
                                               f"field?): {raw[:80]!r}")
+            elif kind == "row" and self._off_spacing(raw):
+                kind, content = "malformed", f"{self._off_spacing(raw)}: {raw[:80]!r}"
             if kind == "row":
                 self._count_repairs(raw, int(lines[k]))
                 v, s = parse_tokens(content, self.fmt.decimal, self.fmt.variant == "adc")
@@ -1016,19 +1049,48 @@ class _ChunkBuilder:
     def _uncount(self, flags: np.ndarray) -> None:
         """Take back the scanner's counts of lines that will be scanned again."""
         fast = flags != _SLOW
-        for bit in range(4):
+        for bit in _COUNTED_BITS:
             self.flag_lines[bit] -= int(np.count_nonzero(fast & ((flags & (1 << bit)) != 0)))
         self.flag_lines[7] -= int(np.count_nonzero(~fast))
 
+    def _field_spacing(self, body: bytes) -> list[tuple[str, str]]:
+        """The whitespace before and after each field's text (outside and inside its quotes), as the scanner
+        counts it: an empty field's is all before."""
+        blank = " " if self.fmt.delimiter == "\t" else " \t"
+        try:
+            fields = next(csv.reader([body.decode("utf-8", errors="replace")], delimiter=self.fmt.delimiter))
+        except (csv.Error, StopIteration):
+            fields = body.decode("utf-8", errors="replace").split(self.fmt.delimiter)
+        out = []
+        for f in fields:
+            lead, token, trail = _split_blank(f, blank)
+            if len(token) >= 2 and token[0] == token[-1] == '"':
+                inner_lead, _, inner_trail = _split_blank(token[1:-1], blank)
+                lead, trail = lead + inner_lead, inner_trail + trail
+            out.append((lead, trail))
+        return out
+
+    def _read_positions(self, count: int) -> list[int]:
+        """The field positions whose spacing is judged: the columns read, and an empty field after the last."""
+        return [k for k in range(count) if k >= len(self.fmt.slot) or self.fmt.slot[k] >= 0]
+
     def _repairs_of(self, raw: bytes) -> int:
-        """The repair bits (``_SPACE``, ``_CR``, ``_QUOTE``, ``_TRAILING``) a line shows, as the scanner sets them
-        (spaces only in or around the fields that are read: an ignored column's text, ``"heater on"``, is its own)."""
+        """The repair bits (``_SPACE``, ``_CR``, ``_QUOTE``, ``_TRAILING``, ``_TRAIL_SPACE``, ``_PLUS``, ``_TAB``) a
+        line shows, as the scanner sets them (spaces and tabs only around the fields that are read: an ignored
+        column's text, ``"heater on"``, is its own)."""
         delimiter = self.fmt.delimiter.encode()
         body = raw[:-1] if raw.endswith(b"\r") else raw
-        seen = [self._in_read_fields(body, " "), body is not raw, b'"' in body,
+        lead = trail = tab = False
+        if b" " in body or b"\t" in body:
+            spacing = self._field_spacing(body)
+            for k in self._read_positions(len(spacing)):
+                before, after = spacing[k]
+                lead, trail = lead or " " in before, trail or " " in after
+                tab = tab or "\t" in before + after
+        seen = [lead, body is not raw, b'"' in body,
                 body.rstrip(b" \t").endswith(delimiter) and body.count(delimiter) >= len(self.fmt.header),
                 self.fmt.variant == "physical" and self._in_read_fields(body, "+", leading=True),
-                self.fmt.delimiter != "\t" and self._in_read_fields(body, "\t")]
+                self.fmt.delimiter != "\t" and tab, trail]
         return sum(1 << bit for bit, found in enumerate(seen) if found)
 
     def _in_read_fields(self, body: bytes, char: str, leading: bool = False) -> bool:
@@ -1054,35 +1116,97 @@ class _ChunkBuilder:
         must be read again (a new mapping, or other habits)."""
         if kind == "remap":
             self._remap(content, line, self.peek(after, 65536))
-        header = raw.rstrip(b"\r \t")
-        odd = self._odd_repairs(self.peek(after, HABIT_SAMPLE_BYTES), header.endswith(self.fmt.delimiter.encode()))
-        changed = kind == "remap" or odd != self.odd
-        if odd != self.odd:
+        habits = self.odd, self.spacing
+        self._judge_habits(self.peek(after, HABIT_SAMPLE_BYTES), self.header_text)
+        if (self.odd, self.spacing) != habits:
             self.notes.repair("per-line repair habits judged afresh after a repeated header", line)
-        self.odd = odd
-        return changed
+        return kind == "remap" or (self.odd, self.spacing) != habits
 
-    def _odd_repairs(self, sample: bytes, header_trailing: bool) -> int:
-        """The per-line repairs that could hide damage (a digit flipped into a space, a tab or a '+', the last one
-        into a delimiter: ``12,10012,20012,1301,``) and that the recording does not show as a habit: fewer than a quarter
-        of its first rows (up to HABIT_ROWS, read from the file, so the same in any read blocks; up to the next
-        header: a second export joined on is judged by its own rows) have them, and its header does not end in a
-        delimiter (``header_trailing``). A line with one of these is quarantined, not repaired."""
-        rows = []
+    def _judge_habits(self, sample: bytes, header: bytes | None) -> None:
+        """Judge the recording's habits on its header line (``header``, None where it is not shown whole) and first
+        rows (up to HABIT_ROWS, read from the file, so the same in any read blocks; up to the next header: a second
+        export joined on is judged by its own rows): ``self.odd``, the per-line repairs that could hide damage and
+        that it does not show as a habit, and ``self.spacing``, its spacing."""
+        lines = [] if header is None else [header.rstrip(b"\r")]
         tick_name = self.fmt.columns[0].encode()
         for r in sample.split(b"\n")[:-1][:HABIT_ROWS]:
             if tick_name in r and not r.lstrip(b" \t").startswith(b"#"):  # a header: the next recording's rows
                 break
             if r.strip(b" \t\r"):
-                rows.append(r)
+                lines.append(r)
+        self.odd = self._odd_repairs(lines, header)
+        self.spacing = self._spacing_habit(lines, header)
+        lead = [_ANY_SPACES if allowed is None else len(next(iter(allowed)))
+                if len(allowed) == 1 and set(next(iter(allowed))) <= {" "} else _SPACES_SLOW
+                for habit in self.spacing for allowed in habit[:1]]
+        trail = [_ANY_SPACES if allowed is None else len(next(iter(allowed)))
+                 if len(allowed) == 1 and set(next(iter(allowed))) <= {" "} else _SPACES_SLOW
+                 for habit in self.spacing for allowed in habit[1:]]
+        self.spacing_arrays = np.array(lead, np.int64), np.array(trail, np.int64)
+
+    @staticmethod
+    def _is_habit(shown: int, lines: int) -> bool:
+        """Whether a repair (or spacing) that ``shown`` of the ``lines`` judged show is the recording's habit."""
+        return shown >= HABIT_MIN_LINES and shown >= HABIT_SHARE * lines
+
+    def _odd_repairs(self, lines: list[bytes], header: bytes | None) -> int:
+        """The per-line repairs that could hide damage (a '+', the last digit damaged into a delimiter:
+        ``12,10012,20012,1301,``) that the recording's header and first rows (``lines``) do not show as a habit
+        (``_is_habit``; the header counts where it ends in a delimiter). A line with one of these is quarantined,
+        not repaired."""
+        rows = lines[1:] if header is not None else lines
         odd = _PLUS if self.fmt.variant == "adc" else 0  # a count is written unsigned: '+0028' is damage (non-numeric)
         repairs = [self._repairs_of(r) for r in rows]  # once per row (it was once per row and bit: a third of ingest)
-        for bit in (_SPACE, _TRAILING, _TAB) + ((_PLUS,) if self.fmt.variant == "physical" else ()):
-            shown = sum(bool(rep & bit) for rep in repairs)
-            habit = (bit == _TRAILING and header_trailing) or (bit == _SPACE and self._fixed_width(rows))
-            if not habit and 4 * shown < len(rows):
+        header_trailing = header is not None and header.rstrip(b"\r \t").endswith(self.fmt.delimiter.encode())
+        for bit in (_TRAILING,) + ((_PLUS,) if self.fmt.variant == "physical" else ()):
+            shown = sum(bool(rep & bit) for rep in repairs) + (bit == _TRAILING and header_trailing)
+            if not self._is_habit(shown, len(lines)):
                 odd |= bit
         return odd
+
+    def _spacing_habit(self, lines: list[bytes], header: bytes | None) -> tuple:
+        """Per field position (the header's fields and an empty one after them): the whitespace texts allowed
+        before and after the field's number, each a frozenset, or None (any: fixed-width columns pad numbers to a
+        width, ``_fixed_width``; an ignored column's text). Allowed: the texts the header and first rows (``lines``)
+        show as a habit (``_is_habit``: ``", "``, one space before each number but the first); "" where none is.
+        A row with another spacing (``23, 10023, 20023, 1302 ``, ``30,\t10030,\t20030,\t\t3030``: a digit
+        damaged into a space or tab) is quarantined (``_off_spacing``)."""
+        positions = len(self.fmt.header) + 1
+        rows = lines[1:] if header is not None else lines
+        if self._fixed_width(rows):
+            return tuple((None, None) for _ in range(positions))
+        shown: list[tuple[dict, dict]] = [({}, {}) for _ in range(positions)]
+        for line in lines:
+            spacing = self._field_spacing(line.rstrip(b"\r"))
+            for k, (before, after) in enumerate(spacing[:positions]):
+                shown[k][0][before] = shown[k][0].get(before, 0) + 1
+                shown[k][1][after] = shown[k][1].get(after, 0) + 1
+        habit = []
+        for k in range(positions):
+            if k not in self._read_positions(positions):
+                habit.append((None, None))
+                continue
+            allowed = []
+            for counts in shown[k]:
+                total = sum(counts.values())
+                texts = frozenset(t for t, n in counts.items() if self._is_habit(n, total))
+                allowed.append(texts or frozenset({""}))
+            habit.append(tuple(allowed))
+        return tuple(habit)
+
+    def _off_spacing(self, raw: bytes) -> str:
+        """What in a row's spacing is not the recording's habit (``_spacing_habit``), or "" where it is all."""
+        body = raw[:-1] if raw.endswith(b"\r") else raw
+        spacing = self._field_spacing(body)
+        names = [*self.fmt.header, "(after the last field)"]
+        for k in self._read_positions(min(len(spacing), len(self.spacing))):
+            for side, text, allowed in (("before", spacing[k][0], self.spacing[k][0]),
+                                        ("after", spacing[k][1], self.spacing[k][1])):
+                if allowed is not None and text not in allowed:
+                    habit = " or ".join(_blank_words(t, "none") for t in sorted(allowed))
+                    return (f"{_blank_words(text, 'no space')} {side} {names[k]} where the recording's rows have "
+                            f"{habit} (a digit damaged into a space or tab?)")
+        return ""
 
     def _fixed_width(self, rows: list[bytes]) -> bool:
         """Whether the rows show fixed-width columns (``printf("%5d")``: ``13023`` and `` 9000`` in one column): at
@@ -1103,18 +1227,16 @@ class _ChunkBuilder:
 
     def _odd_words(self, raw: bytes) -> str:
         bits = self._repairs_of(raw) & self.odd
-        return " and ".join(words for bit, words in ((_SPACE, "a space in a field"), (_TRAILING, "a trailing delimiter"),
-                                                      (_TAB, "a tab in a field"), (_PLUS, "a '+' sign"))
+        return " and ".join(words for bit, words in ((_TRAILING, "a trailing delimiter"), (_PLUS, "a '+' sign"))
                             if bits & bit)
 
     def _count_repairs(self, raw: bytes, line: int) -> None:
         """The repairs of a row the reference path read, counted as the scanner counts its own (a line with
         the same habits gives the same warnings on either path)."""
-        body = raw[:-1] if raw.endswith(b"\r") else raw
         seen = self._repairs_of(raw)
-        for bit in range(4):
+        for bit in _COUNTED_BITS:
             self.flag_lines[bit] += bool(seen & (1 << bit))
-        if self.fmt.delimiter != "\t" and b"\t" in body:
+        if seen & _TAB:
             self.notes.repair("tabs around fields stripped", line)
 
     def _remap(self, other: LogFormat, line: int, after: bytes) -> None:
@@ -1138,16 +1260,13 @@ class _ChunkBuilder:
         the line stays malformed. The header may be in another column order (exports joined), its first name
         quoted: it is looked for from each place a column name starts, the first (the longest rest of the line)
         first."""
-        windows = _header_windows(raw, self.fmt)
-        for at in header_starts(raw, {*self.fmt.header, *self.fmt.columns}):
-            if windows is not None and not any(lo < at <= hi for lo, hi in windows):
-                continue  # no header can start there (a line of repeated names: all but the last header's places)
-            behind = _parse_line(raw[at:], self.fmt)
-            if behind[0] in ("header", "remap"):
-                malformed.append((line, f"a row cut off by a repeated header on its line (a logger restarted after "
-                                        f"a power loss?): {raw[:at][:80]!r}"))
-                return behind
-        return "malformed", why
+        at = _header_start(raw, self.fmt)
+        if at is None:
+            return "malformed", why
+        self.header_text = raw[at:]
+        malformed.append((line, f"a row cut off by a repeated header on its line (a logger restarted after "
+                                f"a power loss?): {raw[:at][:80]!r}"))
+        return _parse_line(raw[at:], self.fmt)
 
     def _header_behind(self, raw: bytes, line: int, malformed: list[tuple[int, str]],
                        fields: object) -> tuple[str, object]:
@@ -1161,11 +1280,13 @@ class _ChunkBuilder:
             behind = _parse_line(raw[len(_UTF8_BOM):], self.fmt)
             if behind[0] in ("header", "remap"):
                 self.notes.repair("UTF-8 byte-order mark inside the file (exports joined?) removed", line)
+                self.header_text = raw[len(_UTF8_BOM):]
                 return behind
         header = raw.lstrip(b"\x00")
         if len(header) < len(raw):
             behind = _parse_line(header, self.fmt)
             if behind[0] in ("header", "remap"):
+                self.header_text = header
                 malformed.append((line, f"{len(raw) - len(header)} NUL bytes before a repeated header (a logger "
                                         "restarted after a power loss in a zero-filled file?)"))
                 return behind
@@ -1218,6 +1339,36 @@ def header_starts(raw: bytes, names: set[str]) -> list[int]:
 # one after the other. At most one is kept (bounded memory); a reader that finds none (the first file, or two
 # files read at once) makes its own.
 _SPARE_BUFFER: list[bytearray] = []
+def _blank_words(text: str, empty: str) -> str:
+    """Whitespace in words: "a space", "2 tabs", "a space and a tab"."""
+    if not text:
+        return empty
+    if len(set(text)) == 1:
+        name = "space" if text[0] == " " else "tab"
+        return f"a {name}" if len(text) == 1 else f"{len(text)} {name}s"
+    return f"{text!r} (spaces and tabs)"
+
+
+def _split_blank(text: str, blank: str) -> tuple[str, str, str]:
+    """(whitespace before, the text between, whitespace after); all of a blank text is before."""
+    token = text.strip(blank)
+    lead = len(text) - len(text.lstrip(blank))
+    return text[:lead], token, text[lead + len(token):]
+
+
+def _header_start(raw: bytes, fmt: LogFormat) -> int | None:
+    """Where on a line a repeated header (of ``fmt``'s, or of its variant in another column order or delimiter)
+    starts after a row cut off, or None. Looked for from each place a column name starts, the first (the longest
+    rest of the line) first, only where one can start (``_header_windows``)."""
+    windows = _header_windows(raw, fmt)
+    for at in header_starts(raw, {*fmt.header, *fmt.columns}):
+        if windows is not None and not any(lo < at <= hi for lo, hi in windows):
+            continue  # no header can start there (a line of repeated names: all but the last header's places)
+        if _parse_line(raw[at:], fmt)[0] in ("header", "remap"):
+            return at
+    return None
+
+
 _MAX_SPARE_BYTES = BLOCK_BYTES + 2 * MAX_LINE_BYTES
 
 

@@ -242,11 +242,13 @@ def _judge_ticks(ticks, v, i, d, state, early, lookahead, decide, status, segmen
         if run_end > k + 1 and not _same_values(v, i, d, k, run_end):
             # two rows or more with tick x, not one line repeated: the real x is the one whose tick fits its side
             # (this first one: the last kept tick is x - 1; the last one: the row after the run is x + 1); where
-            # both fit, or neither where both sides are known, none can be shown right: all are quarantined
+            # both fit, or neither where both sides are known, or neither side is known (a recording's only rows:
+            # one may be a copy of an earlier recording's row, sent again), none can be shown right: all are
+            # quarantined
             left = has_last and x == last + 1
             right_known = run_end < end
             right = right_known and ticks[run_end] == x + 1
-            if left == right and (left or right_known):
+            if (left == right and (left or right_known)) or not (has_last or right_known):
                 status[k] = _DUPLICATE
                 poison, has_poison = x, True
                 continue
