@@ -346,3 +346,13 @@ def test_tabs_and_plus_signs_are_repaired_where_they_are_the_files_habit(tmp_pat
     lonely[24] = lonely[24].replace(",", ",+", 1)  # one '+' where no row has one: a digit damaged into it
     result, entry = ingest(write(tmp_path, lonely, name="lonely.csv"))
     assert only_quarantined(result)[:2] == (25, "malformed_row") and "'+'" in only_quarantined(result)[3]
+
+
+def test_two_rows_of_one_tick_with_neither_side_known_are_both_quarantined(tmp_path):
+    # a recording's only rows, tick 0 twice with other values (the second a copy of the first recording's row, sent
+    # again): the last was kept, a copy of a row already kept (fuzz seed 14)
+    lines = ["sample,v_adc,i_adc,laser_adc", "0,55744,41743,33497", "sample,v_adc,i_adc,laser_adc",
+             "0,31010,33542,49489", "0,55744,41743,33497"]
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[:2] for r in result.quarantine] == [(4, "duplicate_tick"), (5, "duplicate_tick")]
+    assert result.lines.tolist() == [2]

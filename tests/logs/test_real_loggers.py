@@ -1038,3 +1038,93 @@ def test_an_unnamed_extra_column_is_named_in_the_warning(tmp_path):
     result, entry = ingest(write(tmp_path, lines))
     assert entry["rows_kept"] == 20
     warned(entry, "ignored unknown column(s): (unnamed)")
+
+
+# ---------------------------------------------------------------- spacing habits (review rev14f N1, R4, R5)
+
+def _quarantined(result):
+    return [(r[0], r[1], r[3].split(" where")[0]) for r in result.quarantine]
+
+
+@pytest.mark.parametrize("block_bytes", [None, 64])
+def test_a_digit_damaged_into_a_space_or_tab_where_the_habit_has_one_is_quarantined(tmp_path, monkeypatch, block_bytes):
+    # Arduino's Serial.print(", "): one space before each number but the first. A last digit damaged into a space
+    # (1302 ) or a first one (two spaces where the habit is one) was stripped like the habit's and kept 10x off
+    monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes or reader.BLOCK_BYTES)
+    lines = [", ".join(line.split(",")) for line in adc_lines()]
+    lines[1 + 23] = "23, 10023, 20023, 1302 "
+    lines[1 + 30] = "30, 1003 , 20030, 13030"
+    lines[1 + 40] = "40, 10040,  0040, 13040"
+    result, entry = ingest(write(tmp_path / "spaces", lines))
+    assert _quarantined(result) == [(25, "malformed_row", "a space after laser_adc"),
+                                    (32, "malformed_row", "a space after v_adc"),
+                                    (42, "malformed_row", "2 spaces before i_adc")]
+    assert entry["rows_kept"] == N - 3
+    # a tab after each delimiter: a tab more is damage too
+    lines = [",\t".join(line.split(",")) for line in adc_lines()]
+    lines[1 + 30] = "30,\t10030,\t20030,\t\t3030"
+    result, entry = ingest(write(tmp_path / "tabs", lines))
+    assert _quarantined(result) == [(32, "malformed_row", "2 tabs before laser_adc")] and entry["rows_kept"] == N - 1
+
+
+def test_a_habit_needs_two_lines_showing_it(tmp_path):
+    # one damaged row of a short recording was "the habit" (a quarter of its rows): kept as 3003 counts; a one-row
+    # log whose row had a tab was kept. The header is one of the lines judged: a one-row Arduino log keeps its row
+    short = adc_lines(4)
+    short[4] = "3,10003,20003, 3003"
+    one_row = adc_lines(1)
+    one_row[1] = "\t" + one_row[1]
+    for name, lines in (("short", short), ("one_row", one_row)):
+        result, entry = ingest(write(tmp_path / name, lines))
+        assert [r[1] for r in result.quarantine] == ["malformed_row"] and entry["rows_kept"] == len(lines) - 2
+    result, entry = ingest(write(tmp_path / "arduino", [", ".join(line.split(",")) for line in adc_lines(1)]))
+    assert entry["rows_kept"] == 1 and result.quarantine == []
+
+
+def test_a_header_ending_in_a_delimiter_is_no_habit_where_the_rows_show_none(tmp_path):
+    # the header counted as the habit on its own: a last digit damaged into the delimiter was kept as 1302 counts
+    lines = adc_lines()
+    lines[0] += ","
+    lines[1 + 20] = "20,10020,20020,1302,"
+    result, entry = ingest(write(tmp_path, lines))
+    assert _quarantined(result) == [(22, "malformed_row", "a trailing delimiter")] and entry["rows_kept"] == N - 1
+
+
+@pytest.mark.parametrize("shown, habit", [(10, True), (9, False)])
+def test_a_habit_is_shown_by_a_quarter_of_the_lines_judged(tmp_path, shown, habit):
+    # HABIT_SHARE: of the header and 39 rows (40 lines), 10 rows with a trailing delimiter are the habit, 9 are not
+    lines = adc_lines(39)
+    for k in range(1, 1 + shown):
+        lines[4 * k - 2] += ","
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_kept"] == (39 if habit else 39 - shown)
+
+
+@pytest.mark.parametrize("bad, said", [(10, True), (9, False)])
+def test_a_reason_on_a_quarter_of_the_rows_is_said_for_the_file(tmp_path, bad, said):
+    # COMMON_SHARE: 10 of 40 rows with negative counts are a quarter (the file-level warning), 9 are not
+    lines = adc_lines(40)
+    for k in range(bad):
+        lines[1 + 4 * k] = f"{4 * k},-1000,{20000 + 4 * k},{13000 + 4 * k}"
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_kept"] == 40 - bad
+    assert any(w.startswith(f"v_adc: adc_out_of_range on {bad} of 40 rows") for w in entry["warnings"]) == said
+
+
+def test_a_file_joined_with_itself_is_said_at_its_first_row_whatever_the_read_blocks(tmp_path, monkeypatch):
+    # where a read block ended at the repeated header the warning named line 0 (review rev14f R3)
+    rows = [f"{k},{10000 + 7 * k % 300},{20000 + 11 * k % 500},{13000 + 13 * k % 700}" for k in range(N)]
+    lines = ["sample,v_adc,i_adc,laser_adc", *rows]
+    monkeypatch.setattr(reader, "BLOCK_BYTES", len(text(lines[1:] + lines[:1])))  # a block ends at the header
+    result, entry = ingest(write(tmp_path, lines + lines))
+    warned(entry, f"the recording from line {N + 3} (after a repeated header) begins with the same rows")
+
+
+def test_a_short_recording_that_is_the_one_before_again_is_said(tmp_path):
+    # a one-row export joined on twice: the row kept twice without a word (too few rows to show values that vary;
+    # fuzz seed 14)
+    lines = ["sample,v_adc,i_adc,laser_adc", "0,55744,41743,33497"]
+    result, entry = ingest(write(tmp_path, lines + lines + [lines[0], "0,31010,33542,49489"]))
+    assert entry["rows_kept"] == 3
+    warned(entry, "the recording from line 4 (after a repeated header) begins with the same rows")
+    assert sum("joined on twice" in w for w in entry["warnings"]) == 1

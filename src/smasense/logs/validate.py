@@ -608,7 +608,7 @@ class Validator:
         kept, records, lo = [], [], 0
         for p, part in enumerate(chunk.split_at_restarts()):
             if p:
-                k, r = self._restart(int(part.lines[0]) if len(part.lines) else 0)
+                k, r = self._restart()
                 kept.append(k)
                 records.extend(r)
             hi = lo + len(part.lines)
@@ -621,6 +621,8 @@ class Validator:
     def _feed_recording(self, chunk: Chunk, reason: np.ndarray, fld: np.ndarray,
                         ticks: np.ndarray) -> tuple[dict, list]:
         """Rows of one recording (no restart among them)."""
+        if self.recording_line is None and len(chunk.lines):  # its first row, in whatever chunk it came
+            self.recording_line = int(chunk.lines[0])
         if self.phase is not None:
             return self._process_part(chunk, reason, fld, ticks)
         # a physical-unit recording: its clock is fitted on its first CLOCK_FIT_ROWS good rows, whatever the chunks
@@ -708,7 +710,7 @@ class Validator:
             records.extend(flushed)
         return concat_kept(parts), records
 
-    def _restart(self, first_line: int) -> tuple[dict, list]:
+    def _restart(self) -> tuple[dict, list]:
         """A repeated header: the logger restarted. The rows so far are judged without look-ahead past it; the
         new recording's counter is judged afresh (it may start again from 0), in a new segment; a physical-unit
         recording's clock is fitted afresh on its own first rows (a DAQ started again puts its first stamp
@@ -720,7 +722,7 @@ class Validator:
             self.tick_state[2] += 1
         self.tick_state[8] = 0
         self._repeats()
-        self.previous_early, self.recording_line = self.early.copy(), first_line
+        self.previous_early, self.recording_line = self.early.copy(), None  # set by its first row
         self.early[:, 0] = 0.0
         if self.fmt.variant == "physical":
             self._forget_clock()
@@ -728,14 +730,18 @@ class Validator:
 
     def _repeats(self) -> None:
         """A warning where the recording after a repeated header began with the rows the one before it began with
-        (their first HISTORY_TICKS ticks, values varying): the same export joined on twice (``cat a.csv a.csv``).
-        Its rows are kept: telling every row of it from a new recording would mean remembering every row."""
+        (their first HISTORY_TICKS ticks, values varying), or is a short one (fewer than TICK_LOOKAHEAD_ROWS rows,
+        too few to show its values vary) with the very ticks and values of the one before: the same export joined
+        on twice (``cat a.csv a.csv``). Its rows are kept: telling every row of it from a new recording would mean
+        remembering every row."""
         if self.previous_early is None:
             return
         before, now = self.previous_early, self.early
         both = (before[:, 0] == 1.0) & (now[:, 0] == 1.0)
-        if (np.count_nonzero(both) >= TICK_LOOKAHEAD_ROWS and np.array_equal(before[both, 1:], now[both, 1:])
-                and np.ptp(now[both, 1:], axis=0).any()):
+        same = np.array_equal(before[both, 1:], now[both, 1:])
+        shown = np.count_nonzero(both)
+        if same and ((shown >= TICK_LOOKAHEAD_ROWS and np.ptp(now[both, 1:], axis=0).any()) or (
+                0 < shown < TICK_LOOKAHEAD_ROWS and np.array_equal(before[:, 0], now[:, 0]))):
             self.warnings.append(f"the recording from line {self.recording_line} (after a repeated header) begins "
                                  "with the same rows, ticks and values, as the one before it: the same export joined "
                                  "on twice? Its rows are kept (only a recording's first rows are compared)")
