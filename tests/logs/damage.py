@@ -12,6 +12,7 @@ One local damage (a byte, a line) loses at most the two rows it touches.
 from __future__ import annotations
 
 import csv
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -347,7 +348,14 @@ def check_damaged_log(folder: Path, data: bytes, valid, local_only: bool, block_
     # (a copy is the same tick and values: the same text under another column order is another row)
     kept_text = list(zip(result.sample.tolist(), result.v_V.tolist(), result.i_mA.tolist(), result.d_mm.tolist()))
     joined_twice = any("the same export joined on twice" in w for w in entry["warnings"])  # said, kept
-    assert joined_twice or len(set(kept_text)) == len(kept_text), "a copy of a row kept"
+    # values that stay the same over a segment of 2 rows or more are an idle rig's as far as any reader can tell (a
+    # restarted logger measures them again: README, "a block sent again"), so a row of them kept twice is no copy shown
+    idle = {s for s in set(result.segment.tolist())
+            if np.count_nonzero(result.segment == s) >= 2 and len({kept_text[j][1:] for j in
+                                                                  np.flatnonzero(result.segment == s)}) == 1}
+    copies = {t for t, n in Counter(kept_text).items() if n > 1}
+    assert joined_twice or all(any(result.segment[j] in idle for j, t in enumerate(kept_text) if t == c)
+                               for c in copies), "a copy of a row kept"
     if local_only:
         assert entry["rows_kept"] >= len(lines) - 1 - 2, (entry, result.quarantine)
     saved = reader.BLOCK_BYTES

@@ -689,6 +689,7 @@ def test_a_line_too_long_is_one_malformed_row_in_any_blocks(tmp_path, monkeypatc
     (["sample,v_adc [counts],i_adc [counts],laser_adc [counts]"], "units belong in the run card"),
     (["t_s [s],v_V [V],i_mA (mA),laser_mm [mm]"], "units belong in the run card"),
     (["sample|v_adc|i_adc|laser_adc"], "delimiter '|' is not read"),
+    (["sample v_adc i_adc laser_adc"], "delimiter ' ' is not read"),  # was "units belong in the run card"
     (["# Logger XYZ v2", "sample,v_adc,i_adc,laser_adc"], "a preamble before it"),
     (["Rate: 1000 Hz", "sample,v_adc,i_adc,laser_adc"], "a preamble before it"),
 ])
@@ -1055,11 +1056,13 @@ def test_a_digit_damaged_into_a_space_or_tab_where_the_habit_has_one_is_quaranti
     lines[1 + 23] = "23, 10023, 20023, 1302 "
     lines[1 + 30] = "30, 1003 , 20030, 13030"
     lines[1 + 40] = "40, 10040,  0040, 13040"
+    lines[1 + 45] = "45, 10045,520045, 13045"  # a space damaged into a digit (it passed for fixed-width columns)
     result, entry = ingest(write(tmp_path / "spaces", lines))
     assert _quarantined(result) == [(25, "malformed_row", "a space after laser_adc"),
                                     (32, "malformed_row", "a space after v_adc"),
-                                    (42, "malformed_row", "2 spaces before i_adc")]
-    assert entry["rows_kept"] == N - 3
+                                    (42, "malformed_row", "2 spaces before i_adc"),
+                                    (47, "malformed_row", "no space before i_adc")]
+    assert entry["rows_kept"] == N - 4
     # a tab after each delimiter: a tab more is damage too
     lines = [",\t".join(line.split(",")) for line in adc_lines()]
     lines[1 + 30] = "30,\t10030,\t20030,\t\t3030"

@@ -241,8 +241,9 @@ class _CommonReasons:
         "adc_saturated": "the channel sits at full scale (or the laser at 0): check its range and wiring",
         "out_of_physical_range": "check the column's unit (V, mA, mm) and ingest.physical_range",
         "non_integer": "ADC counts and ticks must be integers: physical units need the header t_s,v_V,i_mA,laser_mm",
-        "malformed_row": "a habit (fixed-width columns, spaces, tabs, a trailing delimiter) that starts after the "
-                         "first 1000 rows it is judged on? (README: raw-log format)",
+        "malformed_row": "rows unlike the recording's first ones: a habit (fixed-width columns, spaces or tabs "
+                         "around numbers, a trailing delimiter) that starts after the first 1000 rows it is judged "
+                         "on, or one the rows keep only now and then? (README: raw-log format)",
         "off_sampling_grid": "a DAQ restarted without a header, at another offset from the 1 kHz grid? write a "
                              "header at each restart (README: raw-log format)",
         "duplicate_tick": "a logger restarted without a header? write a header at each restart (README: raw-log "

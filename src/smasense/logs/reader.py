@@ -12,7 +12,8 @@ the scanner accepts, so speed never changes a result (``tests/logs/test_fuzz_ing
 
 The habits of real loggers and spreadsheet exports, and what happens to each (README "Raw-log format"):
 repaired with a warning: a UTF-8 byte-order mark (also inside the file: exports joined), CRLF line ends, ``;`` or tab delimiters, a decimal comma
-(``;``/tab files), spaces around fields, quoted fields, a trailing delimiter, blank lines, ``#`` comment
+(``;``/tab files), spaces or tabs around fields and a trailing delimiter (each where the recording shows it as
+a habit: ``_ChunkBuilder._judge_habits``), quoted fields, blank lines, ``#`` comment
 lines, a repeated header line (a logger restart: a new segment; one in another column order or delimiter is
 read with its own), Excel's ``sep=;`` first line; quarantined row by row: NaN tokens (``nan``, ``+nan``, ``-nan``, ``NA``, ...)
 as missing values, infinities (out of range), a last line without a line end (it may be cut off);
@@ -215,10 +216,11 @@ def _header_hint(header: list[str]) -> str:
     if any({c.lower() for c in cols} <= lower for cols in (ADC_COLUMNS, PHYSICAL_COLUMNS)):
         return " (the names are case-sensitive: write them as shown)"
     names = set(ADC_COLUMNS) | set(PHYSICAL_COLUMNS)
+    for other in ("|", " ", ":"):  # the names in one field: another delimiter (not units after a name)
+        if len(header) == 1 and sum(part in names for part in header[0].split(other)) >= 2:
+            return f" (delimiter {other!r} is not read: use ',', ';' or tab)"
     if any(h.split(" ")[0].split("[")[0].split("(")[0] in names and h not in names for h in header):
         return " (units belong in the run card, not in the header's names)"
-    if len(header) == 1 and "|" in header[0]:
-        return " (delimiter '|' is not read: use ',', ';' or tab)"
     if header and all(_NUMBER_TEXT.fullmatch(h) for h in header):  # MATLAB's writematrix, csvwrite, dlmwrite
         return " (no header: the first line must name the columns, see README)"
     if len(header) < len(ADC_COLUMNS):
@@ -1221,6 +1223,8 @@ class _ChunkBuilder:
             if not widths:
                 continue
             width = max(set(widths), key=widths.count)  # the unpadded numbers' commonest width
+            if widths.count(width) < HABIT_MIN_LINES:  # one unpadded number in a ", " file is damage, not the width
+                continue
             padded_rows.update(k for k, f in enumerate(split) if len(f) > c and len(f[c]) == width
                                and f[c].strip(b" ") != f[c] and b" " not in f[c].strip(b" "))
         return len(padded_rows) >= FIXED_WIDTH_ROWS
