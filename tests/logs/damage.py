@@ -336,6 +336,9 @@ def check_damaged_log(folder: Path, data: bytes, valid, local_only: bool, block_
             expected = [v, i, laser]
         else:  # the tick the stamp is on, its clock's offset and rate taken out
             start, ppm, offset_ms = (clock["start"], clock["ppm"], clock["offset_s"] * 1000) if clock else (0, 0, 0)
+            # a log too short for its rate to be fitted is aligned at the nominal rate (README): a stamp damaged far
+            # from the others (40.0 -> 0.0) is then on the tick its stamp says, not one the true rate would put it at
+            ppm = ppm if (entry.get("clock") or {}).get("rate_followed") else 0.0
             on_grid = start + (tick * 1000 - offset_ms - start) / (1 + ppm * 1e-6)
             # which grid point is a tick is the fitted offset's choice: one fitted near half a sample (0.4 ms
             # drifting to 0.6 ms over a log too short for its rate to be fitted) may number every row one on

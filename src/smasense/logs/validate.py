@@ -731,8 +731,8 @@ class Validator:
     def _repeats(self) -> None:
         """A warning where the recording after a repeated header began with the rows the one before it began with
         (their first HISTORY_TICKS ticks, values varying), or is a short one (fewer than TICK_LOOKAHEAD_ROWS rows,
-        too few to show its values vary) with the very ticks and values of the one before: the same export joined
-        on twice (``cat a.csv a.csv``). Its rows are kept: telling every row of it from a new recording would mean
+        too few to show its values vary) whose rows at the ticks both have are those of the one before: the same
+        export joined on twice (``cat a.csv a.csv``), or rows of it sent again. Its rows are kept: telling every row of it from a new recording would mean
         remembering every row."""
         if self.previous_early is None:
             return
@@ -741,7 +741,7 @@ class Validator:
         same = np.array_equal(before[both, 1:], now[both, 1:])
         shown = np.count_nonzero(both)
         if same and ((shown >= TICK_LOOKAHEAD_ROWS and np.ptp(now[both, 1:], axis=0).any()) or (
-                0 < shown < TICK_LOOKAHEAD_ROWS and np.array_equal(before[:, 0], now[:, 0]))):
+                0 < shown and np.count_nonzero(now[:, 0]) < TICK_LOOKAHEAD_ROWS)):
             self.warnings.append(f"the recording from line {self.recording_line} (after a repeated header) begins "
                                  "with the same rows, ticks and values, as the one before it: the same export joined "
                                  "on twice? Its rows are kept (only a recording's first rows are compared)")
