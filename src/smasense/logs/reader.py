@@ -1022,8 +1022,8 @@ class _ChunkBuilder:
             if kind == "row" and self._repairs_of(raw) & self.odd:
                 kind, content = "malformed", (f"{self._odd_words(raw)} where the file's rows have none (a damaged "
                                               f"field?): {raw[:80]!r}")
-            elif kind == "row" and self._off_spacing(raw):
-                kind, content = "malformed", f"{self._off_spacing(raw)}: {raw[:80]!r}"
+            elif kind == "row" and (off := self._off_spacing(raw)):
+                kind, content = "malformed", f"{off}: {raw[:80]!r}"
             if kind == "row":
                 self._count_repairs(raw, int(lines[k]))
                 v, s = parse_tokens(content, self.fmt.decimal, self.fmt.variant == "adc")
@@ -1138,13 +1138,8 @@ class _ChunkBuilder:
                 lines.append(r)
         self.odd = self._odd_repairs(lines, header)
         self.spacing = self._spacing_habit(lines, header)
-        lead = [_ANY_SPACES if allowed is None else len(next(iter(allowed)))
-                if len(allowed) == 1 and set(next(iter(allowed))) <= {" "} else _SPACES_SLOW
-                for habit in self.spacing for allowed in habit[:1]]
-        trail = [_ANY_SPACES if allowed is None else len(next(iter(allowed)))
-                 if len(allowed) == 1 and set(next(iter(allowed))) <= {" "} else _SPACES_SLOW
-                 for habit in self.spacing for allowed in habit[1:]]
-        self.spacing_arrays = np.array(lead, np.int64), np.array(trail, np.int64)
+        self.spacing_arrays = tuple(np.array([_scanner_spaces(habit[side]) for habit in self.spacing], np.int64)
+                                    for side in (0, 1))
 
     @staticmethod
     def _is_habit(shown: int, lines: int) -> bool:
@@ -1343,6 +1338,15 @@ def header_starts(raw: bytes, names: set[str]) -> list[int]:
 # one after the other. At most one is kept (bounded memory); a reader that finds none (the first file, or two
 # files read at once) makes its own.
 _SPARE_BUFFER: list[bytearray] = []
+def _scanner_spaces(allowed: frozenset | None) -> int:
+    """The spaces the scanner expects at a field's place (``_scan_lines``' ``lead``, ``trail``) for the whitespace
+    ``allowed`` there (``_ChunkBuilder._spacing_habit``)."""
+    if allowed is None:
+        return _ANY_SPACES
+    only = next(iter(allowed))
+    return len(only) if len(allowed) == 1 and set(only) <= {" "} else _SPACES_SLOW
+
+
 def _blank_words(text: str, empty: str) -> str:
     """Whitespace in words: "a space", "2 tabs", "a space and a tab"."""
     if not text:
