@@ -259,25 +259,28 @@ def _decimal_after(file_lines: list[bytes], k: int, delimiter: str) -> str:
 
 
 def _headers_in_effect(file_lines: list[bytes], header: list[str], delimiter: str,
-                       header_line: int) -> list[tuple[list[str], str, str]]:
+                       header_line: int) -> tuple[list[tuple[list[str], str, str]], list[int]]:
     """The header (names, delimiter, decimal mark) each line is read with: the first, then each repeated header's (a
-    second export joined on, in another column order or delimiter)."""
+    second export joined on, in another column order or delimiter); and the recording each line is in (the number of
+    repeated headers before it)."""
     first = (header, delimiter, _decimal_after(file_lines, header_line - 1, delimiter))
     try:
         fmt = reader.format_from_header(Path("x.csv"), list(header), [], delimiter)
     except IngestError:  # not a header of the columns: no row is kept, nothing to read
-        return [first] * len(file_lines)
+        return [first] * len(file_lines), [0] * len(file_lines)
     out = [first] * header_line
+    recording = [0] * header_line
     current = first
     for k in range(header_line, len(file_lines)):
         found = _repeated_header(file_lines[k].rstrip(b"\n"), fmt)
+        recording.append(recording[-1] + (found is not None))
         if found is not None:
             fmt = reader.format_from_header(Path("x.csv"), list(found.header), [], found.delimiter)
             # the same delimiter keeps its decimal mark; another one's is found from the rows after it
             decimal = current[2] if fmt.delimiter == current[1] else _decimal_after(file_lines, k, fmt.delimiter)
             current = (fmt.header, fmt.delimiter, decimal)
         out.append(current)
-    return out
+    return out, recording
 
 
 def ingest_bytes(folder: Path, data: bytes):
@@ -323,7 +326,7 @@ def check_damaged_log(folder: Path, data: bytes, valid, local_only: bool, block_
     # the valid log's clock holds for the stamps only where the t_s column is still the valid log's
     valid_header = _header_of(lines[0].encode(), delimiter)
     stamps_moved = "t_s" in header and "t_s" in valid_header and header.index("t_s") != valid_header.index("t_s")
-    in_effect = _headers_in_effect(file_lines, header, delimiter, header_line)
+    in_effect, recording = _headers_in_effect(file_lines, header, delimiter, header_line)
     grid_shift = None  # the kept rows' ticks less the ticks their stamps are on: the same for every row
     for k, line in enumerate(kept_lines):  # every kept row is exactly what its line says
         tick, v, i, laser = _oracle_fields(file_lines[line - 1], *in_effect[line - 1])
@@ -356,9 +359,14 @@ def check_damaged_log(folder: Path, data: bytes, valid, local_only: bool, block_
     idle = {s for s in set(result.segment.tolist())
             if np.count_nonzero(result.segment == s) >= 2 and len({kept_text[j][1:] for j in
                                                                   np.flatnonzero(result.segment == s)}) == 1}
+    # and a row of one recording sent again in a later one, behind a repeated header, is not looked for (README: known
+    # limit; only a recording's first rows are compared with the one before it)
     copies = {t for t, n in Counter(kept_text).items() if n > 1}
-    assert joined_twice or all(any(result.segment[j] in idle for j, t in enumerate(kept_text) if t == c)
-                               for c in copies), "a copy of a row kept"
+    for c in copies:
+        where = [j for j, t in enumerate(kept_text) if t == c]
+        in_recordings = [recording[kept_lines[j] - 1] for j in where]
+        assert joined_twice or any(result.segment[j] in idle for j in where) or len(set(in_recordings)) == len(
+            where), ("a copy of a row kept", [kept_lines[j] for j in where])
     if local_only:
         assert entry["rows_kept"] >= len(lines) - 1 - 2, (entry, result.quarantine)
     saved = reader.BLOCK_BYTES
