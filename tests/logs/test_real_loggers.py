@@ -1131,3 +1131,13 @@ def test_a_short_recording_that_is_the_one_before_again_is_said(tmp_path):
     assert entry["rows_kept"] == 3
     warned(entry, "the recording from line 4 (after a repeated header) begins with the same rows")
     assert sum("joined on twice" in w for w in entry["warnings"]) == 1
+
+
+def test_a_wild_first_stamp_of_a_drifting_clock_costs_its_own_row(tmp_path):
+    # 0.001 s damaged into 10000 s made every later stamp "a fall back near 0" (a DAQ restart): the clock was fitted
+    # on that one stamp, without its rate, and the last third of a -150 ppm log went off the grid (fuzz seed 16)
+    lines = drifting_lines(-150, rows=2001, start_s=0.001, offset_samples=0.0)
+    lines[1] = "10000.0000000," + lines[1].split(",", 1)[1]
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[:2] for r in result.quarantine] == [(2, "tick_jump")] and entry["rows_kept"] == 2000
+    assert entry["clock"]["rate_followed"]

@@ -668,6 +668,9 @@ class Validator:
             self.refit_after_fall = False
         x = t_s * self.rate
         fall = np.flatnonzero((x <= RESTART_MAX_TICK + 0.5) & (np.maximum.accumulate(x) - x > HISTORY_TICKS))
+        # after HISTORY_TICKS rows at least (README): one wild first stamp (0.001 -> 10000 s) made every stamp after
+        # it a fall, and the rate was fitted on that one stamp (a drifting clock's later rows all off the grid)
+        fall = fall[fall > HISTORY_TICKS]
         return (t_s[:fall[0]], lines[:fall[0]]) if len(fall) else (t_s, lines)
 
     def _drain_all(self) -> tuple[dict, list]:
