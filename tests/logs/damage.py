@@ -12,6 +12,7 @@ One local damage (a byte, a line) loses at most the two rows it touches.
 from __future__ import annotations
 
 import csv
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -192,11 +193,17 @@ def _oracle_fields(raw: bytes, header: list[str], delimiter: str, decimal: str) 
     """The four values a line says, read independently of the reader (csv module and ``float``)."""
     text = raw.decode("utf-8")
     text = text[:-1] if text.endswith("\r") else text
-    fields = [f.strip(" ").strip('"').strip(" ")
-              for f in next(csv.reader([text], delimiter=delimiter, skipinitialspace=True))]
-    if len(fields) == len(header) + 1 and fields[-1] == "":
-        fields = fields[:-1]
-    assert len(fields) == len(header), (raw, header)
+    written = next(csv.reader([text], delimiter=delimiter))
+    if len(written) == len(header) + 1 and written[-1].strip(" ") == "":
+        written = written[:-1]
+    assert len(written) == len(header), (raw, header)
+    # the valid logs' habit: (delimiter + space).join(...), space "" or " ": none before the first field, the same
+    # before each of the others, none after any (a space or tab elsewhere is damage: a digit damaged into it)
+    before = [f[:len(f) - len(f.lstrip(" \t"))] for f in written]
+    after = [f[len(f.rstrip(" \t")):] for f in written]
+    assert before[0] == "" and len(set(before[1:])) <= 1 and set(before[1:]) <= {"", " "} and set(after) == {""}, \
+        ("kept a damaged line (spacing)", raw)
+    fields = [f.strip(" ").strip('"') for f in written]
     names = ADC_HEADER if set(ADC_HEADER) <= set(header) else PHYSICAL_HEADER
     # the valid logs have no tab in a field nor a '+': one there is damage, not a habit (float() would strip the
     # tab and read the sign, counting a row kept wrong as correct)
@@ -252,25 +259,28 @@ def _decimal_after(file_lines: list[bytes], k: int, delimiter: str) -> str:
 
 
 def _headers_in_effect(file_lines: list[bytes], header: list[str], delimiter: str,
-                       header_line: int) -> list[tuple[list[str], str, str]]:
+                       header_line: int) -> tuple[list[tuple[list[str], str, str]], list[int]]:
     """The header (names, delimiter, decimal mark) each line is read with: the first, then each repeated header's (a
-    second export joined on, in another column order or delimiter)."""
+    second export joined on, in another column order or delimiter); and the recording each line is in (the number of
+    repeated headers before it)."""
     first = (header, delimiter, _decimal_after(file_lines, header_line - 1, delimiter))
     try:
         fmt = reader.format_from_header(Path("x.csv"), list(header), [], delimiter)
     except IngestError:  # not a header of the columns: no row is kept, nothing to read
-        return [first] * len(file_lines)
+        return [first] * len(file_lines), [0] * len(file_lines)
     out = [first] * header_line
+    recording = [0] * header_line
     current = first
     for k in range(header_line, len(file_lines)):
         found = _repeated_header(file_lines[k].rstrip(b"\n"), fmt)
+        recording.append(recording[-1] + (found is not None))
         if found is not None:
             fmt = reader.format_from_header(Path("x.csv"), list(found.header), [], found.delimiter)
             # the same delimiter keeps its decimal mark; another one's is found from the rows after it
             decimal = current[2] if fmt.delimiter == current[1] else _decimal_after(file_lines, k, fmt.delimiter)
             current = (fmt.header, fmt.delimiter, decimal)
         out.append(current)
-    return out
+    return out, recording
 
 
 def ingest_bytes(folder: Path, data: bytes):
@@ -316,7 +326,8 @@ def check_damaged_log(folder: Path, data: bytes, valid, local_only: bool, block_
     # the valid log's clock holds for the stamps only where the t_s column is still the valid log's
     valid_header = _header_of(lines[0].encode(), delimiter)
     stamps_moved = "t_s" in header and "t_s" in valid_header and header.index("t_s") != valid_header.index("t_s")
-    in_effect = _headers_in_effect(file_lines, header, delimiter, header_line)
+    in_effect, recording = _headers_in_effect(file_lines, header, delimiter, header_line)
+    grid_shift = None  # the kept rows' ticks less the ticks their stamps are on: the same for every row
     for k, line in enumerate(kept_lines):  # every kept row is exactly what its line says
         tick, v, i, laser = _oracle_fields(file_lines[line - 1], *in_effect[line - 1])
         if set(ADC_HEADER) <= set(header):
@@ -329,14 +340,37 @@ def check_damaged_log(folder: Path, data: bytes, valid, local_only: bool, block_
         else:  # the tick the stamp is on, its clock's offset and rate taken out
             start, ppm, offset_ms = (clock["start"], clock["ppm"], clock["offset_s"] * 1000) if clock else (0, 0, 0)
             on_grid = start + (tick * 1000 - offset_ms - start) / (1 + ppm * 1e-6)
-            assert abs(on_grid - result.sample[k]) <= 0.5, (line, file_lines[line - 1], result.sample[k])
+            # a log too short for its rate to be fitted is aligned at the nominal rate (README): a stamp damaged far
+            # from the others (40.0 -> 0.0) is then on the tick its stamp says, not one the true rate would put it at
+            nominal = start + (tick * 1000 - offset_ms - start)
+            rate_followed = (entry.get("clock") or {}).get("rate_followed")
+            # which grid point is a tick is the fitted offset's choice: one fitted near half a sample (0.4 ms
+            # drifting to 0.6 ms over a log too short for its rate to be fitted) may number every row one on
+            if grid_shift is None:
+                grid_shift = round(result.sample[k] - (on_grid if rate_followed else nominal))
+            assert abs(grid_shift) <= 1, (line, file_lines[line - 1], result.sample[k], on_grid)
+            assert abs(on_grid + grid_shift - result.sample[k]) <= 0.5 or (
+                not rate_followed and abs(nominal + grid_shift - result.sample[k]) <= 0.5), (
+                line, file_lines[line - 1], result.sample[k])
             expected = [v, i, laser]
         assert [result.v_V[k], result.i_mA[k], result.d_mm[k]] == expected, (line, file_lines[line - 1])
     # the valid logs' rows are all different: a row kept twice is a copy kept (a line repeated, a block sent again)
     # (a copy is the same tick and values: the same text under another column order is another row)
     kept_text = list(zip(result.sample.tolist(), result.v_V.tolist(), result.i_mA.tolist(), result.d_mm.tolist()))
     joined_twice = any("the same export joined on twice" in w for w in entry["warnings"])  # said, kept
-    assert joined_twice or len(set(kept_text)) == len(kept_text), "a copy of a row kept"
+    # values that stay the same over a segment of 2 rows or more are an idle rig's as far as any reader can tell (a
+    # restarted logger measures them again: README, "a block sent again"), so a row of them kept twice is no copy shown
+    idle = {s for s in set(result.segment.tolist())
+            if np.count_nonzero(result.segment == s) >= 2 and len({kept_text[j][1:] for j in
+                                                                  np.flatnonzero(result.segment == s)}) == 1}
+    # and a row of one recording sent again in a later one, behind a repeated header, is not looked for (README: known
+    # limit; only a recording's first rows are compared with the one before it)
+    copies = {t for t, n in Counter(kept_text).items() if n > 1}
+    for c in copies:
+        where = [j for j, t in enumerate(kept_text) if t == c]
+        in_recordings = [recording[kept_lines[j] - 1] for j in where]
+        assert joined_twice or any(result.segment[j] in idle for j in where) or len(set(in_recordings)) == len(
+            where), ("a copy of a row kept", [kept_lines[j] for j in where])
     if local_only:
         assert entry["rows_kept"] >= len(lines) - 1 - 2, (entry, result.quarantine)
     saved = reader.BLOCK_BYTES

@@ -242,11 +242,13 @@ def _judge_ticks(ticks, v, i, d, state, early, lookahead, decide, status, segmen
         if run_end > k + 1 and not _same_values(v, i, d, k, run_end):
             # two rows or more with tick x, not one line repeated: the real x is the one whose tick fits its side
             # (this first one: the last kept tick is x - 1; the last one: the row after the run is x + 1); where
-            # both fit, or neither where both sides are known, none can be shown right: all are quarantined
+            # both fit, or neither where both sides are known, or neither side is known (a recording's only rows:
+            # one may be a copy of an earlier recording's row, sent again), none can be shown right: all are
+            # quarantined
             left = has_last and x == last + 1
             right_known = run_end < end
             right = right_known and ticks[run_end] == x + 1
-            if left == right and (left or right_known):
+            if (left == right and (left or right_known)) or not (has_last or right_known):
                 status[k] = _DUPLICATE
                 poison, has_poison = x, True
                 continue
@@ -606,7 +608,7 @@ class Validator:
         kept, records, lo = [], [], 0
         for p, part in enumerate(chunk.split_at_restarts()):
             if p:
-                k, r = self._restart(int(part.lines[0]) if len(part.lines) else 0)
+                k, r = self._restart()
                 kept.append(k)
                 records.extend(r)
             hi = lo + len(part.lines)
@@ -619,6 +621,8 @@ class Validator:
     def _feed_recording(self, chunk: Chunk, reason: np.ndarray, fld: np.ndarray,
                         ticks: np.ndarray) -> tuple[dict, list]:
         """Rows of one recording (no restart among them)."""
+        if self.recording_line is None and len(chunk.lines):  # its first row, in whatever chunk it came
+            self.recording_line = int(chunk.lines[0])
         if self.phase is not None:
             return self._process_part(chunk, reason, fld, ticks)
         # a physical-unit recording: its clock is fitted on its first CLOCK_FIT_ROWS good rows, whatever the chunks
@@ -664,6 +668,9 @@ class Validator:
             self.refit_after_fall = False
         x = t_s * self.rate
         fall = np.flatnonzero((x <= RESTART_MAX_TICK + 0.5) & (np.maximum.accumulate(x) - x > HISTORY_TICKS))
+        # after HISTORY_TICKS rows at least (README): one wild first stamp (0.001 -> 10000 s) made every stamp after
+        # it a fall, and the rate was fitted on that one stamp (a drifting clock's later rows all off the grid)
+        fall = fall[fall > HISTORY_TICKS]
         return (t_s[:fall[0]], lines[:fall[0]]) if len(fall) else (t_s, lines)
 
     def _drain_all(self) -> tuple[dict, list]:
@@ -706,7 +713,7 @@ class Validator:
             records.extend(flushed)
         return concat_kept(parts), records
 
-    def _restart(self, first_line: int) -> tuple[dict, list]:
+    def _restart(self) -> tuple[dict, list]:
         """A repeated header: the logger restarted. The rows so far are judged without look-ahead past it; the
         new recording's counter is judged afresh (it may start again from 0), in a new segment; a physical-unit
         recording's clock is fitted afresh on its own first rows (a DAQ started again puts its first stamp
@@ -718,7 +725,7 @@ class Validator:
             self.tick_state[2] += 1
         self.tick_state[8] = 0
         self._repeats()
-        self.previous_early, self.recording_line = self.early.copy(), first_line
+        self.previous_early, self.recording_line = self.early.copy(), None  # set by its first row
         self.early[:, 0] = 0.0
         if self.fmt.variant == "physical":
             self._forget_clock()
@@ -726,14 +733,18 @@ class Validator:
 
     def _repeats(self) -> None:
         """A warning where the recording after a repeated header began with the rows the one before it began with
-        (their first HISTORY_TICKS ticks, values varying): the same export joined on twice (``cat a.csv a.csv``).
-        Its rows are kept: telling every row of it from a new recording would mean remembering every row."""
+        (their first HISTORY_TICKS ticks, values varying), or is a short one (fewer than TICK_LOOKAHEAD_ROWS rows,
+        too few to show its values vary) whose rows at the ticks both have are those of the one before: the same
+        export joined on twice (``cat a.csv a.csv``), or rows of it sent again. Its rows are kept: telling every row of it from a new recording would mean
+        remembering every row."""
         if self.previous_early is None:
             return
         before, now = self.previous_early, self.early
         both = (before[:, 0] == 1.0) & (now[:, 0] == 1.0)
-        if (np.count_nonzero(both) >= TICK_LOOKAHEAD_ROWS and np.array_equal(before[both, 1:], now[both, 1:])
-                and np.ptp(now[both, 1:], axis=0).any()):
+        same = np.array_equal(before[both, 1:], now[both, 1:])
+        shown = np.count_nonzero(both)
+        if same and ((shown >= TICK_LOOKAHEAD_ROWS and np.ptp(now[both, 1:], axis=0).any()) or (
+                0 < shown and np.count_nonzero(now[:, 0]) < TICK_LOOKAHEAD_ROWS)):
             self.warnings.append(f"the recording from line {self.recording_line} (after a repeated header) begins "
                                  "with the same rows, ticks and values, as the one before it: the same export joined "
                                  "on twice? Its rows are kept (only a recording's first rows are compared)")
