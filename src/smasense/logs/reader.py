@@ -26,6 +26,7 @@ import csv
 import math
 import os
 import re
+from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -1160,6 +1161,10 @@ class _ChunkBuilder:
         """The whitespace before and after each field's text (outside and inside its quotes), as the scanner
         counts it: an empty field's is all before."""
         blank = " " if self.fmt.delimiter == "\t" else " \t"
+        if body and b'"' not in body and b" " not in body and (self.fmt.delimiter == "\t" or b"\t" not in body):
+            # the commonest line: no whitespace and no quotes, so csv would split at each delimiter, every field
+            # bare (parsing the first 1000 rows for that was a fifth of a clean physical-unit log's ingest)
+            return [("", "")] * (body.count(self.fmt.delimiter.encode()) + 1)
         try:
             fields = next(csv.reader([body.decode("utf-8", errors="replace")], delimiter=self.fmt.delimiter))
         except (csv.Error, StopIteration):
@@ -1183,6 +1188,8 @@ class _ChunkBuilder:
         column's text, ``"heater on"``, is its own)."""
         delimiter = self.fmt.delimiter.encode()
         body = raw[:-1] if raw.endswith(b"\r") else raw
+        if not any(c in body for c in (b" ", b"\t", b'"', b"+")) and not body.endswith(delimiter):
+            return 0 if body is raw else _CR  # the commonest row: no repair but perhaps its CRLF line end
         lead = trail = tab = False
         if b" " in body or b"\t" in body:
             spacing = self._field_spacing(body)
@@ -1274,11 +1281,12 @@ class _ChunkBuilder:
         if self._fixed_width(rows):
             return tuple((None, None) for _ in range(positions))
         shown: list[tuple[dict, dict]] = [({}, {}) for _ in range(positions)]
-        for line in lines:
-            spacing = self._field_spacing(line.rstrip(b"\r"))
+        # counted per spacing pattern: most lines share one (the habit's)
+        patterns = Counter(tuple(self._field_spacing(line.rstrip(b"\r"))) for line in lines)
+        for spacing, lines_with_it in patterns.items():
             for k, (before, after) in enumerate(spacing[:positions]):
-                shown[k][0][before] = shown[k][0].get(before, 0) + 1
-                shown[k][1][after] = shown[k][1].get(after, 0) + 1
+                shown[k][0][before] = shown[k][0].get(before, 0) + lines_with_it
+                shown[k][1][after] = shown[k][1].get(after, 0) + lines_with_it
         habit = []
         for k in range(positions):
             if k not in self._read_positions(positions):
@@ -1311,6 +1319,8 @@ class _ChunkBuilder:
         least FIXED_WIDTH_ROWS of them pad a shorter number with spaces to the width the column's unpadded numbers
         have. The padded rows may then be few (a channel rarely below 10000 counts); one alone is no habit (a digit
         damaged into a space, ``13023`` -> `` 3023``, looks the same)."""
+        if not any(b" " in r for r in rows):  # padding is spaces: none, no padded row (the commonest case)
+            return False
         delimiter = self.fmt.delimiter.encode()
         split = [r.rstrip(b"\r").split(delimiter) for r in rows]
         padded_rows: set[int] = set()
