@@ -963,6 +963,29 @@ def test_fixed_width_columns_padding_a_few_rows_are_a_habit(tmp_path, monkeypatc
     assert result.d_mm[0] < result.d_mm[1]  # 9000 counts, read as such
 
 
+@pytest.mark.parametrize("block_bytes", [None, 128])
+def test_all_padded_fixed_width_columns_are_a_habit_per_column_and_side(tmp_path, monkeypatch, block_bytes):
+    # printf("%6d, %6d, ..."): every number padded, the padding varying with its length (sample 0..999, a channel
+    # first below 10000 after the rows judged): no one spacing was a habit and 7 rows in 10 were quarantined
+    monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes or reader.BLOCK_BYTES)
+    rows = [(k, 30000 - 7 * k, 20000 + k % 7, 13000 + k % 9) for k in range(3000)]
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [", ".join(f"{x:6d}" for x in row) for row in rows]
+    result, entry = ingest(write(tmp_path / "right", lines))
+    assert entry["rows_kept"] == 3000 and not entry["reasons"]
+    assert result.sample.tolist() == list(range(3000))
+    # left-aligned ("%-6d") tick beside an Arduino ", " column of 5-digit numbers: the tick's trailing padding is
+    # any, its leading side and the other columns keep their exact habit (a digit damaged into a space is seen)
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [f"{k:<6d}, {10000 + k % 300}, {20000 + k % 400}, {13000 + k % 700}"
+                                                for k in range(2000)]
+    lines[1 + 23] = "23    , 10023, 20023, 1302 "
+    lines[1 + 40] = "40    , 10040,  0040, 13040"
+    lines[1 + 50] = " 50   , 10050, 20050, 13050"
+    result, entry = ingest(write(tmp_path / "left", lines))
+    assert [(r[0], r[3].split(" where")[0]) for r in result.quarantine] == [
+        (25, "a space after laser_adc"), (42, "2 spaces before i_adc"), (52, "a space before sample")]
+    assert entry["rows_kept"] == 1997
+
+
 def test_a_crlf_file_converted_again_is_rejected_saying_so(tmp_path):
     # CR CR LF was said to be "CR only (classic Mac)"
     with pytest.raises(IngestError, match=r"line 1: lines end in CR CR LF \(a CRLF file converted again\?\)"):

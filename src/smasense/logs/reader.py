@@ -1272,14 +1272,13 @@ class _ChunkBuilder:
     def _spacing_habit(self, lines: list[bytes], header: bytes | None) -> tuple:
         """Per field position (the header's fields and an empty one after them): the whitespace texts allowed
         before and after the field's number, each a frozenset, or None (any: fixed-width columns pad numbers to a
-        width, ``_fixed_width``; an ignored column's text). Allowed: the texts the header and first rows (``lines``)
+        width on that side, ``_fixed_width``; an ignored column's text). Allowed: the texts the header and first rows (``lines``)
         show as a habit (``_is_habit``: ``", "``, one space before each number but the first); "" where none is.
         A row with another spacing (``23, 10023, 20023, 1302 ``, ``30,\t10030,\t20030,\t\t3030``: a digit
         damaged into a space or tab) is quarantined (``_off_spacing``)."""
         positions = len(self.fmt.header) + 1
         rows = lines[1:] if header is not None else lines
-        if self._fixed_width(rows):
-            return tuple((None, None) for _ in range(positions))
+        fixed = self._fixed_width(rows)  # any padding allowed on a fixed-width column's padded side
         shown: list[tuple[dict, dict]] = [({}, {}) for _ in range(positions)]
         # counted per spacing pattern: most lines share one (the habit's)
         patterns = Counter(tuple(self._field_spacing(line.rstrip(b"\r"))) for line in lines)
@@ -1293,10 +1292,10 @@ class _ChunkBuilder:
                 habit.append((None, None))
                 continue
             allowed = []
-            for counts in shown[k]:
+            for side, counts in enumerate(shown[k]):
                 total = sum(counts.values())
                 texts = frozenset(t for t, n in counts.items() if self._is_habit(n, total))
-                allowed.append(texts or frozenset({""}))
+                allowed.append(None if k < len(fixed) and fixed[k][side] else texts or frozenset({""}))
             habit.append(tuple(allowed))
         return tuple(habit)
 
@@ -1314,26 +1313,46 @@ class _ChunkBuilder:
                             f"{habit} (a digit damaged into a space or tab?)")
         return ""
 
-    def _fixed_width(self, rows: list[bytes]) -> bool:
-        """Whether the rows show fixed-width columns (``printf("%5d")``: ``13023`` and `` 9000`` in one column): at
-        least FIXED_WIDTH_ROWS of them pad a shorter number with spaces to the width the column's unpadded numbers
-        have. The padded rows may then be few (a channel rarely below 10000 counts); one alone is no habit (a digit
-        damaged into a space, ``13023`` -> `` 3023``, looks the same)."""
+    def _fixed_width(self, rows: list[bytes]) -> list[tuple[bool, bool]]:
+        """Per column: whether its numbers are padded to one width before them (right-aligned: ``printf("%6d")``,
+        a tick ``%8lu``, ``dtostrf(x, 8, 3)``, MATLAB's ``%8.4f``) and after them (left-aligned, ``%-6d``). So where
+        the fields, padding included, have one width on the habit's share of the ``rows`` (``_is_habit``) while the
+        padding on that side varies with the number's length: another padding than the commonest shown by at
+        least FIXED_WIDTH_ROWS of those fields (``     7`` beside ``   123``, `` 9000`` beside unpadded ``13023``, a few
+        rows only: a channel rarely below 10000 counts). One such field alone is no habit (a digit damaged into a
+        space, ``13023`` -> `` 3023``, looks the same), and a column whose padding never varies (Arduino's
+        ``", "`` before 5-digit numbers) keeps its exact habit, but where another column is fixed-width and its
+        padding is 2 spaces or more (``printf("%6d, %6d")``: ``     7,  30000``, a channel first below 10000
+        after the rows judged)."""
         if not any(b" " in r for r in rows):  # padding is spaces: none, no padded row (the commonest case)
-            return False
+            return [(False, False)] * len(self.fmt.header)
         delimiter = self.fmt.delimiter.encode()
         split = [r.rstrip(b"\r").split(delimiter) for r in rows]
-        padded_rows: set[int] = set()
-        for c in range(len(self.fmt.header)):
-            widths = [len(f[c]) for f in split if len(f) > c and f[c].strip(b" ") == f[c]]
-            if not widths:
+        pads: list[tuple[list[int], list[int]] | None] = [None] * len(self.fmt.header)  # per column and side
+        for c in range(len(pads)):
+            fields = [f[c] for f in split if len(f) > c and f[c].strip(b" ") and b" " not in f[c].strip(b" ")]
+            if not fields:
                 continue
-            width = max(set(widths), key=widths.count)  # the unpadded numbers' commonest width
-            if widths.count(width) < HABIT_MIN_LINES:  # one unpadded number in a ", " file is damage, not the width
+            widths = Counter(len(f) for f in fields)
+            width, count = widths.most_common(1)[0]
+            if not self._is_habit(count, len(rows)):
                 continue
-            padded_rows.update(k for k, f in enumerate(split) if len(f) > c and len(f[c]) == width
-                               and f[c].strip(b" ") != f[c] and b" " not in f[c].strip(b" "))
-        return len(padded_rows) >= FIXED_WIDTH_ROWS
+            same = [f for f in fields if len(f) == width]
+            pads[c] = ([len(f) - len(f.lstrip(b" ")) for f in same], [len(f) - len(f.rstrip(b" ")) for f in same])
+        fixed = [tuple(self._padding_varies(side) for side in both) if both else (False, False) for both in pads]
+        for side in (0, 1):
+            if any(f[side] for f in fixed):  # printf("%6d, %6d"): the columns whose numbers keep one length so far
+                for c, both in enumerate(pads):  # are padded by 2 spaces or more (more than a ", " separator's one)
+                    if both and min(both[side]) >= 2:
+                        fixed[c] = (True, fixed[c][1]) if side == 0 else (fixed[c][0], True)
+        return fixed
+
+    @staticmethod
+    def _padding_varies(pads: list[int]) -> bool:
+        """Whether another padding (``pads``) than the commonest is shown by at least FIXED_WIDTH_ROWS fields (a
+        shorter number's: damage makes one-off paddings, ``  0040`` and ``520045`` beside `` 20023``)."""
+        counts = sorted(Counter(pads).values(), reverse=True)
+        return len(counts) > 1 and counts[1] >= FIXED_WIDTH_ROWS
 
     def _odd_words(self, raw: bytes) -> str:
         bits = self._repairs_of(raw) & self.odd
