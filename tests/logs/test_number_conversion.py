@@ -182,3 +182,32 @@ def test_an_overflowing_long_number_is_inf_without_a_warning():
         warnings.simplefilter("error")
         values, _ = scanned(texts)
     assert_bits_of_float(texts, values)
+
+
+def decimal_line(texts: list[str]) -> tuple[int, np.ndarray]:
+    """``reader._decimal_line`` (the physical-unit scanner's fast form) on one line of four ``texts``: the position
+    it returns (-1: the line is left to the general scanner) and the values it wrote."""
+    block = (",".join(texts) + "\n").encode()
+    values = np.full((1, 4), np.nan)
+    end = reader._decimal_line(np.frombuffer(block, np.uint8), 0, ord(","), ord("."), FMT.slot, values, 0)
+    return end, values[0][FMT.slot]
+
+
+def test_an_integer_part_too_long_for_the_mantissa_is_not_wrapped():
+    # review rev14g G2: the integer part was gathered into an int64 without a digit limit: 2**64 wrapped to 0, and
+    # "18446744073709551616.5" was kept as 0.5 (its leading-zero skip applied as for a number below 1)
+    texts = ["18446744073709551616.5", "-36893488147419103232.25", "5.0", "0.5"]
+    assert decimal_line(texts)[0] == -1  # left to the general scanner, which reads them as float does
+    texts += ["1.8446744073709551616", "-184467440737095516160.0", "0.25", "1.0"]
+    values, compiled = scanned(texts)
+    assert compiled.all()
+    assert_bits_of_float(texts, values)
+
+
+def test_long_numbers_below_one_stay_on_the_decimal_lines_fast_form():
+    # review rev14g G3: pandas' to_csv writes 17 significant digits after the zeros of a value below 0.1
+    # (0.0024434410620279845): those zeros are not digits of the mantissa, so the line is the fast form's
+    texts = ["0.0024434410620279845", "0.012345678901234567", "-0.00098765432109876543", "0.000"]
+    end, values = decimal_line(texts)
+    assert end == len(",".join(texts)) + 1
+    assert_bits_of_float(texts, values)

@@ -633,9 +633,9 @@ def _decimal_line(buf, pos, delimiter, decimal, slot, values, line):
                 break
             mant = mant * 10 + digit
             q += 1
-        if q == start or q >= n:
-            return -1
         width = q - start
+        if width == 0 or width > _MANT_DIGITS or q >= n:  # a longer integer part wraps mant (2**64 reads as 0)
+            return -1
         if buf[q] == decimal:  # the fraction digits continue the integer; the point is a power of ten
             q += 1
             f = q
