@@ -285,6 +285,20 @@ def test_semicolon_delimiter_and_decimal_comma(tmp_path):
     warned(entry, "decimal comma")
 
 
+def test_a_comma_file_of_quoted_decimal_comma_numbers_is_rejected_saying_so(tmp_path):
+    # LibreOffice's CSV export in a German locale with ',' as the separator: "0,000","5,000",... Every row was
+    # quarantined non_numeric with a hint naming t_s only (review rev14g G4)
+    quoted = [physical_lines()[0]] + [",".join(f'"{f}"' for f in line.replace(".", "#").split(",")).replace("#", ",")
+                                      for line in physical_lines()[1:]]
+    with pytest.raises(IngestError, match=r'line 2: numbers with a decimal comma in quotes \("0,000"\).*\';\''):
+        ingest(write(tmp_path / "de", quoted))
+    # a ',' file whose text column holds a quoted "1,5" now and then is read as it is
+    lines = [physical_lines()[0] + ",note"] + [line + (',"1,5"' if k == 3 else ",ok")
+                                               for k, line in enumerate(physical_lines()[1:])]
+    result, entry = ingest(write(tmp_path / "note", lines))
+    assert entry["rows_kept"] == N
+
+
 def test_decimal_comma_file_does_not_read_a_point_as_a_decimal_mark(tmp_path):
     lines = [line.replace(",", ";").replace(".", ",") for line in physical_lines()]
     lines[7] = "0,006;1.234;50,06;0,6"  # a thousands separator in a decimal-comma export: not 1.234

@@ -315,6 +315,12 @@ def _read_header(path: Path, f) -> LogFormat:
         except IngestError as exc:
             candidates.append(exc)
             continue
+        after_header = head[end + 1:end + 1 + 65536] if end >= 0 else b""
+        if delimiter == "," and (quoted := _quoted_decimal_comma(after_header)):
+            line, field_text = quoted
+            raise IngestError(path, f"numbers with a decimal comma in quotes ({field_text}) in a ',' file (a "
+                              "spreadsheet's export in a decimal-comma locale): export it with ';' as the field "
+                              "separator or '.' as the decimal mark", line=header_line + line)
         if delimiter != ",":
             fmt.repairs.append(f"delimiter {delimiter!r} instead of ','")
             fmt.decimal = _decimal_mark(head[end + 1:end + 1 + 65536] if end >= 0 else b"", delimiter)
@@ -322,6 +328,28 @@ def _read_header(path: Path, f) -> LogFormat:
                 fmt.repairs.append("decimal comma read as a decimal point")
         return fmt
     raise candidates[0]
+
+
+# a field of a ',' file that is a number with a decimal comma ("0,000" in quotes: a comma in a field is quoted)
+_DECIMAL_COMMA_NUMBER = re.compile(r"[ \t]*[-+]?[0-9]*,[0-9]+[ \t]*")
+QUOTED_DECIMAL_COMMA_LINES = 20  # the first data lines judged for them
+
+
+def _quoted_decimal_comma(data: bytes) -> tuple[int, str] | None:
+    """Where the first data lines of a ',' file (``data``) hold numbers with a decimal comma in quotes
+    (LibreOffice's CSV export in a German locale: ``"0,000","5,000"``) as a habit, on at least 2 and half of them
+    (a text column's "1,2" now and then is its own): the first such line (1: the header's next) and field; else
+    None. Such a file is rejected saying so: read as a decimal point, the comma would split the number wherever
+    its quotes were lost, and as it is every row was quarantined as non-numeric."""
+    found, judged = [], 0
+    for k, raw in enumerate(data.split(b"\n")[:QUOTED_DECIMAL_COMMA_LINES]):
+        if raw.strip(b" \t\r"):
+            judged += 1
+            text = raw.decode("utf-8", errors="replace").rstrip("\r")
+            fields = [f for f in next(csv.reader([text]), []) if _DECIMAL_COMMA_NUMBER.fullmatch(f)]
+            if fields:
+                found.append((k + 1, f'"{fields[0]}"'))
+    return found[0] if len(found) >= 2 and 2 * len(found) >= judged else None
 
 
 def _decimal_mark(data: bytes, delimiter: str) -> str:
