@@ -345,8 +345,13 @@ def _quoted_decimal_comma(data: bytes) -> tuple[int, str] | None:
     for k, raw in enumerate(data.split(b"\n")[:QUOTED_DECIMAL_COMMA_LINES]):
         if raw.strip(b" \t\r"):
             judged += 1
-            text = raw.decode("utf-8", errors="replace").rstrip("\r")
-            fields = [f for f in next(csv.reader([text]), []) if _DECIMAL_COMMA_NUMBER.fullmatch(f)]
+            if b'"' not in raw:  # the commonest line: no quotes, so no comma inside a field
+                continue
+            try:
+                fields = next(csv.reader([raw.decode("utf-8", errors="replace").rstrip("\r")]), [])
+            except csv.Error:  # a CR inside the line (rows ended by CR alone): not this habit, judged elsewhere
+                continue
+            fields = [f for f in fields if _DECIMAL_COMMA_NUMBER.fullmatch(f)]
             if fields:
                 found.append((k + 1, f'"{fields[0]}"'))
     return found[0] if len(found) >= 2 and 2 * len(found) >= judged else None
