@@ -137,3 +137,22 @@ def test_the_scanner_reads_exactly_what_the_reference_path_reads(fields, delimit
         assert (state == reader.OK).all(), (raw, state)
         np.testing.assert_array_equal(values[k], expected)
         assert (np.signbit(values[k]) == np.signbit(expected)).all(), raw
+
+
+_BARE = [b"0", b"7", b"12", b"-", b"+", b".", b"e", b",", b";", b"\r", b"x", b"\xc3\xa9", b"\xff", b"nan", b""]
+
+
+@settings(max_examples=400, deadline=None, derandomize=True)
+@given(line=st.one_of(st.lists(st.sampled_from(_BARE), max_size=24),   # most often the shortcut's lines
+                      st.lists(st.sampled_from(_BARE + [b"\t", b" ", b'"']), max_size=24)).map(b"".join),
+       delimiter=st.sampled_from([",", ";", "\t"]), variant=st.sampled_from(["adc", "physical"]),
+       columns=st.sampled_from([4, 5]))
+def test_the_habit_checks_shortcut_for_a_bare_line_is_what_parsing_it_gives(line, delimiter, variant, columns):
+    """``_field_spacing`` and ``_repairs_of`` answer a line without whitespace, quotes or repair characters
+    without parsing it (a fifth of a clean log's ingest): the same as parsing it, on any line."""
+    names = (["sample", "v_adc", "i_adc", "laser_adc"] if variant == "adc" else ["t_s", "v_V", "i_mA", "laser_mm"])
+    fmt = reader.format_from_header(reader.Path("x.csv"), names + ["note"] * (columns - 4), [], delimiter)
+    builder = reader._ChunkBuilder(fmt, reader.ReadNotes())
+    body = line.rstrip(b"\r")
+    assert builder._field_spacing(body) == builder._parsed_field_spacing(body), line
+    assert builder._repairs_of(line) == builder._parsed_repairs_of(line), line

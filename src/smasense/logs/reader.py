@@ -1193,11 +1193,15 @@ class _ChunkBuilder:
     def _field_spacing(self, body: bytes) -> list[tuple[str, str]]:
         """The whitespace before and after each field's text (outside and inside its quotes), as the scanner
         counts it: an empty field's is all before."""
-        blank = " " if self.fmt.delimiter == "\t" else " \t"
         if body and b'"' not in body and b" " not in body and (self.fmt.delimiter == "\t" or b"\t" not in body):
             # the commonest line: no whitespace and no quotes, so csv would split at each delimiter, every field
             # bare (parsing the first 1000 rows for that was a fifth of a clean physical-unit log's ingest)
             return [("", "")] * (body.count(self.fmt.delimiter.encode()) + 1)
+        return self._parsed_field_spacing(body)
+
+    def _parsed_field_spacing(self, body: bytes) -> list[tuple[str, str]]:
+        """``_field_spacing`` of any line, from its fields as ``csv`` splits them."""
+        blank = " " if self.fmt.delimiter == "\t" else " \t"
         try:
             fields = next(csv.reader([body.decode("utf-8", errors="replace")], delimiter=self.fmt.delimiter))
         except (csv.Error, StopIteration):
@@ -1219,10 +1223,15 @@ class _ChunkBuilder:
         """The repair bits (``_SPACE``, ``_CR``, ``_QUOTE``, ``_TRAILING``, ``_TRAIL_SPACE``, ``_PLUS``, ``_TAB``) a
         line shows, as the scanner sets them (spaces and tabs only around the fields that are read: an ignored
         column's text, ``"heater on"``, is its own)."""
+        body = raw[:-1] if raw.endswith(b"\r") else raw
+        if not any(c in body for c in (b" ", b"\t", b'"', b"+")) and not body.endswith(self.fmt.delimiter.encode()):
+            return 0 if body is raw else _CR  # the commonest row: no repair but perhaps its CRLF line end
+        return self._parsed_repairs_of(raw)
+
+    def _parsed_repairs_of(self, raw: bytes) -> int:
+        """``_repairs_of`` of any line, each repair looked for."""
         delimiter = self.fmt.delimiter.encode()
         body = raw[:-1] if raw.endswith(b"\r") else raw
-        if not any(c in body for c in (b" ", b"\t", b'"', b"+")) and not body.endswith(delimiter):
-            return 0 if body is raw else _CR  # the commonest row: no repair but perhaps its CRLF line end
         lead = trail = tab = False
         if b" " in body or b"\t" in body:
             spacing = self._field_spacing(body)
