@@ -297,6 +297,10 @@ def test_a_comma_file_of_quoted_decimal_comma_numbers_is_rejected_saying_so(tmp_
                                                for k, line in enumerate(physical_lines()[1:])]
     result, entry = ingest(write(tmp_path / "note", lines))
     assert entry["rows_kept"] == N
+    # ... and so is one whose ignored column holds a quoted pair on every row (pins "2,3": review rev14h H2)
+    lines = [physical_lines()[0] + ",pins"] + [line + ',"2,3"' for line in physical_lines()[1:]]
+    result, entry = ingest(write(tmp_path / "pins", lines))
+    assert entry["rows_kept"] == N
 
 
 def test_decimal_comma_file_does_not_read_a_point_as_a_decimal_mark(tmp_path):

@@ -316,7 +316,8 @@ def _read_header(path: Path, f) -> LogFormat:
             candidates.append(exc)
             continue
         after_header = head[end + 1:end + 1 + 65536] if end >= 0 else b""
-        if delimiter == "," and (quoted := _quoted_decimal_comma(after_header)):
+        read = [k for k, column in enumerate(fmt.slot) if column >= 0]
+        if delimiter == "," and (quoted := _quoted_decimal_comma(after_header, read)):
             line, field_text = quoted
             raise IngestError(path, f"numbers with a decimal comma in quotes ({field_text}) in a ',' file (a "
                               "spreadsheet's export in a decimal-comma locale): export it with ';' as the field "
@@ -335,8 +336,9 @@ _DECIMAL_COMMA_NUMBER = re.compile(r"[ \t]*[-+]?[0-9]*,[0-9]+[ \t]*")
 QUOTED_DECIMAL_COMMA_LINES = 20  # the first data lines judged for them
 
 
-def _quoted_decimal_comma(data: bytes) -> tuple[int, str] | None:
-    """Where the first data lines of a ',' file (``data``) hold numbers with a decimal comma in quotes
+def _quoted_decimal_comma(data: bytes, read: list[int]) -> tuple[int, str] | None:
+    """Where the first data lines of a ',' file (``data``) hold, in the columns read (``read``: their field
+    positions; an ignored text column's ``"2,3"`` is its own), numbers with a decimal comma in quotes
     (LibreOffice's CSV export in a German locale: ``"0,000","5,000"``) as a habit, on at least 2 and half of them
     (a text column's "1,2" now and then is its own): the first such line (1: the header's next) and field; else
     None. Such a file is rejected saying so: read as a decimal point, the comma would split the number wherever
@@ -351,7 +353,7 @@ def _quoted_decimal_comma(data: bytes) -> tuple[int, str] | None:
                 fields = next(csv.reader([raw.decode("utf-8", errors="replace").rstrip("\r")]), [])
             except csv.Error:  # a CR inside the line (rows ended by CR alone): not this habit, judged elsewhere
                 continue
-            fields = [f for f in fields if _DECIMAL_COMMA_NUMBER.fullmatch(f)]
+            fields = [fields[k] for k in read if k < len(fields) and _DECIMAL_COMMA_NUMBER.fullmatch(fields[k])]
             if fields:
                 found.append((k + 1, f'"{fields[0]}"'))
     return found[0] if len(found) >= 2 and 2 * len(found) >= judged else None
