@@ -324,7 +324,7 @@ def _read_header(path: Path, f) -> LogFormat:
                               "separator or '.' as the decimal mark", line=header_line + line)
         if delimiter != ",":
             fmt.repairs.append(f"delimiter {delimiter!r} instead of ','")
-            fmt.decimal = _decimal_mark(head[end + 1:end + 1 + 65536] if end >= 0 else b"", delimiter)
+            fmt.decimal = _decimal_mark(after_header, delimiter)
             if fmt.decimal == ",":
                 fmt.repairs.append("decimal comma read as a decimal point")
         return fmt
@@ -344,7 +344,7 @@ def _quoted_decimal_comma(data: bytes, read: list[int]) -> tuple[int, str] | Non
     None. Such a file is rejected saying so: read as a decimal point, the comma would split the number wherever
     its quotes were lost, and as it is every row was quarantined as non-numeric."""
     found, judged = [], 0
-    for k, raw in enumerate(data.split(b"\n")[:QUOTED_DECIMAL_COMMA_LINES]):
+    for k, raw in enumerate(data.split(b"\n", QUOTED_DECIMAL_COMMA_LINES)[:QUOTED_DECIMAL_COMMA_LINES]):
         if raw.strip(b" \t\r"):
             judged += 1
             if b'"' not in raw:  # the commonest line: no quotes, so no comma inside a field
