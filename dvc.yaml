@@ -290,6 +290,7 @@ stages:
       - scenarios
       - rig
       - wires
+      - baselines
     outs:
       - models/tuned
     metrics:

@@ -27,6 +27,7 @@ profile:
   baselines:
     required:
     - nn10
+    - pi_feedforward_inverse
     - preisach_mrac_inverse
     - sliding_mode_nn_inverse
   crosswire:
@@ -1025,6 +1026,7 @@ controllers:
     reference:
       current_max_mA: 90.0
       stroke_mm: 3.1
+    feedforward: auto
   sliding_mode_nn:
     lam_per_s: 4.0
     k_d: 10.0
@@ -1428,6 +1430,7 @@ baselines:
   judge_split: val
   required:
   - nn10
+  - pi_feedforward_inverse
   - preisach_mrac_inverse
   - sliding_mode_nn_inverse
   inverse_band_fraction_of_stroke:

@@ -8,7 +8,7 @@ defaults:
 
 # The sections this stage reads: its MLflow params and config_hash, and its params in dvc.yaml
 # (tests/test_pipeline_config.py keeps the two equal).
-pipeline_sections: [tune, closedloop, controllers, scenarios, rig, wires]
+pipeline_sections: [tune, closedloop, controllers, scenarios, rig, wires, baselines]   # baselines: the feedforward's choice
 
 tracking:
   experiment: tune

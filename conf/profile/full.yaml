@@ -16,11 +16,10 @@ train:
 baselines:
   # the models the pipeline exports and uses downstream (baselines in conf/pipeline.yaml; the controllers' inverse
   # models: control/inverse_scores.py). sliding_mode_nn_inverse: on D, the dead-band direction tag and the velocity
-  # (control/inverse_features.py) it beats the linear fit on the same inputs (type 1: 1.78 vs 2.36 mA). Not
-  # pi_feedforward_inverse: in the tracked band no function of D beats a straight line (the conditional-mean floor
-  # equals the linear fit on every wire, on settled samples too), and the feedforwards with memory that do (plays:
-  # 0.58x) track worse in the PI loop (scripts/diagnose_inverse_models.py), so the seed's cubic stays, with a warning.
-  required: [nn10, preisach_mrac_inverse, sliding_mode_nn_inverse]
+  # (control/inverse_features.py) it beats the linear fit on the same inputs (type 1: 1.78 vs 2.36 mA).
+  # pi_feedforward_inverse: the feedforward in use; with feedforward: auto (conf/controller/pi_feedforward.yaml)
+  # it is the seed's cubic only where the cubic beats the line, else the line itself (no fitted model to fail).
+  required: [nn10, pi_feedforward_inverse, preisach_mrac_inverse, sliding_mode_nn_inverse]
 crosswire:
   few_shot_max_epochs: 40
 calibrate:

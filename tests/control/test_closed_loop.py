@@ -245,10 +245,11 @@ def test_closed_loop_stage_with_the_exported_estimator(smoke_models):
     cfg = compose_config("closedloop", [*common, "profile=smoke", "closedloop.wires=[type1]",
                                         "closedloop.estimator_source=sweep",
                                         "closedloop.controllers=[pi_feedforward]", "closedloop.gain_sets=[seed]",
-                                        "baselines.required=[pi_feedforward_inverse]"])
-    # a required inverse model that fails (the cubic cannot beat the linear fit, nor be scored on smoke's short
-    # held-out run) stops the stage with its name and where to look, after the reports that show why
-    with pytest.raises(FailedFitError, match=r"pi_feedforward's cubic feedforward i\(D\) \(input D\) on type1: .*"
+                                        "baselines.required=[pi_feedforward_inverse]",
+                                        "controllers.pi_feedforward.feedforward=cubic"])
+    # a required inverse model that fails (the cubic, asked for, cannot beat the linear fit, nor be scored on
+    # smoke's short held-out run) stops the stage with its name and where to look, after the reports that show why
+    with pytest.raises(FailedFitError, match=r"pi_feedforward's cubic feedforward i\(D\) \(input D; the seed's eq. 8\) on type1: .*"
                                               r"\(see .*closed_loop.md\)"):
         run_stage(cfg)
     result = json.loads((root / "reports" / "closed_loop.json").read_text())
@@ -302,7 +303,8 @@ def test_sensing_current_policy_holds_in_every_controller(setup):
     assert floor == 7.5
     rng = np.random.default_rng(0)
     for name in c.controllers:
-        ctl = build_controller(name, c.controllers[name], wire, 1e-3, char, 2.5, i_min_mA=floor)
+        ctl = build_controller(name, c.controllers[name], wire, 1e-3, char, 2.5,
+                               {"feedforward": fit_cubic_feedforward(*char)}, i_min_mA=floor)
         # feedback far above the target asks every controller for as little current as it can give
         currents = [ctl.step(t, t + rng.uniform(0.5, 2.0)) for t in target[:3000]]
         currents += [ctl.step(0.0, 2.5) for _ in range(2000)]

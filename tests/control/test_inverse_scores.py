@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from omegaconf import OmegaConf
 
-from smasense.control.inverse_scores import check, failed_fits, markdown, score_fitted, score_one
+from smasense.control.inverse_scores import check, failed_fits, markdown, score_fitted, score_one, tracked_band_mm
+from smasense.errors import ConfigError
 from smasense.nets.baselines import FailedFitError
 
 B = OmegaConf.create({"judge_split": "val", "min_improvement": 0.2, "required": [],
@@ -152,3 +153,53 @@ def test_a_model_that_cannot_be_scored_is_flagged_not_reported_and_stops_only_wh
     check(scores, B, "closed_loop.md")  # not required: a warning only
     with pytest.raises(FailedFitError, match="too few to score it"):
         check(scores, OmegaConf.merge(B, {"required": ["pi_feedforward_inverse"]}), "closed_loop.md")
+
+
+def _straight_wire(n: int, seed: int) -> dict[str, np.ndarray]:
+    """A wire whose current is a straight line of D (plus noise and a hysteresis offset): no cubic can beat it."""
+    s = _signals(n, seed)
+    i = 40.0 * s["d_mm"] + 30.0 + 2.0 * np.sign(np.gradient(s["d_mm"])) + np.random.default_rng(seed).normal(0, 1.0, n)
+    return {"d_mm": s["d_mm"], "i_mA": i}
+
+
+def test_auto_feedforward_is_the_cubic_where_it_beats_the_line_and_the_line_itself_where_not():
+    from smasense.control.controllers import fit_cubic_feedforward
+    from smasense.control.inverse_scores import choose_feedforward
+
+    curved, curved_val = _signals(20_000, 0), _signals(5_000, 1)
+    coef, kind = choose_feedforward("auto", curved, curved_val, B)
+    assert kind == "cubic" and np.allclose(coef, fit_cubic_feedforward(curved["i_mA"], curved["d_mm"]))
+    straight, straight_val = _straight_wire(20_000, 0), _straight_wire(5_000, 1)
+    coef, kind = choose_feedforward("auto", straight, straight_val, B)
+    assert kind == "linear" and len(coef) == 2
+    band_mm = tracked_band_mm(straight, B.inverse_band_fraction_of_stroke)
+    line = score_one("feedforward", coef, straight, straight_val, "val", 0.2, band_mm)
+    # the line in use is the linear baseline itself: the same fit on the same band
+    assert line["val_rmse_mA"] == pytest.approx(line["baselines_rmse_mA"]["linear"], rel=1e-9)
+    assert choose_feedforward("cubic", straight, straight_val, B)[1] == "cubic"  # what was asked, judged later
+    assert choose_feedforward("linear", curved, curved_val, B)[1] == "linear"
+    with pytest.raises(ConfigError, match="unknown feedforward 'quintic'.*choices: auto, cubic, linear"):
+        choose_feedforward("quintic", curved, curved_val, B)
+
+
+def test_the_line_in_use_is_shown_beside_the_cubic_it_replaced_and_is_no_failed_fit():
+    from smasense.control.inverse_scores import choose_feedforward
+
+    train, val = _straight_wire(20_000, 0), _straight_wire(5_000, 1)
+    coef, kind = choose_feedforward("auto", train, val, B)
+    required = OmegaConf.merge(B, {"required": ["pi_feedforward_inverse"]})
+    scores = {"type1": score_fitted({"feedforward": coef}, train, val, B, kind)}
+    s = scores["type1"]["pi_feedforward"]
+    assert s["verdict"]["baseline_in_use"] == "linear" and s["verdict"]["passed"] is None
+    assert not s["seed_cubic"]["verdict"]["passed"] and s["seed_cubic"]["val_rmse_mA"] > 0.8 * s["val_rmse_mA"]
+    assert failed_fits(scores) == []
+    check(scores, required, "closed_loop.md")  # required, and nothing failed: the loop uses the baseline
+    assert "the baseline, in use (the seed's cubic:" in markdown(scores, [])
+    # the same line reported as a fitted model (the kind not passed on) fails its own baseline
+    as_model = {"type1": score_fitted({"feedforward": coef}, train, val, B)}
+    with pytest.raises(FailedFitError, match="pi_feedforward"):
+        check(as_model, required, "closed_loop.md")
+    # an explicit cubic on this wire is a failed fit where it is required
+    cubic, _ = choose_feedforward("cubic", train, val, B)
+    with pytest.raises(FailedFitError, match="pi_feedforward's cubic feedforward"):
+        check({"type1": score_fitted({"feedforward": cubic}, train, val, B, "cubic")}, required, "closed_loop.md")

@@ -90,6 +90,9 @@ def test_outputs_agree_with_each_other(pipeline):
     assert card["data_sha256"]["train.parquet"] == spec["sha256"]["train.parquet"]
     assert "Table 2" in (root / "reports" / "REPORT.md").read_text()
     closed = json.loads((root / "reports" / "closed_loop.json").read_text())
+    for wire, models in closed["inverse_models"].items():  # the PI loop's feedforward: never a failed fit
+        verdict = models["pi_feedforward"]["verdict"]
+        assert verdict["passed"] or verdict.get("baseline_in_use") == "linear", (wire, verdict)
     gap = closed["tracking_gap"]  # its reference is the closed loop's own seed-gain laser run, rerun
     assert gap["variants"]["reference"]["rmse_mm"] == pytest.approx(
         closed["rmse_mm"][f"{gap['wire']}.{gap['scenario']}.{gap['controller']}.laser"], rel=1e-9)

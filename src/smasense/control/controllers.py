@@ -4,7 +4,8 @@ Every controller is stepped once per 1 kHz tick by the closed-loop runner and sa
 the wire's current range ``[i_min_mA, i_max_mA]``.
 
 - :class:`PIFeedforward` (main seed, eqs. 7-9): ``i = sat(i_PI + i_ff)``, forward-Euler PI with
-  anti-windup, cubic feedforward fitted to the characterization data.
+  anti-windup, a feedforward i(D) fitted to the characterization data (the seed's cubic, or the least-squares
+  line where the cubic does not beat it: ``smasense.control.inverse_scores.choose_feedforward``).
 - :class:`SlidingModeNNInverse` (seed 001, eqs. 1-4): neural-network inverse feedforward with a
   direction tag (and the velocity), PD on the sliding variable ``r = de/dt + lambda e``, smooth robust term
   ``-rho tanh(a r)`` and the first-order feedforward ``k_f (T dy_d/dt + y_d)``.
@@ -20,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from smasense.control.inverse_features import TAG_DEADBAND_FRACTION_OF_STROKE, MotionFeatures, motion_features
+from smasense.nets.baselines import LinearBaseline
 
 
 # Below ~0.1 mm the wire has not started to transform: any current from the sensing level to the start of the
@@ -33,10 +35,11 @@ def fit_cubic_feedforward(current_mA: np.ndarray, displacement_mm: np.ndarray, d
     """Cubic ``i(D)`` through the average of the heating and cooling branches of characterization data
     (the seed's eq. 8 is such a fit). Returns polynomial coefficients, highest power first.
 
-    A steady-state map: in the tracked band it does no better than a straight line on held-out data (no
-    function of D does: the current there depends on the motion's history and rate,
-    :mod:`smasense.control.inverse_features`); models that know them predict the current better but track
-    worse as the PI loop's feedforward (scripts/diagnose_inverse_models.py), so the loop keeps this one."""
+    A steady-state map: on the simulated wires it does no better than a straight line in the tracked band on
+    held-out data (no function of D does: the current there depends on the motion's history and rate,
+    :mod:`smasense.control.inverse_features`), so the PI loop uses it only where it beats the line
+    (``inverse_scores.choose_feedforward``); models that know the history predict the current better but
+    track worse as the PI loop's feedforward (scripts/diagnose_inverse_models.py)."""
     d = np.asarray(displacement_mm, dtype=float)
     i = np.asarray(current_mA, dtype=float)
     rising = np.gradient(d) > 0
@@ -53,6 +56,18 @@ def fit_cubic_feedforward(current_mA: np.ndarray, displacement_mm: np.ndarray, d
     return np.polyfit(centres, means, 3)
 
 
+def fit_linear_feedforward(current_mA: np.ndarray, displacement_mm: np.ndarray,
+                           band_mm: tuple[float, float]) -> np.ndarray:
+    """The least-squares line ``i(D)`` through the characterization samples whose displacement lies in
+    ``band_mm``: the very linear baseline the inverse models are scored beside
+    (``smasense.control.inverse_scores.score_one``), as polynomial coefficients (mA/mm, mA)."""
+    d = np.asarray(displacement_mm, dtype=float)
+    i = np.asarray(current_mA, dtype=float)
+    inside = (d >= band_mm[0]) & (d <= band_mm[1])
+    line = LinearBaseline.fit(d[inside, None], i[inside])
+    return np.array([line.coef[0], line.intercept])
+
+
 @dataclass
 class PIFeedforward:
     """Seed eqs. (7)-(9), gains in mA/mm, mA/(mm s) and 1/s."""
@@ -60,7 +75,7 @@ class PIFeedforward:
     kp: float
     ki: float
     ka: float
-    feedforward: np.ndarray  # cubic coefficients, mA of mm
+    feedforward: np.ndarray  # polynomial i(D) coefficients, highest power first, mA of mm
     i_min_mA: float
     i_max_mA: float
     dt_s: float

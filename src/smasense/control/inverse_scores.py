@@ -1,7 +1,8 @@
 """The controllers' inverse models beside the two trivial predictors, on held-out data.
 
 Three controllers fit an inverse model (displacement -> current) offline to the wire's characterization
-(training) data: PI + feedforward its cubic feedforward (``fit_cubic_feedforward``), the sliding-mode controller
+(training) data: PI + feedforward its feedforward i(D) (:func:`choose_feedforward`: the seed's cubic where it
+clearly beats the least-squares line, else that line, the linear baseline itself), the sliding-mode controller
 its tansig network (seed 001) on displacement, direction tag and velocity, Preisach MRAC its inverse Preisach
 model (seed 004). Each is scored on the held-out split (``baselines.judge_split``) beside
 the training-mean current and a linear least-squares fit on the same inputs (:mod:`smasense.nets.baselines`):
@@ -30,6 +31,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from smasense.control.controllers import fit_cubic_feedforward, fit_linear_feedforward
 from smasense.errors import ConfigError
 from smasense.nets import baselines as bl
 
@@ -51,7 +53,7 @@ def _preisach_run(inverse, d_mm: np.ndarray) -> np.ndarray:
 # fitted-model key (control.stage's ``WireContext.fitted``) -> (controller, what the model is, its inputs as a
 # feature matrix (what the linear baseline is fitted on), its prediction), both over a whole displacement sequence
 INVERSE_MODELS = {
-    "feedforward": ("pi_feedforward", "cubic feedforward i(D) (input D)",
+    "feedforward": ("pi_feedforward", "cubic feedforward i(D) (input D; the seed's eq. 8)",
                     lambda model, d: d[:, None], lambda model, d: np.polyval(model, d)),
     "nn_inverse": ("sliding_mode_nn", "tansig NN inverse i(D, direction, dD/dt) (inputs D, direction tag, velocity)",
                    lambda model, d: model.features(d), lambda model, d: model.predict(d)),
@@ -97,9 +99,48 @@ def score_one(kind: str, model, train: Mapping[str, np.ndarray], held_out: Mappi
             "verdict": bl.verdict(model_mA, base, min_improvement)}
 
 
-def score_fitted(fitted: Mapping, train: Mapping[str, np.ndarray], held_out: Mapping[str, np.ndarray], b) -> dict:
+FEEDFORWARDS = ("auto", "cubic", "linear")  # controllers.pi_feedforward.feedforward
+
+
+def choose_feedforward(kind: str, train: Mapping[str, np.ndarray], held_out: Mapping[str, np.ndarray],
+                       b) -> tuple[np.ndarray, str]:
+    """The PI controller's feedforward ``i(D)`` (polynomial coefficients, highest power first) and which it is,
+    ``"cubic"`` or ``"linear"``.
+
+    ``cubic``: the seed's eq. (8) fit (``fit_cubic_feedforward``); ``linear``: the least-squares line through the
+    training samples in the tracked band, the linear baseline itself; ``auto``: the cubic where it clearly beats
+    its baselines on ``baselines.judge_split`` (``score_one``'s verdict), else the line. A model that does not
+    beat the line is a failed fit, and the loop is better served by the line it failed to beat."""
+    if kind not in FEEDFORWARDS:
+        raise ConfigError(f"unknown feedforward '{kind}' (controllers.pi_feedforward.feedforward); "
+                          f"choices: {', '.join(FEEDFORWARDS)}")
+    i_mA, d_mm = np.asarray(train["i_mA"], float), np.asarray(train["d_mm"], float)
+    band_mm = tracked_band_mm(train, b.inverse_band_fraction_of_stroke)
+    if kind != "linear":
+        cubic = fit_cubic_feedforward(i_mA, d_mm)
+        if kind == "cubic" or score_one("feedforward", cubic, train, held_out, bl.judge_split(b),
+                                        float(b.min_improvement), band_mm)["verdict"]["passed"]:
+            return cubic, "cubic"
+    return fit_linear_feedforward(i_mA, d_mm, band_mm), "linear"
+
+
+def _baseline_in_use(score: dict, cubic: dict) -> dict:
+    """The score of a feedforward that is the linear baseline itself: shown, with the cubic it replaced, never
+    judged (a baseline cannot beat itself; it is what a failed fit falls back to)."""
+    split = score["judged_on"]
+    out = {**score, "model": "least-squares line i(D) (input D): the linear baseline itself, in use because "
+                             "the seed's cubic does not clearly beat it",
+           "verdict": {**score["verdict"], "passed": None, "baseline_in_use": "linear"}}
+    if "unscored" not in cubic:
+        out["seed_cubic"] = {f"{split}_rmse_mA": cubic[f"{split}_rmse_mA"], "verdict": cubic["verdict"]}
+    return out
+
+
+def score_fitted(fitted: Mapping, train: Mapping[str, np.ndarray], held_out: Mapping[str, np.ndarray], b,
+                 feedforward_kind: str = "cubic") -> dict:
     """``{controller: score}`` for every inverse model a wire's controllers fitted (``fitted``: control.stage's
-    per-wire dict, keyed ``"feedforward"``, ``("nn_inverse", hidden)``, ``("preisach", n_intervals)``)."""
+    per-wire dict, keyed ``"feedforward"``, ``("nn_inverse", hidden)``, ``("preisach", n_intervals)``);
+    ``feedforward_kind``: which feedforward ``fitted["feedforward"]`` is (:func:`choose_feedforward`)."""
     split, margin = bl.judge_split(b), float(b.min_improvement)
     band_mm = tracked_band_mm(train, b.inverse_band_fraction_of_stroke)
     out = {}
@@ -107,6 +148,9 @@ def score_fitted(fitted: Mapping, train: Mapping[str, np.ndarray], held_out: Map
         kind = key[0] if isinstance(key, tuple) else key
         if kind in INVERSE_MODELS:
             score = score_one(kind, model, train, held_out, split, margin, band_mm)
+            if kind == "feedforward" and feedforward_kind == "linear":
+                cubic = fit_cubic_feedforward(np.asarray(train["i_mA"], float), np.asarray(train["d_mm"], float))
+                score = _baseline_in_use(score, score_one(kind, cubic, train, held_out, split, margin, band_mm))
             out[score["controller"]] = score
     return out
 
@@ -118,6 +162,8 @@ def failed_fits(scores: Mapping[str, Mapping[str, dict]]) -> list[tuple[str, str
         for controller, s in by_controller.items():
             if "unscored" in s:
                 out.append((f"{controller}_inverse", f"{controller}'s {s['model']} on {wire}: {s['unscored']}"))
+            elif s["verdict"].get("baseline_in_use"):
+                continue  # no fitted model in use: nothing failed
             elif not s["verdict"]["passed"]:
                 split = s["judged_on"]
                 out.append((f"{controller}_inverse", (
@@ -126,6 +172,18 @@ def failed_fits(scores: Mapping[str, Mapping[str, dict]]) -> list[tuple[str, str
                     f"{s['baselines_rmse_mA']['linear']:.2f} mA, training-mean constant "
                     f"{s['baselines_rmse_mA']['constant']:.2f} mA): a failed fit")))
     return out
+
+
+def _verdict_cell(s: dict) -> str:
+    """The table's verdict: the model's, or, for the linear baseline in use, the cubic it replaced."""
+    if not s["verdict"].get("baseline_in_use"):
+        return bl.warn_mark(s["verdict"]["passed"])
+    cubic = s.get("seed_cubic")
+    if cubic is None:
+        return "the baseline, in use (the seed's cubic: not scored)"
+    rmse_mA = cubic[f"{s['judged_on']}_rmse_mA"]
+    return (f"the baseline, in use (the seed's cubic: {rmse_mA:.2f} mA, {cubic['verdict']['vs_linear']:.3f} x "
+            f"linear, {bl.warn_mark(cubic['verdict']['passed'])}: not used)")
 
 
 def markdown(scores: Mapping[str, Mapping[str, dict]], failed: list[tuple[str, str]]) -> str:
@@ -149,7 +207,7 @@ def markdown(scores: Mapping[str, Mapping[str, dict]], failed: list[tuple[str, s
                 continue
             lines.append(f"| {wire} | {controller} | {s['model']} | {split} | {s[f'{split}_rmse_mA']:.2f} | "
                          f"{s['baselines_rmse_mA']['constant']:.2f} | {s['baselines_rmse_mA']['linear']:.2f} | "
-                         f"{s['verdict']['vs_linear']:.2f} | {bl.warn_mark(s['verdict']['passed'])} | "
+                         f"{s['verdict']['vs_linear']:.2f} | {_verdict_cell(s)} | "
                          f"{s['band_mm'][0]:.2f}-{s['band_mm'][1]:.2f} |")
     return "\n".join(lines) + "\n"
 

@@ -170,7 +170,7 @@ class PlausibilityMonitor:
     # "weights_mm"}; None: R and P terms alone
     hysteresis: dict | None = None
     debounce_s: float = 0.0                 # the R, P range and disagreement checks must fail this long to flag
-    fallback_feedforward: tuple[float, ...] = ()         # cubic i(D), highest power first; () = fallback_mA
+    fallback_feedforward: tuple[float, ...] = ()         # the PI loop's i(D), highest power first; () = fallback_mA
     fallback_max_mA: float = np.inf
     fallback: str = "feedforward"           # one of FALLBACKS
     flags: int = 0

@@ -20,8 +20,7 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from smasense.config import stage_params
-from smasense.control.controllers import (NNDirectOnline, PIFeedforward, SlidingModeNNInverse, fit_cubic_feedforward,
-                                          train_inverse_model)
+from smasense.control.controllers import NNDirectOnline, PIFeedforward, SlidingModeNNInverse, train_inverse_model
 from smasense.control.metrics import static_error_after_holds, step_metrics, tracking_metrics
 from smasense.control.preisach import PreisachMRAC, identify_inverse
 from smasense.control.monitor import (PlausibilityMonitor, calibrate, detector_counts, detector_rates,
@@ -47,8 +46,9 @@ def build_controller(name: str, c: DictConfig, wire, dt: float, characterization
     """The controller ``name`` with gains scaled to the wire: currents by its range, displacements by its
     stroke relative to type 1's (the gains of the papers are for their own rigs).
 
-    ``fitted`` (one dict per wire) keeps the models fitted to the characterization data (feedforward, NN
-    inverse, Preisach inverse): they depend on the wire only, not on the scenario or the feedback source.
+    ``fitted`` (one dict per wire) keeps the models fitted to the characterization data (feedforward, chosen
+    by ``load_wire``; NN inverse, Preisach inverse, fitted here once): they depend on the wire only, not on the
+    scenario or the feedback source.
     ``i_min_mA`` is the lower bound of every controller's saturation: the sensing current while the loop runs on
     self-sensing (``sensing_current_mA``), 0 with the laser.
     """
@@ -67,8 +67,9 @@ def build_controller(name: str, c: DictConfig, wire, dt: float, characterization
     g = current_scale / stroke_scale  # mA per mm
     i_char, d_char = characterization
     if name == "pi_feedforward":
-        return PIFeedforward(c.kp * g, c.ki * g, c.ka, once("feedforward", lambda: fit_cubic_feedforward(i_char, d_char)),
-                             i_min_mA, i_max, dt)
+        if "feedforward" not in fitted:
+            raise SmasenseError("pi_feedforward: no feedforward fitted for the wire (load_wire chooses it)")
+        return PIFeedforward(c.kp * g, c.ki * g, c.ka, fitted["feedforward"], i_min_mA, i_max, dt)
     if name == "sliding_mode_nn":
         inverse = once(("nn_inverse", tuple(c.hidden)), lambda: train_inverse_model(
             i_char, d_char, hidden=tuple(c.hidden), max_steps=int(c.inverse_steps), dt_s=dt))
@@ -135,6 +136,7 @@ class WireContext:
     fitted: dict
     monitor_calibration: dict
     library: Path | None = None  # the estimator's host build, for processes that load their own copy
+    feedforward_kind: str = "cubic"  # which feedforward fitted["feedforward"] is (inverse_scores.choose_feedforward)
 
 
 def split_signals(processed_wire: Path, split: str) -> dict[str, np.ndarray]:
@@ -199,8 +201,11 @@ def load_wire(cfg: DictConfig, wire_name: str, rig0, build_dir: Path | None) -> 
     spec = load_spec(processed)
     # the monitor watches a self-sensing loop: without an estimator there is none to calibrate
     calibration = monitor_calibration(cfg, wire_name, rig0, spec) if build_dir is not None else {}
+    feedforward, kind = inverse_scores.choose_feedforward(
+        str(cfg.controllers.pi_feedforward.feedforward), train,
+        split_signals(processed, judge_split(cfg.baselines)), cfg.baselines)
     return WireContext(wire, (i_char, d_char), host, float(np.nanpercentile(d_char, 99.9)),
-                       {"feedforward": fit_cubic_feedforward(i_char, d_char)}, calibration, library)
+                       {"feedforward": feedforward}, calibration, library, kind)
 
 
 def estimator_library(cfg: DictConfig, wire_name: str, build_dir: Path) -> Path:
@@ -437,8 +442,8 @@ def run_stage(cfg: DictConfig) -> dict:
         result["estimator_source"] = {w: estimator_source(cfg, w) for w in contexts}
         result["inverse_models"] = {w: inverse_scores.score_fitted(  # beside trivial baselines, held-out data
             ctx.fitted, split_signals(Path(cfg.paths.processed) / w, "train"),
-            split_signals(Path(cfg.paths.processed) / w, str(cfg.baselines.judge_split)), cfg.baselines)
-            for w, ctx in contexts.items()}
+            split_signals(Path(cfg.paths.processed) / w, str(cfg.baselines.judge_split)), cfg.baselines,
+            ctx.feedforward_kind) for w, ctx in contexts.items()}
         atomic_write_bytes(reports / "closed_loop.json", json.dumps(result, indent=2).encode())
         atomic_write_bytes(reports / "closed_loop.md", (figures.markdown(result, c.main_wire) + "\n" + inverse_scores.markdown(
             result["inverse_models"], inverse_scores.failed_fits(result["inverse_models"]))
