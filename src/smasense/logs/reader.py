@@ -1359,44 +1359,95 @@ class _ChunkBuilder:
 
     def _fixed_width(self, rows: list[bytes]) -> list[tuple[bool, bool]]:
         """Per column: whether its numbers are padded to one width before them (right-aligned: ``printf("%6d")``,
-        a tick ``%8lu``, ``dtostrf(x, 8, 3)``, MATLAB's ``%8.4f``) and after them (left-aligned, ``%-6d``). So where
-        the fields, padding included, have one width on the habit's share of the ``rows`` (``_is_habit``) while the
-        padding on that side varies with the number's length: another padding than the commonest shown by at
-        least FIXED_WIDTH_ROWS of those fields (``     7`` beside ``   123``, `` 9000`` beside unpadded ``13023``, a few
-        rows only: a channel rarely below 10000 counts). One such field alone is no habit (a digit damaged into a
-        space, ``13023`` -> `` 3023``, looks the same), and a column whose padding never varies (Arduino's
-        ``", "`` before 5-digit numbers) keeps its exact habit, but where another column is fixed-width and its
-        padding is 2 spaces or more (``printf("%6d, %6d")``: ``     7,  30000``, a channel first below 10000
-        after the rows judged)."""
+        a tick ``%8lu``, ``dtostrf(x, 8, 3)``, MATLAB's ``%8.4f``) and after them (left-aligned, ``%-6d``): any
+        padding is then allowed on that side for the whole file (its numbers widen and narrow after the ``rows``
+        judged). The rule, from what a format writes and what damage does: the fields, padding included, have one
+        width on the habit's share of the rows (``_is_habit``), and on that side
+        (a) the padding varies with the number's length on at least FIXED_WIDTH_ROWS fields a printf could have
+            written (``_padding_varies``: ``     7`` beside ``   123``; `` 9000`` beside ``13023``, a channel
+            rarely below 10000 counts), or
+        (b) it is the line's first field padded at the line's start (``    5000,...``, a tick ``%8lu`` from 5000:
+            no separator comes before it, so its spaces are a format's; a tick's values are judged as a counter), or
+        (c) its padding never varies but the column has the width of a column shown by (a) or (b), the same
+            printf's width habit (``%6d,%6d``: ``     7, 30000``; ``%6d, %6d``: ``     7,  30000``, whose one space
+            more is the ", " separator every column after the first shows), a channel first below 10000 after the
+            rows judged. A column of another width keeps its exact habit beside it (``%6d,  %d``:
+            ``     7,  10000,20000``: two spaces before 10000 and none elsewhere are no ", " separator).
+        Damage is not a format: one padded field, or several that are each one row's jump (an Arduino ``", "``
+        column's ``  0000`` or ``1300 ``, twice in the judged rows), keeps the column's exact habit."""
         if not any(b" " in r for r in rows):  # padding is spaces: none, no padded row (the commonest case)
             return [(False, False)] * len(self.fmt.header)
         delimiter = self.fmt.delimiter.encode()
         split = [r.rstrip(b"\r").split(delimiter) for r in rows]
-        pads: list[tuple[list[int], list[int]] | None] = [None] * len(self.fmt.header)  # per column and side
-        for c in range(len(pads)):
-            fields = [f[c] for f in split if len(f) > c and f[c].strip(b" ") and b" " not in f[c].strip(b" ")]
-            if not fields:
-                continue
-            widths = Counter(len(f) for f in fields)
-            width, count = widths.most_common(1)[0]
-            if not self._is_habit(count, len(rows)):
-                continue
-            same = [f for f in fields if len(f) == width]
-            pads[c] = ([len(f) - len(f.lstrip(b" ")) for f in same], [len(f) - len(f.rstrip(b" ")) for f in same])
-        fixed = [tuple(self._padding_varies(side) for side in both) if both else (False, False) for both in pads]
+        columns = [self._padded_column(split, c, len(rows)) for c in range(len(self.fmt.header))]
+        fixed = [[False, False] for _ in columns]
+        for c, column in enumerate(columns):
+            if column is not None:
+                width, pads, numbers, values = column
+                fixed[c] = [self._padding_varies(pads[0], numbers, values, leading=True),
+                            self._padding_varies(pads[1], numbers, values, leading=False)]
+                fixed[c][0] = fixed[c][0] or (c == 0 and min(p for p in pads[0] if p is not None) >= 1)  # (b)
+        # (c): the spaces every field after the first shows before its number (", "'s one), at most
+        separator = min((min(column[1][0][k] for k in range(len(rows)) if column[1][0][k] is not None)
+                         for column in columns[1:] if column is not None), default=0)
+        shown = [(c, columns[c][0]) for c in range(len(columns)) if columns[c] is not None]
         for side in (0, 1):
-            if any(f[side] for f in fixed):  # printf("%6d, %6d"): the columns whose numbers keep one length so far
-                for c, both in enumerate(pads):  # are padded by 2 spaces or more (more than a ", " separator's one)
-                    if both and min(both[side]) >= 2:
-                        fixed[c] = (True, fixed[c][1]) if side == 0 else (fixed[c][0], True)
-        return fixed
+            formats = [(c, width) for c, width in shown if fixed[c][side]]
+            for c, width in shown:
+                least = min(p for p in columns[c][1][side] if p is not None)
+                fixed[c][side] = fixed[c][side] or least >= 1 and any(
+                    width == other or side == 0 and c > 0 and f == 0 and any(
+                        width - s == other and least > s for s in range(separator + 1))
+                    for f, other in formats if f != c)
+        return [tuple(f) for f in fixed]
+
+    def _padded_column(self, split: list[list[bytes]], c: int, rows: int) -> tuple | None:
+        """Column ``c`` of the judged rows (``split``): its commonest field width, where that is a habit, and per row
+        (None where the field has another width, is empty or holds a space inside): its padding before and after
+        the number, the number's text and its value (None where it is no number); else None."""
+        fields = [f[c] if len(f) > c and f[c].strip(b" ") and b" " not in f[c].strip(b" ") else None for f in split]
+        widths = Counter(len(f) for f in fields if f is not None)
+        if not widths:
+            return None
+        width, count = widths.most_common(1)[0]
+        if not self._is_habit(count, rows):
+            return None
+        same = [f if f is not None and len(f) == width else None for f in fields]
+        numbers = [None if f is None else f.strip(b" ") for f in same]
+        pads = ([None if f is None else len(f) - len(f.lstrip(b" ")) for f in same],
+                [None if f is None else len(f) - len(f.rstrip(b" ")) for f in same])
+        values = []
+        for number in numbers:
+            try:
+                values.append(None if number is None else float(number.replace(self.fmt.decimal.encode(), b".")))
+            except ValueError:
+                values.append(None)
+        return width, pads, numbers, values
 
     @staticmethod
-    def _padding_varies(pads: list[int]) -> bool:
-        """Whether another padding (``pads``) than the commonest is shown by at least FIXED_WIDTH_ROWS fields (a
-        shorter number's: damage makes one-off paddings, ``  0040`` and ``520045`` beside `` 20023``)."""
-        counts = sorted(Counter(pads).values(), reverse=True)
-        return len(counts) > 1 and counts[1] >= FIXED_WIDTH_ROWS
+    def _padding_varies(pads: list[int | None], numbers: list[bytes | None], values: list[float | None],
+                        leading: bool) -> bool:
+        """Whether another padding (``pads``, per judged row; None: no field of the column's width) than the
+        commonest is shown by at least FIXED_WIDTH_ROWS fields that a format could have written: not where the
+        number (``numbers``) begins with a zero before a digit on the ``leading`` side (printf's space padding
+        never writes one: ``  0000`` is no ``%6d`` of any number, ``     0`` is), and only where its value
+        (``values``) is within a factor of 2 of the column's value on the row before or after (a number of a
+        decade below its neighbours' that the signal reached: 9000 beside 13023, 999 beside 1000). A digit damaged
+        into a space changes one field of one row by more than that: the first digit's loss divides a number by
+        more than 2 (21345 -> 1345), the last's by about 10 (13000 -> 1300)."""
+        shown = [p for p in pads if p is not None]
+        if not shown:
+            return False
+        common = Counter(shown).most_common(1)[0][0]
+        other = 0
+        for k, pad in enumerate(pads):
+            if pad is None or pad == common or values[k] is None:
+                continue
+            if leading and re.match(rb"[-+]?0[0-9]", numbers[k]):
+                continue
+            near = [values[j] for j in (k - 1, k + 1) if 0 <= j < len(values) and values[j] is not None]
+            other += any(abs(values[k] - v) <= max(abs(values[k]), abs(v)) / 2 for v in near)
+        return other >= FIXED_WIDTH_ROWS
 
     def _odd_words(self, raw: bytes) -> str:
         bits = self._repairs_of(raw) & self.odd
