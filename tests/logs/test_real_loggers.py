@@ -1182,3 +1182,101 @@ def test_a_wild_first_stamp_of_a_drifting_clock_costs_its_own_row(tmp_path):
     result, entry = ingest(write(tmp_path, lines))
     assert [r[:2] for r in result.quarantine] == [(2, "tick_jump")] and entry["rows_kept"] == 2000
     assert entry["clock"]["rate_followed"]
+
+
+# ---------------------------------------------------------------- fixed-width columns (review rev14h)
+
+def _arduino_rows(n, delimiter=", "):
+    return ["sample,v_adc,i_adc,laser_adc"] + [delimiter.join(str(x) for x in (k, 10000 + k % 300, 21000 + k % 300,
+                                                                                13000 + k % 700)) for k in range(n)]
+
+
+@pytest.mark.parametrize("delimiter, damaged", [
+    (", ", lambda k: f"{k}, {10000 + k % 300},  1{k % 300:03d}, {13000 + k % 700}"),  # 21100 -> "  1100"
+    (", ", lambda k: f"{k}, {10000 + k % 300},  0{k % 300:03d}, {13000 + k % 700}"),  # 20100 -> "  0100"
+    (", ", lambda k: f"{k}, {10000 + k % 300}, {21000 + k % 300}, {(13000 + k % 700) // 10} "),  # last digit
+    (",", lambda k: f"{k},{10000 + k % 300},{21000 + k % 300},{(13000 + k % 700) // 10} ")])
+def test_the_same_digit_damaged_into_a_space_twice_in_the_judged_rows_is_no_fixed_width_column(tmp_path, delimiter,
+                                                                                               damaged):
+    # Arduino's ", ": two rows among the first 1000 with the same edge digit of one column damaged into a space
+    # (", 20000" -> ",  0000", the same width) made the column "fixed-width", and every such row was kept 10x off
+    # (review rev14h H1): damage is one row's jump, and printf never pads a number with a leading zero
+    lines = _arduino_rows(1500, delimiter)
+    for k in (100, 700, 1200):
+        lines[1 + k] = damaged(k)
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[0] for r in result.quarantine] == [102, 702, 1202] and entry["rows_kept"] == 1497
+
+
+@pytest.mark.parametrize("row", [
+    lambda k: f"{9000 + k:8d},{10000 + k % 300},{20000 + k % 400},{13000 + k % 700}",     # %8lu tick from 9000
+    lambda k: f"{999000 + k:8d}, {10000 + k % 300}, {20000 + k % 400}, {13000 + k % 700}",  # millis() crossing 1e6
+    lambda k: ",".join(f"{x:6d}" for x in (9000 + k, 9000 + k, 20000 + k % 400, 13000 + k % 700)),
+    lambda k: ",".join(f"{x:6d}" for x in (k, 11000 - k, 20000 + k % 400, 13000 + k % 700)),  # below 10000 late
+    lambda k: ", ".join(f"{x:6d}" for x in (k, 11000 - k, 20000 + k % 400, 13000 + k % 700))])
+def test_fixed_width_columns_widening_or_narrowing_after_the_judged_rows_are_kept(tmp_path, row):
+    # printf columns of one width whose numbers all had one length over the first 1000 rows (a tick from 9000,
+    # millis() near 10**6, a channel first below 10000 later): every row after the change was quarantined
+    # (review rev14h H3)
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [row(k) for k in range(1500)]
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_kept"] == 1500 and not entry["reasons"]
+    assert np.all(np.diff(result.sample) == 1) and result.v_V.min() > 0
+
+
+def test_a_padded_column_of_another_width_keeps_its_exact_habit_beside_a_fixed_width_one(tmp_path):
+    # printf("%6d,  %d,%d,%d"): the two spaces before v_adc never vary and its width is not the tick's; it was
+    # taken as fixed-width for sitting beside one, and 10000 with its first digit damaged ("   0000") kept as 0
+    # counts (review rev14h M1)
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [f"{k:6d},  {10000 + k % 300},{20000 + k % 400},{13000 + k % 700}"
+                                                for k in range(1500)]
+    for k in (1100, 1300):
+        lines[1 + k] = f"{k:6d},   {k % 300:04d},{20000 + k % 400},{13000 + k % 700}"
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[0] for r in result.quarantine] == [1102, 1302] and entry["rows_kept"] == 1498
+
+
+def test_a_column_without_a_width_habit_is_no_fixed_width_column(tmp_path):
+    # numbers of many lengths (", %d", no width a quarter of the rows): a first digit damaged into a space on two
+    # rows that are near their neighbours' values is no format's padding without a width the column keeps
+    values = [23456, 7, 42, 123, 4567, 23457, 8, 43, 124]
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [f"{k}, {values[k % 9]}, {20000 + k % 400}, {13000 + k % 700}"
+                                                for k in range(1200)]
+    for k in (104, 203, 1103):  # 23457 -> " 3457", beside 4567
+        lines[1 + k] = f"{k},  3457, {20000 + k % 400}, {13000 + k % 700}"
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[0] for r in result.quarantine] == [106, 205, 1105] and entry["rows_kept"] == 1197
+
+
+def test_quoted_thousands_separators_are_told_as_such(tmp_path):
+    # an en-US export's "10,000","20,000" was rejected as a decimal comma with the hint to use '.' as the decimal
+    # mark (review rev14h L1); a decimal-comma export keeps its hint (test above)
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [f'{k},"{10 + k % 50},{k % 1000:03d}","20,000","13,{k % 1000:03d}"'
+                                                for k in range(N)]
+    with pytest.raises(IngestError, match=r'line 2: numbers with thousands separators in quotes \("10,000"\)'):
+        ingest(write(tmp_path, lines))
+
+
+def test_quoted_decimal_comma_numbers_on_a_few_of_the_first_lines_are_those_rows_damage(tmp_path):
+    # fewer than half of the first 20 data lines with a quoted "1,5" in a read column: no export habit, the rows
+    # are quarantined as non-numeric and the file read
+    lines = adc_lines()
+    for k in (2, 5, 9):
+        lines[1 + k] = f'{k},"1,5",{20000 + k},{13000 + k}'
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[0] for r in result.quarantine] == [4, 7, 11] and entry["rows_kept"] == N - 3
+
+
+@pytest.mark.parametrize("block_bytes", [None, 64])
+def test_a_padded_number_with_a_leading_zero_in_a_fixed_width_column_is_damage(tmp_path, monkeypatch, block_bytes):
+    # printf("%6d,%6d,..."): 20100 with its first digit damaged into a space (" 0100") has the column's width and
+    # any padding is its habit, so it was kept as 100 counts; printf's space padding never writes a leading zero
+    monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes or reader.BLOCK_BYTES)
+    rows = [(k, 10000 + k % 300, 20000 + k % 400, 13000 + k % 700) for k in range(1200)]
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [",".join(f"{x:6d}" for x in row) for row in rows]
+    for k in (300, 1100):
+        lines[1 + k] = lines[1 + k].replace(f",{20000 + k % 400:6d},", f",  0{k % 400:03d},")
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[:2] for r in result.quarantine] == [(302, "malformed_row"), (1102, "malformed_row")]
+    assert "a leading zero in i_adc" in result.quarantine[0][3] and entry["rows_kept"] == 1198
+    assert result.sample.tolist()[:3] == [0, 1, 2]  # "     0": a zero alone is a number printf pads

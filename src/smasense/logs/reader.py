@@ -318,10 +318,8 @@ def _read_header(path: Path, f) -> LogFormat:
         after_header = head[end + 1:end + 1 + 65536] if end >= 0 else b""
         read = [k for k, column in enumerate(fmt.slot) if column >= 0]
         if delimiter == "," and (quoted := _quoted_decimal_comma(after_header, read)):
-            line, field_text = quoted
-            raise IngestError(path, f"numbers with a decimal comma in quotes ({field_text}) in a ',' file (a "
-                              "spreadsheet's export in a decimal-comma locale): export it with ';' as the field "
-                              "separator or '.' as the decimal mark", line=header_line + line)
+            line, what = quoted
+            raise IngestError(path, what, line=header_line + line)
         if delimiter != ",":
             fmt.repairs.append(f"delimiter {delimiter!r} instead of ','")
             fmt.decimal = _decimal_mark(after_header, delimiter)
@@ -333,16 +331,21 @@ def _read_header(path: Path, f) -> LogFormat:
 
 # a field of a ',' file that is a number with a decimal comma ("0,000" in quotes: a comma in a field is quoted)
 _DECIMAL_COMMA_NUMBER = re.compile(r"[ \t]*[-+]?[0-9]*,[0-9]+[ \t]*")
+# one written with a thousands separator ("10,000": en-US spreadsheets): 1 to 3 digits, no leading zero, then groups
+# of exactly 3 ("0,000" and "5,0000" are decimal commas)
+_THOUSANDS_NUMBER = re.compile(r"[ \t]*[-+]?[1-9][0-9]{0,2}(?:,[0-9]{3})+[ \t]*")
 QUOTED_DECIMAL_COMMA_LINES = 20  # the first data lines judged for them
 
 
 def _quoted_decimal_comma(data: bytes, read: list[int]) -> tuple[int, str] | None:
     """Where the first data lines of a ',' file (``data``) hold, in the columns read (``read``: their field
-    positions; an ignored text column's ``"2,3"`` is its own), numbers with a decimal comma in quotes
-    (LibreOffice's CSV export in a German locale: ``"0,000","5,000"``) as a habit, on at least 2 and half of them
-    (a text column's "1,2" now and then is its own): the first such line (1: the header's next) and field; else
-    None. Such a file is rejected saying so: read as a decimal point, the comma would split the number wherever
-    its quotes were lost, and as it is every row was quarantined as non-numeric."""
+    positions; an ignored text column's ``"2,3"`` is its own), numbers with a comma in quotes as a habit, on at
+    least 2 and half of them (a text column's "1,2" now and then is its own): the first such line (1: the header's
+    next) and what to say; else None. Such a file is rejected saying so: read as a decimal point, the comma would
+    split the number wherever its quotes were lost, and as it is every row was quarantined as non-numeric. The
+    comma is a decimal comma (LibreOffice's CSV export in a German locale: ``"0,000","5,000"``) unless every such
+    field is written with thousands separators (``"10,000","20,000"``, an en-US export: ``_THOUSANDS_NUMBER``);
+    a file of numbers from 1,000 up with exactly 3 decimals (``"5,000"``) reads as either, and is told as such."""
     found, judged = [], 0
     for k, raw in enumerate(data.split(b"\n", QUOTED_DECIMAL_COMMA_LINES)[:QUOTED_DECIMAL_COMMA_LINES]):
         if raw.strip(b" \t\r"):
@@ -355,8 +358,17 @@ def _quoted_decimal_comma(data: bytes, read: list[int]) -> tuple[int, str] | Non
                 continue
             fields = [fields[k] for k in read if k < len(fields) and _DECIMAL_COMMA_NUMBER.fullmatch(fields[k])]
             if fields:
-                found.append((k + 1, f'"{fields[0]}"'))
-    return found[0] if len(found) >= 2 and 2 * len(found) >= judged else None
+                found.append((k + 1, fields))
+    if len(found) < 2 or 2 * len(found) < judged:
+        return None
+    line, fields = found[0]
+    if all(_THOUSANDS_NUMBER.fullmatch(f) for _, shown in found for f in shown):
+        return line, (f'numbers with thousands separators in quotes ("{fields[0]}") in a \',\' file (a '
+                      "spreadsheet's export with the numbers formatted): export them without thousands separators "
+                      "(or, if the comma is a decimal comma, with ';' as the field separator)")
+    return line, (f'numbers with a decimal comma in quotes ("{fields[0]}") in a \',\' file (a spreadsheet\'s '
+                  "export in a decimal-comma locale): export it with ';' as the field separator or '.' as the "
+                  "decimal mark")
 
 
 def _decimal_mark(data: bytes, delimiter: str) -> str:
@@ -820,6 +832,8 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
                         nlong += 1
                     else:
                         ok = False
+                    if spaces_before and lead[col] == _ANY_SPACES and buf[at] == 48 and q - at > 1:
+                        ok = False  # "  0000": padding never writes a leading zero (``_padded_leading_zero``)
             if ok and quoted:
                 ok = p < n and buf[p] == 34
                 if ok:  # never step over a line end: the next line is its own
@@ -1355,7 +1369,26 @@ class _ChunkBuilder:
                     habit = " or ".join(_blank_words(t, "none") for t in sorted(allowed))
                     return (f"{_blank_words(text, 'no space')} {side} {names[k]} where the recording's rows have "
                             f"{habit} (a digit damaged into a space or tab?)")
+        if (k := self._padded_leading_zero(body, spacing)) is not None:
+            return (f"a number padded with spaces and a leading zero in {names[k]} (no format writes one: a digit "
+                    f"damaged into a space?)")
         return ""
+
+    def _padded_leading_zero(self, body: bytes, spacing: list[tuple[str, str]]) -> int | None:
+        """The first read field of a fixed-width column (any padding before it, ``_fixed_width``) whose number has
+        spaces before it and begins with a zero before a digit (``  0000``: printf's space padding never writes a
+        leading zero, ``     0`` it does; the first digit of 20000 damaged into a space), or None. The scanner
+        leaves such a field to this reference path (``_scan_lines``)."""
+        if b" 0" not in body and b' "0' not in body:  # the commonest row: no padded zero
+            return None
+        try:
+            fields = next(csv.reader([body.decode("utf-8", errors="replace")], delimiter=self.fmt.delimiter))
+        except (csv.Error, StopIteration):
+            fields = body.decode("utf-8", errors="replace").split(self.fmt.delimiter)
+        for k in self._read_positions(min(len(fields), len(spacing), len(self.spacing), len(self.fmt.header))):
+            if self.spacing[k][0] is None and " " in spacing[k][0] and re.match(r'[ \t"]*0[0-9]', fields[k]):
+                return k
+        return None
 
     def _fixed_width(self, rows: list[bytes]) -> list[tuple[bool, bool]]:
         """Per column: whether its numbers are padded to one width before them (right-aligned: ``printf("%6d")``,
@@ -1383,9 +1416,8 @@ class _ChunkBuilder:
         fixed = [[False, False] for _ in columns]
         for c, column in enumerate(columns):
             if column is not None:
-                width, pads, numbers, values = column
-                fixed[c] = [self._padding_varies(pads[0], numbers, values, leading=True),
-                            self._padding_varies(pads[1], numbers, values, leading=False)]
+                width, pads, values = column
+                fixed[c] = [self._padding_varies(pads[0], values), self._padding_varies(pads[1], values)]
                 fixed[c][0] = fixed[c][0] or (c == 0 and min(p for p in pads[0] if p is not None) >= 1)  # (b)
         # (c): the spaces every field after the first shows before its number (", "'s one), at most
         separator = min((min(column[1][0][k] for k in range(len(rows)) if column[1][0][k] is not None)
@@ -1404,7 +1436,7 @@ class _ChunkBuilder:
     def _padded_column(self, split: list[list[bytes]], c: int, rows: int) -> tuple | None:
         """Column ``c`` of the judged rows (``split``): its commonest field width, where that is a habit, and per row
         (None where the field has another width, is empty or holds a space inside): its padding before and after
-        the number, the number's text and its value (None where it is no number); else None."""
+        the number, and the value of its field of any width (None where it is no number); else None."""
         fields = [f[c] if len(f) > c and f[c].strip(b" ") and b" " not in f[c].strip(b" ") else None for f in split]
         widths = Counter(len(f) for f in fields if f is not None)
         if not widths:
@@ -1413,28 +1445,25 @@ class _ChunkBuilder:
         if not self._is_habit(count, rows):
             return None
         same = [f if f is not None and len(f) == width else None for f in fields]
-        numbers = [None if f is None else f.strip(b" ") for f in same]
         pads = ([None if f is None else len(f) - len(f.lstrip(b" ")) for f in same],
                 [None if f is None else len(f) - len(f.rstrip(b" ")) for f in same])
-        values = []
-        for number in numbers:
+        values = []  # of every field (a neighbour's number may be wider than the column's commonest width)
+        for number in (None if f is None else f.strip(b" ") for f in fields):
             try:
                 values.append(None if number is None else float(number.replace(self.fmt.decimal.encode(), b".")))
             except ValueError:
                 values.append(None)
-        return width, pads, numbers, values
+        return width, pads, values
 
     @staticmethod
-    def _padding_varies(pads: list[int | None], numbers: list[bytes | None], values: list[float | None],
-                        leading: bool) -> bool:
+    def _padding_varies(pads: list[int | None], values: list[float | None]) -> bool:
         """Whether another padding (``pads``, per judged row; None: no field of the column's width) than the
-        commonest is shown by at least FIXED_WIDTH_ROWS fields that a format could have written: not where the
-        number (``numbers``) begins with a zero before a digit on the ``leading`` side (printf's space padding
-        never writes one: ``  0000`` is no ``%6d`` of any number, ``     0`` is), and only where its value
-        (``values``) is within a factor of 2 of the column's value on the row before or after (a number of a
-        decade below its neighbours' that the signal reached: 9000 beside 13023, 999 beside 1000). A digit damaged
-        into a space changes one field of one row by more than that: the first digit's loss divides a number by
-        more than 2 (21345 -> 1345), the last's by about 10 (13000 -> 1300)."""
+        commonest is shown by at least FIXED_WIDTH_ROWS fields that a format could have written: where the field's
+        value (``values``) is within a factor of 2 of the column's value on the row before or after (a number a
+        decade shorter than its neighbours' that the signal reached: 9000 beside 13023, 999 beside 1000). A digit
+        damaged into a space changes one field of one row by more than that: the first digit's loss divides a
+        number by more than 2 (21345 -> `` 1345``; 20000 -> `` 0000`` by more than 10, and printf's padding never
+        writes that leading zero: ``_padded_leading_zero``), the last's by about 10 (13000 -> ``1300 ``)."""
         shown = [p for p in pads if p is not None]
         if not shown:
             return False
@@ -1442,8 +1471,6 @@ class _ChunkBuilder:
         other = 0
         for k, pad in enumerate(pads):
             if pad is None or pad == common or values[k] is None:
-                continue
-            if leading and re.match(rb"[-+]?0[0-9]", numbers[k]):
                 continue
             near = [values[j] for j in (k - 1, k + 1) if 0 <= j < len(values) and values[j] is not None]
             other += any(abs(values[k] - v) <= max(abs(values[k]), abs(v)) / 2 for v in near)
