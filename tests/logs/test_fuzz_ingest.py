@@ -146,13 +146,20 @@ _BARE = [b"0", b"7", b"12", b"-", b"+", b".", b"e", b",", b";", b"\r", b"x", b"\
 @given(line=st.one_of(st.lists(st.sampled_from(_BARE), max_size=24),   # most often the shortcut's lines
                       st.lists(st.sampled_from(_BARE + [b"\t", b" ", b'"']), max_size=24)).map(b"".join),
        delimiter=st.sampled_from([",", ";", "\t"]), variant=st.sampled_from(["adc", "physical"]),
-       columns=st.sampled_from([4, 5]))
-def test_the_habit_checks_shortcut_for_a_bare_line_is_what_parsing_it_gives(line, delimiter, variant, columns):
+       columns=st.sampled_from([4, 5]),
+       fields=st.lists(st.sampled_from([b"0", b"12", b"-", b""]), min_size=4, max_size=6),
+       end=st.sampled_from([b"", b"\r"]))
+def test_the_habit_checks_shortcut_for_a_bare_line_is_what_parsing_it_gives(line, delimiter, variant, columns,
+                                                                            fields, end):
     """``_field_spacing`` and ``_repairs_of`` answer a line without whitespace, quotes or repair characters
-    without parsing it (a fifth of a clean log's ingest): the same as parsing it, on any line."""
+    without parsing it (a fifth of a clean log's ingest): the same as parsing it, on any line, and on a row of
+    4 to 6 fields that ends in its delimiter (the trailing-delimiter repair: a bare line the shortcut must leave to
+    parsing, as it does a line with a '+', a quote or whitespace)."""
     names = (["sample", "v_adc", "i_adc", "laser_adc"] if variant == "adc" else ["t_s", "v_V", "i_mA", "laser_mm"])
     fmt = reader.format_from_header(reader.Path("x.csv"), names + ["note"] * (columns - 4), [], delimiter)
     builder = reader._ChunkBuilder(fmt, reader.ReadNotes())
-    body = line.rstrip(b"\r")
-    assert builder._field_spacing(body) == builder._parsed_field_spacing(body), line
-    assert builder._repairs_of(line) == builder._parsed_repairs_of(line), line
+    trailing = delimiter.encode().join(fields) + delimiter.encode() + end
+    for raw in (line, trailing):
+        body = raw.rstrip(b"\r")
+        assert builder._field_spacing(body) == builder._parsed_field_spacing(body), raw
+        assert builder._repairs_of(raw) == builder._parsed_repairs_of(raw), raw
