@@ -1208,6 +1208,16 @@ def test_the_same_digit_damaged_into_a_space_twice_in_the_judged_rows_is_no_fixe
     assert [r[0] for r in result.quarantine] == [102, 702, 1202] and entry["rows_kept"] == 1497
 
 
+def test_two_rows_side_by_side_damaged_alike_are_no_fixed_width_column(tmp_path):
+    # 21100 and 21101 with their first digit damaged into a space on two rows in a row: each is near the other's
+    # value, but a number's padding changes where its length does, beside a row of the other padding
+    lines = _arduino_rows(1500)
+    for k in (100, 101, 1200):
+        lines[1 + k] = f"{k}, {10000 + k % 300},  1{k % 300:03d}, {13000 + k % 700}"
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[0] for r in result.quarantine] == [102, 103, 1202] and entry["rows_kept"] == 1497
+
+
 @pytest.mark.parametrize("row", [
     lambda k: f"{9000 + k:8d},{10000 + k % 300},{20000 + k % 400},{13000 + k % 700}",     # %8lu tick from 9000
     lambda k: f"{999000 + k:8d}, {10000 + k % 300}, {20000 + k % 400}, {13000 + k % 700}",  # millis() crossing 1e6
@@ -1222,6 +1232,14 @@ def test_fixed_width_columns_widening_or_narrowing_after_the_judged_rows_are_kep
     result, entry = ingest(write(tmp_path, lines))
     assert entry["rows_kept"] == 1500 and not entry["reasons"]
     assert np.all(np.diff(result.sample) == 1) and result.v_V.min() > 0
+
+
+def test_an_ignored_text_column_is_no_evidence_of_the_separator_of_fixed_width_ones(tmp_path):
+    # printf("%6d, %6d, %6d, %6d,%s"): the unpadded note is its own text, not the ", " separator's absence
+    lines = ["sample,v_adc,i_adc,laser_adc,note"] + [
+        ", ".join(f"{x:6d}" for x in (k, 11000 - k, 20000 + k % 400, 13000 + k % 700)) + ",ok" for k in range(1500)]
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_kept"] == 1500 and not entry["reasons"]
 
 
 def test_a_padded_column_of_another_width_keeps_its_exact_habit_beside_a_fixed_width_one(tmp_path):

@@ -1419,9 +1419,9 @@ class _ChunkBuilder:
                 width, pads, values = column
                 fixed[c] = [self._padding_varies(pads[0], values), self._padding_varies(pads[1], values)]
                 fixed[c][0] = fixed[c][0] or (c == 0 and min(p for p in pads[0] if p is not None) >= 1)  # (b)
-        # (c): the spaces every field after the first shows before its number (", "'s one), at most
-        separator = min((min(column[1][0][k] for k in range(len(rows)) if column[1][0][k] is not None)
-                         for column in columns[1:] if column is not None), default=0)
+        # (c): the spaces every read field after the first shows before its number (", "'s one), at most
+        separator = min((min(p for p in columns[c][1][0] if p is not None)
+                         for c in self._read_positions(len(columns)) if c > 0 and columns[c] is not None), default=0)
         shown = [(c, columns[c][0]) for c in range(len(columns)) if columns[c] is not None]
         for side in (0, 1):
             formats = [(c, width) for c, width in shown if fixed[c][side]]
@@ -1459,11 +1459,13 @@ class _ChunkBuilder:
     def _padding_varies(pads: list[int | None], values: list[float | None]) -> bool:
         """Whether another padding (``pads``, per judged row; None: no field of the column's width) than the
         commonest is shown by at least FIXED_WIDTH_ROWS fields that a format could have written: where the field's
-        value (``values``) is within a factor of 2 of the column's value on the row before or after (a number a
-        decade shorter than its neighbours' that the signal reached: 9000 beside 13023, 999 beside 1000). A digit
-        damaged into a space changes one field of one row by more than that: the first digit's loss divides a
-        number by more than 2 (21345 -> `` 1345``; 20000 -> `` 0000`` by more than 10, and printf's padding never
-        writes that leading zero: ``_padded_leading_zero``), the last's by about 10 (13000 -> ``1300 ``)."""
+        value (``values``) is within a factor of 2 of the column's value on the row before or after whose padding
+        differs (where the signal crosses a decade, the number's length and padding change while its value
+        barely does: 9000 beside 13023, 999 beside 1000). A digit damaged into a space changes one field of one
+        row by more than that: the first digit's loss divides a number by more than 2 (21345 -> `` 1345``; 20000
+        -> `` 0000`` by more than 10, and printf's padding never writes that leading zero:
+        ``_padded_leading_zero``), the last's by about 10 (13000 -> ``1300 ``); two rows damaged alike side by
+        side are near each other's values but have the same padding."""
         shown = [p for p in pads if p is not None]
         if not shown:
             return False
@@ -1472,7 +1474,8 @@ class _ChunkBuilder:
         for k, pad in enumerate(pads):
             if pad is None or pad == common or values[k] is None:
                 continue
-            near = [values[j] for j in (k - 1, k + 1) if 0 <= j < len(values) and values[j] is not None]
+            near = [values[j] for j in (k - 1, k + 1)  # where the length changes (a run's ends)
+                    if 0 <= j < len(values) and values[j] is not None and pads[j] != pad]
             other += any(abs(values[k] - v) <= max(abs(values[k]), abs(v)) / 2 for v in near)
         return other >= FIXED_WIDTH_ROWS
 
