@@ -1428,10 +1428,19 @@ class _ChunkBuilder:
             for c, width in shown:
                 least = min(p for p in columns[c][1][side] if p is not None)
                 fixed[c][side] = fixed[c][side] or least >= 1 and any(
-                    width == other or side == 0 and c > 0 and f == 0 and any(
-                        width - s == other and least > s for s in range(separator + 1))
+                    self._width_habit_of(c, width, least, f, other, side == 0, separator)
                     for f, other in formats if f != c)
         return [tuple(f) for f in fixed]
+
+    @staticmethod
+    def _width_habit_of(c: int, width: int, least: int, f: int, other: int, before: bool, separator: int) -> bool:
+        """(c) of ``_fixed_width``: whether column ``c`` (its fields' ``width``, at least ``least`` spaces on the
+        side judged) has the width habit of column ``f``, fixed-width, of fields ``other`` wide: the same width,
+        or, before the numbers of a later column than the line's first, that width and up to ``separator`` spaces
+        more (the separator the first field has not: ``%6d, %6d``), with padding beyond them."""
+        if width == other:
+            return True
+        return before and c > 0 and f == 0 and any(width - s == other and least > s for s in range(separator + 1))
 
     def _padded_column(self, split: list[list[bytes]], c: int, rows: int) -> tuple | None:
         """Column ``c`` of the judged rows (``split``): its commonest field width, where that is a habit, and per row
