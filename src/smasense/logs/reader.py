@@ -318,10 +318,8 @@ def _read_header(path: Path, f) -> LogFormat:
         after_header = head[end + 1:end + 1 + 65536] if end >= 0 else b""
         read = [k for k, column in enumerate(fmt.slot) if column >= 0]
         if delimiter == "," and (quoted := _quoted_decimal_comma(after_header, read)):
-            line, field_text = quoted
-            raise IngestError(path, f"numbers with a decimal comma in quotes ({field_text}) in a ',' file (a "
-                              "spreadsheet's export in a decimal-comma locale): export it with ';' as the field "
-                              "separator or '.' as the decimal mark", line=header_line + line)
+            line, what = quoted
+            raise IngestError(path, what, line=header_line + line)
         if delimiter != ",":
             fmt.repairs.append(f"delimiter {delimiter!r} instead of ','")
             fmt.decimal = _decimal_mark(after_header, delimiter)
@@ -333,16 +331,21 @@ def _read_header(path: Path, f) -> LogFormat:
 
 # a field of a ',' file that is a number with a decimal comma ("0,000" in quotes: a comma in a field is quoted)
 _DECIMAL_COMMA_NUMBER = re.compile(r"[ \t]*[-+]?[0-9]*,[0-9]+[ \t]*")
+# one written with a thousands separator ("10,000": en-US spreadsheets): 1 to 3 digits, no leading zero, then groups
+# of exactly 3 ("0,000" and "5,0000" are decimal commas)
+_THOUSANDS_NUMBER = re.compile(r"[ \t]*[-+]?[1-9][0-9]{0,2}(?:,[0-9]{3})+[ \t]*")
 QUOTED_DECIMAL_COMMA_LINES = 20  # the first data lines judged for them
 
 
 def _quoted_decimal_comma(data: bytes, read: list[int]) -> tuple[int, str] | None:
     """Where the first data lines of a ',' file (``data``) hold, in the columns read (``read``: their field
-    positions; an ignored text column's ``"2,3"`` is its own), numbers with a decimal comma in quotes
-    (LibreOffice's CSV export in a German locale: ``"0,000","5,000"``) as a habit, on at least 2 and half of them
-    (a text column's "1,2" now and then is its own): the first such line (1: the header's next) and field; else
-    None. Such a file is rejected saying so: read as a decimal point, the comma would split the number wherever
-    its quotes were lost, and as it is every row was quarantined as non-numeric."""
+    positions; an ignored text column's ``"2,3"`` is its own), numbers with a comma in quotes as a habit, on at
+    least 2 and half of them (a text column's "1,2" now and then is its own): the first such line (1: the header's
+    next) and what to say; else None. Such a file is rejected saying so: read as a decimal point, the comma would
+    split the number wherever its quotes were lost, and as it is every row was quarantined as non-numeric. The
+    comma is a decimal comma (LibreOffice's CSV export in a German locale: ``"0,000","5,000"``) unless every such
+    field is written with thousands separators (``"10,000","20,000"``, an en-US export: ``_THOUSANDS_NUMBER``);
+    a file of numbers from 1,000 up with exactly 3 decimals (``"5,000"``) reads as either, and is told as such."""
     found, judged = [], 0
     for k, raw in enumerate(data.split(b"\n", QUOTED_DECIMAL_COMMA_LINES)[:QUOTED_DECIMAL_COMMA_LINES]):
         if raw.strip(b" \t\r"):
@@ -355,8 +358,17 @@ def _quoted_decimal_comma(data: bytes, read: list[int]) -> tuple[int, str] | Non
                 continue
             fields = [fields[k] for k in read if k < len(fields) and _DECIMAL_COMMA_NUMBER.fullmatch(fields[k])]
             if fields:
-                found.append((k + 1, f'"{fields[0]}"'))
-    return found[0] if len(found) >= 2 and 2 * len(found) >= judged else None
+                found.append((k + 1, fields))
+    if len(found) < 2 or 2 * len(found) < judged:
+        return None
+    line, fields = found[0]
+    if all(_THOUSANDS_NUMBER.fullmatch(f) for _, shown in found for f in shown):
+        return line, (f'numbers with thousands separators in quotes ("{fields[0]}") in a \',\' file (a '
+                      "spreadsheet's export with the numbers formatted): export them without thousands separators "
+                      "(or, if the comma is a decimal comma, with ';' as the field separator)")
+    return line, (f'numbers with a decimal comma in quotes ("{fields[0]}") in a \',\' file (a spreadsheet\'s '
+                  "export in a decimal-comma locale): export it with ';' as the field separator or '.' as the "
+                  "decimal mark")
 
 
 def _decimal_mark(data: bytes, delimiter: str) -> str:
@@ -820,6 +832,8 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
                         nlong += 1
                     else:
                         ok = False
+                    if spaces_before and lead[col] == _ANY_SPACES and buf[at] == 48 and q - at > 1:
+                        ok = False  # "  0000": padding never writes a leading zero (``_padded_leading_zero``)
             if ok and quoted:
                 ok = p < n and buf[p] == 34
                 if ok:  # never step over a line end: the next line is its own
@@ -1355,48 +1369,124 @@ class _ChunkBuilder:
                     habit = " or ".join(_blank_words(t, "none") for t in sorted(allowed))
                     return (f"{_blank_words(text, 'no space')} {side} {names[k]} where the recording's rows have "
                             f"{habit} (a digit damaged into a space or tab?)")
+        if (k := self._padded_leading_zero(body, spacing)) is not None:
+            return (f"a number padded with spaces and a leading zero in {names[k]} (no format writes one: a digit "
+                    f"damaged into a space?)")
         return ""
+
+    def _padded_leading_zero(self, body: bytes, spacing: list[tuple[str, str]]) -> int | None:
+        """The first read field of a fixed-width column (any padding before it, ``_fixed_width``) whose number has
+        spaces before it and begins with a zero before a digit (``  0000``: printf's space padding never writes a
+        leading zero, ``     0`` it does; the first digit of 20000 damaged into a space), or None. The scanner
+        leaves such a field to this reference path (``_scan_lines``)."""
+        if b" 0" not in body and b' "0' not in body:  # the commonest row: no padded zero
+            return None
+        try:
+            fields = next(csv.reader([body.decode("utf-8", errors="replace")], delimiter=self.fmt.delimiter))
+        except (csv.Error, StopIteration):
+            fields = body.decode("utf-8", errors="replace").split(self.fmt.delimiter)
+        for k in self._read_positions(min(len(fields), len(spacing), len(self.spacing), len(self.fmt.header))):
+            if self.spacing[k][0] is None and " " in spacing[k][0] and re.match(r'[ \t"]*0[0-9]', fields[k]):
+                return k
+        return None
 
     def _fixed_width(self, rows: list[bytes]) -> list[tuple[bool, bool]]:
         """Per column: whether its numbers are padded to one width before them (right-aligned: ``printf("%6d")``,
-        a tick ``%8lu``, ``dtostrf(x, 8, 3)``, MATLAB's ``%8.4f``) and after them (left-aligned, ``%-6d``). So where
-        the fields, padding included, have one width on the habit's share of the ``rows`` (``_is_habit``) while the
-        padding on that side varies with the number's length: another padding than the commonest shown by at
-        least FIXED_WIDTH_ROWS of those fields (``     7`` beside ``   123``, `` 9000`` beside unpadded ``13023``, a few
-        rows only: a channel rarely below 10000 counts). One such field alone is no habit (a digit damaged into a
-        space, ``13023`` -> `` 3023``, looks the same), and a column whose padding never varies (Arduino's
-        ``", "`` before 5-digit numbers) keeps its exact habit, but where another column is fixed-width and its
-        padding is 2 spaces or more (``printf("%6d, %6d")``: ``     7,  30000``, a channel first below 10000
-        after the rows judged)."""
+        a tick ``%8lu``, ``dtostrf(x, 8, 3)``, MATLAB's ``%8.4f``) and after them (left-aligned, ``%-6d``): any
+        padding is then allowed on that side for the whole file (its numbers widen and narrow after the ``rows``
+        judged). The rule, from what a format writes and what damage does: the fields, padding included, have one
+        width on the habit's share of the rows (``_is_habit``), and on that side
+        (a) the padding varies with the number's length on at least FIXED_WIDTH_ROWS fields a printf could have
+            written (``_padding_varies``: ``     7`` beside ``   123``; `` 9000`` beside ``13023``, a channel
+            rarely below 10000 counts), or
+        (b) it is the line's first field padded at the line's start (``    5000,...``, a tick ``%8lu`` from 5000:
+            no separator comes before it, so its spaces are a format's; a tick's values are judged as a counter), or
+        (c) its padding never varies but the column has the width of a column shown by (a) or (b), the same
+            printf's width habit (``%6d,%6d``: ``     7, 30000``; ``%6d, %6d``: ``     7,  30000``, whose one space
+            more is the ", " separator every column after the first shows), a channel first below 10000 after the
+            rows judged. A column of another width keeps its exact habit beside it (``%6d,  %d``:
+            ``     7,  10000,20000``: two spaces before 10000 and none elsewhere are no ", " separator).
+        Damage is not a format: one padded field, or several that are each one row's jump (an Arduino ``", "``
+        column's ``  0000`` or ``1300 ``, twice in the judged rows), keeps the column's exact habit."""
         if not any(b" " in r for r in rows):  # padding is spaces: none, no padded row (the commonest case)
             return [(False, False)] * len(self.fmt.header)
         delimiter = self.fmt.delimiter.encode()
         split = [r.rstrip(b"\r").split(delimiter) for r in rows]
-        pads: list[tuple[list[int], list[int]] | None] = [None] * len(self.fmt.header)  # per column and side
-        for c in range(len(pads)):
-            fields = [f[c] for f in split if len(f) > c and f[c].strip(b" ") and b" " not in f[c].strip(b" ")]
-            if not fields:
-                continue
-            widths = Counter(len(f) for f in fields)
-            width, count = widths.most_common(1)[0]
-            if not self._is_habit(count, len(rows)):
-                continue
-            same = [f for f in fields if len(f) == width]
-            pads[c] = ([len(f) - len(f.lstrip(b" ")) for f in same], [len(f) - len(f.rstrip(b" ")) for f in same])
-        fixed = [tuple(self._padding_varies(side) for side in both) if both else (False, False) for both in pads]
+        columns = [self._padded_column(split, c, len(rows)) for c in range(len(self.fmt.header))]
+        fixed = [[False, False] for _ in columns]
+        for c, column in enumerate(columns):
+            if column is not None:
+                width, pads, values = column
+                fixed[c] = [self._padding_varies(pads[0], values), self._padding_varies(pads[1], values)]
+                fixed[c][0] = fixed[c][0] or (c == 0 and min(p for p in pads[0] if p is not None) >= 1)  # (b)
+        # (c): the spaces every read field after the first shows before its number (", "'s one), at most
+        separator = min((min(p for p in columns[c][1][0] if p is not None)
+                         for c in self._read_positions(len(columns)) if c > 0 and columns[c] is not None), default=0)
+        shown = [(c, columns[c][0]) for c in range(len(columns)) if columns[c] is not None]
         for side in (0, 1):
-            if any(f[side] for f in fixed):  # printf("%6d, %6d"): the columns whose numbers keep one length so far
-                for c, both in enumerate(pads):  # are padded by 2 spaces or more (more than a ", " separator's one)
-                    if both and min(both[side]) >= 2:
-                        fixed[c] = (True, fixed[c][1]) if side == 0 else (fixed[c][0], True)
-        return fixed
+            formats = [(c, width) for c, width in shown if fixed[c][side]]
+            for c, width in shown:
+                least = min(p for p in columns[c][1][side] if p is not None)
+                fixed[c][side] = fixed[c][side] or least >= 1 and any(
+                    self._width_habit_of(c, width, least, f, other, side == 0, separator)
+                    for f, other in formats if f != c)
+        return [tuple(f) for f in fixed]
 
     @staticmethod
-    def _padding_varies(pads: list[int]) -> bool:
-        """Whether another padding (``pads``) than the commonest is shown by at least FIXED_WIDTH_ROWS fields (a
-        shorter number's: damage makes one-off paddings, ``  0040`` and ``520045`` beside `` 20023``)."""
-        counts = sorted(Counter(pads).values(), reverse=True)
-        return len(counts) > 1 and counts[1] >= FIXED_WIDTH_ROWS
+    def _width_habit_of(c: int, width: int, least: int, f: int, other: int, before: bool, separator: int) -> bool:
+        """(c) of ``_fixed_width``: whether column ``c`` (its fields' ``width``, at least ``least`` spaces on the
+        side judged) has the width habit of column ``f``, fixed-width, of fields ``other`` wide: the same width,
+        or, before the numbers of a later column than the line's first, that width and up to ``separator`` spaces
+        more (the separator the first field has not: ``%6d, %6d``), with padding beyond them."""
+        if width == other:
+            return True
+        return before and c > 0 and f == 0 and any(width - s == other and least > s for s in range(separator + 1))
+
+    def _padded_column(self, split: list[list[bytes]], c: int, rows: int) -> tuple | None:
+        """Column ``c`` of the judged rows (``split``): its commonest field width, where that is a habit, and per row
+        (None where the field has another width, is empty or holds a space inside): its padding before and after
+        the number, and the value of its field of any width (None where it is no number); else None."""
+        fields = [f[c] if len(f) > c and f[c].strip(b" ") and b" " not in f[c].strip(b" ") else None for f in split]
+        widths = Counter(len(f) for f in fields if f is not None)
+        if not widths:
+            return None
+        width, count = widths.most_common(1)[0]
+        if not self._is_habit(count, rows):
+            return None
+        same = [f if f is not None and len(f) == width else None for f in fields]
+        pads = ([None if f is None else len(f) - len(f.lstrip(b" ")) for f in same],
+                [None if f is None else len(f) - len(f.rstrip(b" ")) for f in same])
+        values = []  # of every field (a neighbour's number may be wider than the column's commonest width)
+        for number in (None if f is None else f.strip(b" ") for f in fields):
+            try:
+                values.append(None if number is None else float(number.replace(self.fmt.decimal.encode(), b".")))
+            except ValueError:
+                values.append(None)
+        return width, pads, values
+
+    @staticmethod
+    def _padding_varies(pads: list[int | None], values: list[float | None]) -> bool:
+        """Whether another padding (``pads``, per judged row; None: no field of the column's width) than the
+        commonest is shown by at least FIXED_WIDTH_ROWS fields that a format could have written: where the field's
+        value (``values``) is within a factor of 2 of the column's value on the row before or after whose padding
+        differs (where the signal crosses a decade, the number's length and padding change while its value
+        barely does: 9000 beside 13023, 999 beside 1000). A digit damaged into a space changes one field of one
+        row by more than that: the first digit's loss divides a number by more than 2 (21345 -> `` 1345``; 20000
+        -> `` 0000`` by more than 10, and printf's padding never writes that leading zero:
+        ``_padded_leading_zero``), the last's by about 10 (13000 -> ``1300 ``); two rows damaged alike side by
+        side are near each other's values but have the same padding."""
+        shown = [p for p in pads if p is not None]
+        if not shown:
+            return False
+        common = Counter(shown).most_common(1)[0][0]
+        other = 0
+        for k, pad in enumerate(pads):
+            if pad is None or pad == common or values[k] is None:
+                continue
+            near = [values[j] for j in (k - 1, k + 1)  # where the length changes (a run's ends)
+                    if 0 <= j < len(values) and values[j] is not None and pads[j] != pad]
+            other += any(abs(values[k] - v) <= max(abs(values[k]), abs(v)) / 2 for v in near)
+        return other >= FIXED_WIDTH_ROWS
 
     def _odd_words(self, raw: bytes) -> str:
         bits = self._repairs_of(raw) & self.odd
