@@ -31,7 +31,7 @@ profile:
     - preisach_mrac_inverse
     - sliding_mode_nn_inverse
   crosswire:
-    few_shot_max_epochs: 40
+    few_shot_max_epochs: 400
   calibrate:
     extra_training_wires:
     - flexinol_38um_200mm
@@ -1447,16 +1447,18 @@ crosswire:
   n_jobs: 2
   few_shot_source: type1
   few_shot_seconds: 60
-  few_shot_slice: most_motion
+  few_shot_slice: spread
   few_shot_train:
     windows_per_epoch: 20000
     batch_size: 256
     lr: 0.001
     lr_schedule:
-      kind: constant
+      kind: plateau
+      factor: 0.5
+      patience: 5
     min_improvement: 0.0
-    max_epochs: 40
-    patience: 5
+    max_epochs: 400
+    patience: 12
 export:
   wires: null
   models: null

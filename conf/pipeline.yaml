@@ -132,15 +132,20 @@ crosswire:
   n_jobs: 2                     # trainings in parallel, one core each
   few_shot_source: type1
   few_shot_seconds: 60
-  few_shot_slice: most_motion    # which 60 s: first | most_motion (widest displacement spread; nets/crosswire.py)
+  # which 60 s: first | most_motion | coverage | spread (nets/crosswire.py). spread: 6 pieces of 10 s evenly over
+  # the log: the one stretch of most_motion covered 66 % of type 3's operating states and failed between them
+  # (scripts/crosswire_few_shot_diagnosis.py)
+  few_shot_slice: spread
   few_shot_train:               # both the fine-tuned and the from-scratch model
     windows_per_epoch: 20000
-    batch_size: 256             # 60 s of data: small batches, constant rate, every gain counts (as before)
+    batch_size: 256             # 60 s of data: small batches
     lr: 1.0e-3
-    lr_schedule: {kind: constant}
+    # the per-wire training's stopping rules (train.lr_schedule, profile.train.patience): a constant rate and
+    # patience 5 stopped type 3 at its noise (kept epoch 2-3) and type 2's scratch model at the 40-epoch cap
+    lr_schedule: {kind: plateau, factor: 0.5, patience: 5}
     min_improvement: 0.0
     max_epochs: ${profile.crosswire.few_shot_max_epochs}
-    patience: 5
+    patience: 12
 
 # export: ONNX and C of every trained model, parity checks, Cortex-M7 profile
 export:

@@ -33,6 +33,67 @@ def test_most_motion_slice_is_where_the_displacement_spreads_widest():
     assert slice_start(d, 2_000, "first", step=100) == 0
 
 
+def test_spread_slice_is_even_pieces_with_no_window_across_their_joins(smoke_data):
+    """*spread*: SPREAD_PIECES equal pieces from the log's start to its end, and only windows wholly inside one
+    piece (a window across a join would mix two moments of the log)."""
+    from smasense.features.preprocess import load_spec
+    from smasense.nets.crosswire import SPREAD_PIECES, slice_pieces
+
+    root, _ = smoke_data
+    processed = root / "data" / "processed" / "type2"
+    table = pq.read_table(processed / "train.parquet")
+    pieces = slice_pieces(table, 20_000, "spread", 1000, ("R_ohm", "P_W"))
+    assert len(pieces) == SPREAD_PIECES and pieces[0][0] == 0
+    assert pieces[-1][0] + pieces[-1][1] > table.num_rows - 1000  # reaches the log's end
+    ds, norm, start_s = few_shot_slice(processed, 20.0, ("R_ohm", "P_W"), "spread")
+    spec = load_spec(processed)
+    span = (spec["window"]["n_samples"] - 1) * spec["window"]["lag_samples"]
+    length = 20_000 // SPREAD_PIECES
+    ends = ds.ends.numpy()
+    assert start_s == 0 and np.all(ends % length >= span) and len(np.unique(ends // length)) == SPREAD_PIECES
+    np.testing.assert_allclose(ds.features.numpy().mean(axis=0), 0.0, atol=1e-3)  # normalized on the pieces
+
+
+def test_coverage_slice_is_where_the_log_s_states_are_visited():
+    """*coverage* takes the stretch that sweeps through the states the log spends its time in; *most_motion* the
+    wider-spread one that only jumps between the two ends of the stroke."""
+    rng = np.random.default_rng(0)
+    d = np.zeros(12_000)
+    d[1_000:3_000] = np.linspace(0.0, 1.0, 2_000)          # one slow sweep through every state
+    d[3_000:9_000] = rng.uniform(0.2, 0.8, 6_000)          # where the log spends its time
+    d[10_000:12_000] = np.tile(np.r_[np.zeros(100), np.ones(100)], 10)  # full strokes only
+    r = 1.0 - d + 0.01 * rng.standard_normal(len(d))
+    assert slice_start(d, 2_000, "most_motion", step=1000) == 10_000
+    assert slice_start(d, 2_000, "coverage", step=1000, inputs=r[:, None]) in (1_000, 2_000)
+
+
+def test_a_fresh_network_starts_alive_at_the_training_mean():
+    """A fresh NN10 whose random output weights put its ReLU output below 0 on every window (no gradient: it
+    never learns) starts, after start_alive, at the training mean and positive on the windows."""
+    import torch
+
+    from smasense.features.dataset import WindowDataset
+    from smasense.features.windows import WindowSpec
+    from smasense.nets.architectures import ArchSpec, SelfSensingNet
+    from smasense.nets.crosswire import start_alive
+
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal((5_000, 2)).astype(np.float32)
+    y = np.abs(0.2 + 0.1 * x[:, 0]).astype(np.float32)
+    ds = WindowDataset(x, y, np.arange(900, 5_000), WindowSpec(10, 100))
+    torch.manual_seed(0)
+    net = SelfSensingNet(ArchSpec(name="nn10", inputs=("R_ohm", "P_W"), h1_units=16, h1_kind="recurrent",
+                                  h2_units=8, h2_kind="simple", window_samples=10), output_bias_mm=0.2)
+    with torch.no_grad():
+        net.out.weight.fill_(-1.0)  # the output's random offset, at its worst
+        xb, _ = ds[torch.arange(len(ds))]
+        assert float(net(xb).max()) == 0.0  # dead
+        start_alive(net, ds)
+        out = net(xb)
+    assert float((out > 0).float().mean()) > 0.3
+    assert float(out.mean()) == pytest.approx(float(y[900:].mean()), abs=0.05)
+
+
 def _constant_baseline_test_rmse(root, wire):
     """Independently of the stage: RMSE on the test windows of the training windows' mean displacement."""
     def targets(split):

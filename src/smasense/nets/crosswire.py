@@ -13,8 +13,16 @@
 Why few-shot once collapsed to a constant 0 (type 2, the first 60 s): those seconds barely move the wire
 (0.27 of its 1.55 mm, mean 0.014 mm), so the data teach "about 0" and the ReLU output makes it exactly 0,
 with no gradient left to recover; the same happens with the full split's normalization (not the refit), and
-a linear output learns a poor model instead of a dead one. ``crosswire.few_shot_slice=most_motion`` takes the
+a linear output learns a poor model instead of a dead one. ``crosswire.few_shot_slice=most_motion`` took the
 60 s where the displacement spreads widest, as a calibration log would be recorded.
+
+Why few-shot then still lost to the linear fit on the same 60 s (``scripts/crosswire_few_shot_diagnosis.py``
+measures each): the widest-spread 60 s of type 3 are full strokes only, cells of (R, P, d) holding 66 % of
+the log's samples; the networks fit them (0.012 mm) and fail in between (0.106 mm on validation windows inside
+the slice's R, P range, the line 0.049), so ``spread`` takes the 60 s as 6 pieces evenly over the log (91 %);
+a constant rate with patience 5 stopped on validation noise (kept epoch 2-3) and the 40-epoch cap stopped
+type 2's scratch model, so the fits take the per-wire training's plateau schedule and patience; and on the
+spread slice a fresh network's ReLU output started negative on every window (:func:`start_alive`).
 """
 
 from __future__ import annotations
@@ -50,21 +58,33 @@ def _train_wire(overrides: list[str]) -> dict:
     return train_one(compose_config("train", overrides))
 
 
-SLICE_PICKS = ("first", "most_motion")
+SLICE_PICKS = ("first", "most_motion", "coverage", "spread")
+# "spread": the seconds as this many equal pieces; 6 pieces of 60 s are 10 s each, two heatings and coolings
+# (one takes ~5 s: calibrate.min_seconds) and 1 s of windows lost per piece (the window spans 0.9 s)
+SPREAD_PIECES = 6
+COVERAGE_BINS = 10  # cells per signal for "coverage": a tenth of each signal's range, chosen before any fit
 
 
-def slice_start(d_mm: np.ndarray, n: int, pick: str, step: int) -> int:
-    """Where the few-shot slice of ``n`` samples starts in the training log.
+def slice_start(d_mm: np.ndarray, n: int, pick: str, step: int, inputs: np.ndarray | None = None) -> int:
+    """Where the few-shot slice of ``n`` samples starts in the training log (starts every ``step`` samples).
 
     *first*: at the start. *most_motion*: where the displacement spreads widest (largest standard deviation
-    over the slice, starts every ``step`` samples): a calibration log must move the wire through its range,
-    and the first seconds of a random excitation need not (type 2's first 60 s span 0.27 of its 1.55 mm).
+    over the slice): type 2's first 60 s span 0.27 of its 1.55 mm. *coverage*: where the slice visits most of
+    the log's operating states (:func:`coverage_scores`, on ``inputs`` (samples x signals, e.g. R and P) and the
+    displacement): the widest spread is full strokes only, two clusters of states, and a network fitted on
+    them fails between them (type 3: the most_motion slice visits cells holding 66 % of the log's samples, the
+    coverage slice 94 %; ``scripts/crosswire_few_shot_diagnosis.py``).
     """
-    if pick not in SLICE_PICKS:
-        raise SmasenseError(f"crosswire.few_shot_slice must be one of {', '.join(SLICE_PICKS)}, got {pick!r}")
+    if pick not in SLICE_PICKS or pick == "spread":
+        raise SmasenseError(f"crosswire.few_shot_slice must be one of {', '.join(SLICE_PICKS[:-1])} for one "
+                            f"piece, got {pick!r}")
     if pick == "first" or len(d_mm) <= n:
         return 0
     d = np.nan_to_num(np.asarray(d_mm, dtype=np.float64))
+    if pick == "coverage":
+        if inputs is None:
+            raise SmasenseError("crosswire.few_shot_slice=coverage needs the inputs' samples")
+        return int(np.argmax(coverage_scores(np.column_stack([inputs, d]), n, step))) * step
     c1, c2 = np.r_[0.0, np.cumsum(d)], np.r_[0.0, np.cumsum(d * d)]
     starts = np.arange(0, len(d) - n + 1, step)
     mean = (c1[starts + n] - c1[starts]) / n
@@ -72,46 +92,110 @@ def slice_start(d_mm: np.ndarray, n: int, pick: str, step: int) -> int:
     return int(starts[np.argmax(var)])
 
 
-def few_shot_slice(processed_wire: Path, seconds: float, inputs: tuple[str, ...],
-                   pick: str = "first") -> tuple[WindowDataset, Normalization, float]:
+def grid_cells(x: np.ndarray, lo: np.ndarray, span: np.ndarray, bins: int | None = None) -> np.ndarray:
+    """Per row of ``x`` (samples x signals): its cell's flat index in a grid of ``bins`` (default
+    :data:`COVERAGE_BINS`) equal cells per signal over ``[lo, lo + span]`` (rows outside: the edge cells)."""
+    bins = int(bins or COVERAGE_BINS)
+    idx = np.clip(((x - lo) / np.where(span > 0, span, 1.0) * bins).astype(np.int64), 0, bins - 1)
+    return np.ravel_multi_index(idx.T, (bins,) * x.shape[1])
+
+
+def coverage_scores(signals: np.ndarray, n: int, step: int, bins: int | None = None) -> np.ndarray:
+    """Per slice start ``k * step`` (``n`` samples, whole steps): the share of the log's samples lying in the
+    cells of a ``bins``-per-signal grid (default :data:`COVERAGE_BINS`) over the log's range that the slice
+    visits at least once: how much of the wire's operation, weighted by how often it occurs, a model fitted on
+    the slice has seen."""
+    x = np.nan_to_num(np.asarray(signals, dtype=np.float64))
+    # the occupied cells only: bins ** signals grows fast, the occupied cells stay few
+    _, cell = np.unique(grid_cells(x, x.min(axis=0), np.ptp(x, axis=0), bins), return_inverse=True)
+    cells, blocks, per_slice = int(cell.max()) + 1, len(x) // step, max(n // step, 1)
+    visits = np.bincount(np.arange(blocks * step) // step * cells + cell[:blocks * step],
+                         minlength=blocks * cells).reshape(blocks, cells)
+    cum = np.vstack([np.zeros((1, cells), np.int64), np.cumsum(visits, axis=0)])
+    mass = np.bincount(cell, minlength=cells) / len(cell)
+    return ((cum[per_slice:] - cum[:-per_slice]) > 0) @ mass
+
+
+def slice_pieces(table, n: int, pick: str, step: int, inputs: tuple[str, ...]) -> list[tuple[int, int]]:
+    """``(start, length)`` of the piece(s) of the training log making up the few-shot ``n`` samples: one piece
+    (:func:`slice_start`), or for *spread* :data:`SPREAD_PIECES` equal pieces at evenly spaced starts over the
+    whole log (a calibration log that samples the wire's whole operation, not one stretch of it)."""
+    if pick == "spread":
+        length = n // SPREAD_PIECES
+        last = max(table.num_rows - length, 0)
+        return [(int(s) // step * step, length) for s in np.linspace(0, last, SPREAD_PIECES)]
+    start = slice_start(table.column("d_mm").to_numpy(), n, pick, step=step,
+                        inputs=np.column_stack([table.column(c).to_numpy() for c in inputs]))
+    return [(start, n)]
+
+
+def few_shot_slice(processed_wire: Path, seconds: float, inputs: tuple[str, ...], pick: str = "first",
+                   normalization: Normalization | None = None) -> tuple[WindowDataset, Normalization, float]:
     """The windows lying wholly inside ``seconds`` of the training split (chosen by ``pick``, see
-    :func:`slice_start`), normalized on those seconds; returns them, the normalization and the start [s]."""
+    :func:`slice_pieces`), normalized on those seconds (or by ``normalization``); returns them, the
+    normalization and the (first piece's) start [s]."""
+    import pyarrow as pa
+
     from smasense.features.windows import WindowSpec
 
     spec = load_spec(processed_wire)
     rate = float(spec["sample_rate_Hz"])
     n = int(seconds * rate)
-    table = pq.read_table(processed_wire / "train.parquet", columns=[*FEATURES, "d_mm", "window_end"])
-    start = slice_start(table.column("d_mm").to_numpy(), n, pick, step=int(rate))
-    table = table.slice(start, n)
     window = WindowSpec(spec["window"]["n_samples"], spec["window"]["lag_samples"])
+    log_table = pq.read_table(processed_wire / "train.parquet", columns=[*FEATURES, "d_mm", "window_end"])
+    pieces = slice_pieces(log_table, n, pick, int(rate), inputs)
+    table = pa.concat_tables([log_table.slice(s, k) for s, k in pieces])
     cols = [table.column(c).to_numpy() for c in FEATURES]
-    norm = Normalization.fit(FEATURES, cols).select(list(inputs))
+    norm = normalization or Normalization.fit(FEATURES, cols).select(list(inputs))
     x = norm.apply(np.stack([table.column(c).to_numpy() for c in inputs], axis=1)).astype(np.float32)
+    piece_start = np.repeat(np.cumsum([0] + [k for _, k in pieces[:-1]]), [k for _, k in pieces])
     ends = np.flatnonzero(table.column("window_end").to_numpy(zero_copy_only=False))
-    ends = ends[ends >= window.span_samples]  # no window reaches back before the slice
+    ends = ends[ends - piece_start[ends] >= window.span_samples]  # no window reaches back before its piece
     if len(ends) < 100:
         raise SmasenseError(f"{processed_wire}: fewer than 100 windows in {seconds:g} s of training data "
-                            f"(from {start / rate:g} s)")
-    return WindowDataset(x, table.column("d_mm").to_numpy(), ends, window), norm, start / rate
+                            f"(from {pieces[0][0] / rate:g} s)")
+    return WindowDataset(x, table.column("d_mm").to_numpy(), ends, window), norm, pieces[0][0] / rate
 
 
-def _few_shot(cfg_dict: dict, source_dir: str, processed_wire: str, out_dir: str, init: bool) -> dict:
-    torch.set_num_threads(1)
-    cfg = OmegaConf.create(cfg_dict)
+@torch.no_grad()
+def start_alive(net, train_ds: WindowDataset, probe_windows: int = 4096) -> None:
+    """Shift a fresh network's output bias so that, on average over (up to ``probe_windows`` evenly spaced)
+    training windows, its output starts at the training mean (``output_bias_mm`` alone sets only the bias, the
+    random output weights add their own offset). Why: a ReLU output negative on every window has no gradient
+    and never moves; on 60 s whose displacement is mostly near 0 (type 2, the spread slice: mean 0.20 mm, 78 %
+    below 0.05 mm) the random offset (-0.28 mm) made it negative everywhere before the first step."""
+    x, y = train_ds[torch.linspace(0, len(train_ds) - 1, min(probe_windows, len(train_ds))).long()]
+    offset = net.out(net.hidden(x)).squeeze(-1).mean() - net.out.bias
+    net.out.bias.copy_(y.double().mean().to(net.out.bias.dtype) - offset)
+
+
+def few_shot_fit(cfg: DictConfig, source_dir: Path, processed_wire: Path, out_dir: Path, init: bool,
+                 normalization: Normalization | None = None):
+    """One few-shot model: NN10 (the source's weights where ``init``, else fresh) trained on the slice (normalized
+    on it unless ``normalization`` is given), early-stopped on the wire's validation split;
+    ``(net, normalization, FitResult, training windows, slice start [s])``."""
     t = cfg.train
     source, card = load_net(Path(source_dir))
     arch = ArchSpec(**{**card["architecture"], "inputs": tuple(card["architecture"]["inputs"])})
-    train_ds, norm, _ = few_shot_slice(Path(processed_wire), float(cfg.crosswire.few_shot_seconds), arch.inputs,
-                                       str(cfg.crosswire.few_shot_slice))
+    train_ds, norm, start_s = few_shot_slice(Path(processed_wire), float(cfg.crosswire.few_shot_seconds),
+                                             arch.inputs, str(cfg.crosswire.few_shot_slice), normalization)
     val_ds = WindowDataset.from_processed(processed_wire, "val", arch.inputs, normalization=norm)
     torch.manual_seed(int(t.seed))
     module = SelfSensingModule(arch, lr=float(t.lr), betas=tuple(t.betas), output_bias_mm=float(train_ds.target.mean()))
     if init:
         module.net.load_state_dict(source.state_dict())
+    else:
+        start_alive(module.net, train_ds)
     fitted = fit(module, train_ds, val_ds, t, Path(out_dir))
-    net = module.net.eval()
-    val, test = (judged.model_rmse_mm(net, Path(processed_wire), split, arch.inputs, norm) for split in ("val", "test"))
+    return module.net.eval(), norm, fitted, train_ds, start_s
+
+
+def _few_shot(cfg_dict: dict, source_dir: str, processed_wire: str, out_dir: str, init: bool) -> dict:
+    torch.set_num_threads(1)
+    cfg = OmegaConf.create(cfg_dict)
+    net, norm, fitted, train_ds, _ = few_shot_fit(cfg, Path(source_dir), Path(processed_wire), Path(out_dir), init)
+    inputs = tuple(net.spec.inputs)
+    val, test = (judged.model_rmse_mm(net, Path(processed_wire), split, inputs, norm) for split in ("val", "test"))
     return {"val_rmse_mm": val, "test_rmse_mm": test, "epochs": fitted.epochs, "best_epoch": fitted.best_epoch,
             "fit_seconds": fitted.seconds, "stopped_by": fitted.stopped_by,
             "train_windows": len(train_ds)}
@@ -257,9 +341,11 @@ def markdown(result: dict) -> str:
         off = result["transfer_input_offset_sigma"][i]
         lines.append(f"| {i} | " + " | ".join(", ".join(f"{n.split('_')[0]} {z:+.1f}" for n, z in off[j].items())
                                               for j in wires) + " |")
+    spread_note = f" (the first of {SPREAD_PIECES} equal pieces evenly spaced over the log)" \
+        if fs["slice"] == "spread" else ""
     lines += ["", f"## Few-shot calibration: {fs['seconds']:g} s of the target wire's log, test RMSE [mm]", "",
               f"The {fs['seconds']:g} s: `{fs['slice']}` (`crosswire.few_shot_slice`), starting at *from* in the "
-              f"training log. Baselines fitted on the same {fs['seconds']:g} s. *vs full data*: test RMSE over that "
+              f"training log{spread_note}. Baselines fitted on the same {fs['seconds']:g} s. *vs full data*: test RMSE over that "
               "of the wire's NN10 trained on its whole training log.", "",
               "| target wire | from [s] | type-1 model unchanged | fine-tuned | scratch | constant | linear | "
               f"fine-tuned / linear ({split}) | scratch / linear ({split}) | fine-tuned vs full data | "
@@ -285,6 +371,25 @@ def check_names(c: DictConfig, b: DictConfig) -> None:
     bl.judge_split(b)
 
 
+def few_shot_config(c: DictConfig, common: list[str]) -> dict:
+    """The few-shot fits' config: the source wire's training config with ``crosswire.few_shot_train`` over it."""
+    train_cfg = OmegaConf.to_container(compose_config("train", [f"wire={c.few_shot_source}", *common]), resolve=True)
+    train_cfg["train"].update(OmegaConf.to_container(c.few_shot_train, resolve=True))
+    train_cfg["crosswire"] = {"few_shot_seconds": float(c.few_shot_seconds), "few_shot_slice": str(c.few_shot_slice)}
+    return train_cfg
+
+
+def train_and_few_shot(c: DictConfig, trainings: list, few_shots: list, source_trained_here: bool) -> list[dict]:
+    """Run the per-wire trainings and the few-shot fits (joblib-delayed calls), ``crosswire.n_jobs`` at a time;
+    the few-shot fits' results. One pool where the few-shot source is trained already: the short few-shot fits
+    fill the core that the shorter of two trainings leaves idle."""
+    pool = Parallel(n_jobs=int(c.n_jobs))
+    if source_trained_here:  # the few-shot fits start from the source's model: train it first
+        pool(trainings)
+        return pool(few_shots)
+    return pool(trainings + few_shots)[len(trainings):]
+
+
 def run_stage(cfg: DictConfig) -> dict:
     from smasense.tracking.mlflow_utils import stage_run
 
@@ -297,8 +402,13 @@ def run_stage(cfg: DictConfig) -> dict:
               f"paths.processed={processed}", f"paths.models={models}", "tracking.experiment=crosswire",
               *(["tracking.enabled=false"] if not cfg.tracking.get("enabled", True) else [])]
     to_train = [w for w in wires if not (w in c.reuse_trained and (models / w / model / "model_card.json").exists())]
-    if to_train:
-        Parallel(n_jobs=int(c.n_jobs))(delayed(_train_wire)([f"wire={w}", *common]) for w in to_train)
+    source = str(c.few_shot_source)
+    jobs = [(w, init) for w in wires if w != source for init in (True, False)]
+    few_shot_cfg = few_shot_config(c, common)
+    runs = train_and_few_shot(c, [delayed(_train_wire)([f"wire={w}", *common]) for w in to_train], [
+        delayed(_few_shot)(few_shot_cfg, str(models / source / model), str(processed / w),
+                           str(models / w / f"{model}_few_shot_{'fine_tuned' if init else 'scratch'}"), init)
+        for w, init in jobs], source_trained_here=source in to_train)
     result: dict = {"wires": wires, "model": model, "per_wire": {}, "transfer_rmse_mm": {}}
     nets = {w: load_net(models / w / model) for w in wires}
     b = cfg.baselines
@@ -315,15 +425,6 @@ def run_stage(cfg: DictConfig) -> dict:
     result["transfer_input_offset_sigma"] = {  # why an unchanged model collapses: its inputs leave its range
         i: {j: input_offset_sigma(Normalization.from_dict(card["normalization"]), processed / j) for j in wires}
         for i, (_, card) in nets.items()}
-    source = str(c.few_shot_source)
-    targets = [w for w in wires if w != source]
-    train_cfg = OmegaConf.to_container(compose_config("train", [f"wire={source}", *common]), resolve=True)
-    train_cfg["train"].update(OmegaConf.to_container(c.few_shot_train, resolve=True))
-    train_cfg["crosswire"] = {"few_shot_seconds": float(c.few_shot_seconds), "few_shot_slice": str(c.few_shot_slice)}
-    jobs = [(w, init) for w in targets for init in (True, False)]
-    runs = Parallel(n_jobs=int(c.n_jobs))(delayed(_few_shot)(
-        train_cfg, str(models / source / model), str(processed / w), str(models / w / f"{model}_few_shot_{tag}"), init)
-        for w, init in jobs for tag in [("fine_tuned" if init else "scratch")])
     result["few_shot"] = {"source": source, "seconds": float(c.few_shot_seconds), "slice": str(c.few_shot_slice),
                           "targets": {}}
     for (w, init), r in zip(jobs, runs):
