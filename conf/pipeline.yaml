@@ -132,7 +132,7 @@ crosswire:
   n_jobs: 2                     # trainings in parallel, one core each
   few_shot_source: type1
   few_shot_seconds: 60
-  # which 60 s: first | most_motion | coverage | spread (nets/crosswire.py). spread: 6 pieces of 10 s evenly over
+  # which 60 s: first | most_motion | coverage | spread | covering (nets/crosswire.py). spread: 6 pieces of 10 s over
   # the log: the one stretch of most_motion covered 66 % of type 3's operating states and failed between them
   # (scripts/crosswire_few_shot_diagnosis.py)
   few_shot_slice: spread

@@ -43,12 +43,15 @@ from smasense.nets.train import load_net, predict
 # name -> overrides of crosswire (dotted keys under it) on top of the stage's config
 VARIANTS: dict[str, dict] = {
     "stage": {},
+    "before": {"few_shot_slice": "most_motion", "few_shot_train.lr_schedule": {"kind": "constant"},  # the former
+               "few_shot_train.patience": 5, "few_shot_train.max_epochs": 40},                      # settings
     "most_motion": {"few_shot_slice": "most_motion"},
     "first": {"few_shot_slice": "first"},
     "coverage": {"few_shot_slice": "coverage"},
     "coverage_8_bins": {"few_shot_slice": "coverage", "coverage_bins": 8},    # the grid's sensitivity
     "coverage_12_bins": {"few_shot_slice": "coverage", "coverage_bins": 12},
     "spread": {"few_shot_slice": "spread"},
+    "covering": {"few_shot_slice": "covering"},
     "spread_3": {"few_shot_slice": "spread", "spread_pieces": 3},     # the pieces' sensitivity
     "spread_12": {"few_shot_slice": "spread", "spread_pieces": 12},
     "lr3e-4": {"few_shot_train.lr": 3.0e-4},

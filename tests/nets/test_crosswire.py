@@ -67,6 +67,21 @@ def test_coverage_slice_is_where_the_log_s_states_are_visited():
     assert slice_start(d, 2_000, "coverage", step=1000, inputs=r[:, None]) in (1_000, 2_000)
 
 
+def test_covering_pieces_add_the_most_unseen_states_without_overlap():
+    """*covering*: greedily, each piece the one adding the most of the log's not yet visited states: the
+    sweeps through the low and the high half, not a second copy of either; pieces never overlap."""
+    from smasense.nets.crosswire import covering_pieces
+
+    d = np.full(20_000, 0.5)
+    d[2_000:4_000] = np.linspace(0.0, 0.5, 2_000)   # the low half, once
+    d[4_000:6_000] = np.linspace(0.0, 0.5, 2_000)   # the low half again
+    d[12_000:14_000] = np.linspace(0.5, 1.0, 2_000)  # the high half
+    pieces = covering_pieces(d[:, None], 2_000, 2, 1_000)
+    assert [s for s, _ in pieces] in ([2_000, 12_000], [4_000, 12_000]) and all(k == 2_000 for _, k in pieces)
+    starts = [s for s, _ in covering_pieces(d[:, None], 2_000, 5, 1_000)]
+    assert all(b - a >= 2_000 for a, b in zip(starts, starts[1:]))
+
+
 def test_a_fresh_network_starts_alive_at_the_training_mean():
     """A fresh NN10 whose random output weights put its ReLU output below 0 on every window (no gradient: it
     never learns) starts, after start_alive, at the training mean and positive on the windows."""

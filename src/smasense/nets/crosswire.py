@@ -58,7 +58,7 @@ def _train_wire(overrides: list[str]) -> dict:
     return train_one(compose_config("train", overrides))
 
 
-SLICE_PICKS = ("first", "most_motion", "coverage", "spread")
+SLICE_PICKS = ("first", "most_motion", "coverage", "spread", "covering")
 # "spread": the seconds as this many equal pieces; 6 pieces of 60 s are 10 s each, two heatings and coolings
 # (one takes ~5 s: calibrate.min_seconds) and 1 s of windows lost per piece (the window spans 0.9 s)
 SPREAD_PIECES = 6
@@ -100,6 +100,28 @@ def grid_cells(x: np.ndarray, lo: np.ndarray, span: np.ndarray, bins: int | None
     return np.ravel_multi_index(idx.T, (bins,) * x.shape[1])
 
 
+def covering_pieces(signals: np.ndarray, length: int, pieces: int, step: int) -> list[tuple[int, int]]:
+    """``pieces`` non-overlapping pieces of ``length`` samples (starts every ``step``) chosen greedily so that
+    together they visit the most of the log's samples' (signals) cells (:func:`grid_cells`): each next piece the
+    one adding the most not yet visited mass (the greedy rule for maximum coverage)."""
+    x = np.nan_to_num(np.asarray(signals, dtype=np.float64))
+    _, cell = np.unique(grid_cells(x, x.min(axis=0), np.ptp(x, axis=0)), return_inverse=True)
+    cells, blocks, per_piece = int(cell.max()) + 1, len(x) // step, max(length // step, 1)
+    visits = np.bincount(np.arange(blocks * step) // step * cells + cell[:blocks * step],
+                         minlength=blocks * cells).reshape(blocks, cells)
+    cum = np.vstack([np.zeros((1, cells), np.int64), np.cumsum(visits, axis=0)])
+    seen_by = (cum[per_piece:] - cum[:-per_piece]) > 0          # per candidate start block: the cells it visits
+    mass = np.bincount(cell, minlength=cells) / len(cell)
+    free, seen, chosen = np.ones(len(seen_by), bool), np.zeros(cells, bool), []
+    for _ in range(min(pieces, len(seen_by))):
+        gain = np.where(free, (seen_by & ~seen) @ mass, -1.0)
+        k = int(np.argmax(gain))
+        chosen.append(k)
+        seen |= seen_by[k]
+        free[max(k - per_piece + 1, 0):k + per_piece] = False  # no overlap with the chosen piece
+    return [(k * step, length) for k in sorted(chosen)]
+
+
 def coverage_scores(signals: np.ndarray, n: int, step: int, bins: int | None = None) -> np.ndarray:
     """Per slice start ``k * step`` (``n`` samples, whole steps): the share of the log's samples lying in the
     cells of a ``bins``-per-signal grid (default :data:`COVERAGE_BINS`) over the log's range that the slice
@@ -118,12 +140,16 @@ def coverage_scores(signals: np.ndarray, n: int, step: int, bins: int | None = N
 
 def slice_pieces(table, n: int, pick: str, step: int, inputs: tuple[str, ...]) -> list[tuple[int, int]]:
     """``(start, length)`` of the piece(s) of the training log making up the few-shot ``n`` samples: one piece
-    (:func:`slice_start`), or for *spread* :data:`SPREAD_PIECES` equal pieces at evenly spaced starts over the
-    whole log (a calibration log that samples the wire's whole operation, not one stretch of it)."""
+    (:func:`slice_start`), or :data:`SPREAD_PIECES` equal pieces: for *spread* at evenly spaced starts over the
+    whole log (a calibration log that samples the wire's whole operation, not one stretch of it), for
+    *covering* those that together visit the most of the log's states (:func:`covering_pieces`)."""
     if pick == "spread":
         length = n // SPREAD_PIECES
         last = max(table.num_rows - length, 0)
         return [(int(s) // step * step, length) for s in np.linspace(0, last, SPREAD_PIECES)]
+    if pick == "covering":
+        signals = np.column_stack([table.column(c).to_numpy() for c in (*inputs, "d_mm")])
+        return covering_pieces(signals, n // SPREAD_PIECES, SPREAD_PIECES, step)
     start = slice_start(table.column("d_mm").to_numpy(), n, pick, step=step,
                         inputs=np.column_stack([table.column(c).to_numpy() for c in inputs]))
     return [(start, n)]
