@@ -132,9 +132,10 @@ crosswire:
   n_jobs: 2                     # trainings in parallel, one core each
   few_shot_source: type1
   few_shot_seconds: 60
-  # which 60 s: first | most_motion | coverage | spread | covering (nets/crosswire.py). spread: 6 pieces of 10 s over
-  # the log: the one stretch of most_motion covered 66 % of type 3's operating states and failed between them
-  # (scripts/crosswire_few_shot_diagnosis.py)
+  # which 60 s: first | most_motion | coverage | spread | covering (nets/crosswire.py). spread: 6 pieces of 10 s
+  # evenly over the log: the one stretch of most_motion covered 66 % of type 3's operating states and failed between
+  # them. Which 60 s decides much (scripts/crosswire_few_shot_diagnosis.py: 3 or 12 pieces, or covering, pass other
+  # wires and fail these): a known limit of 60 s cut from a random log
   few_shot_slice: spread
   few_shot_train:               # both the fine-tuned and the from-scratch model
     windows_per_epoch: 20000

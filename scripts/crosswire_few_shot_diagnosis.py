@@ -3,7 +3,8 @@
 Per target wire, the stage's own fit (:func:`smasense.nets.crosswire.few_shot_fit`) under variants of its
 settings, fine-tuned beside scratch, each printed with the figures that tell the explanations apart:
 
-- coverage: the share of validation windows whose R or P lies outside the slice's range (``val out [%]``), and
+- coverage: the share of the training log's samples in the (R, P, d) cells the slice visits (``coverage``), the
+  share of validation windows whose R or P lies outside the slice's range (``val out [%]``), and
   the model's and the linear fit's validation RMSE inside and outside that range: sigmoids saturate where a line
   extrapolates;
 - overfitting: the training RMSE on the slice at the kept epoch beside the validation RMSE;
@@ -15,7 +16,8 @@ settings, fine-tuned beside scratch, each printed with the figures that tell the
         paths.processed=/work/main/data/processed paths.models=/work/main/models
 
 VARIANTS: ``all`` or a comma list of the names in :data:`VARIANTS` (``stage``: the stage's settings as
-configured; ``a+b``: both variants' settings). KEY=VALUE are crosswire-stage overrides applied to every variant (profile=full by default).
+configured; ``a+b``: both variants' settings). KEY=VALUE are crosswire-stage overrides applied to every
+variant (profile=full by default).
 Models are written under a temporary folder, never into paths.models.
 """
 
@@ -34,7 +36,6 @@ from omegaconf import OmegaConf
 from smasense.config import compose_config
 from smasense.features.dataset import WindowDataset
 from smasense.features.normalization import Normalization
-from smasense.features.preprocess import load_spec
 from smasense.nets import baselines as bl
 from smasense.nets import crosswire
 from smasense.nets.crosswire import COVERAGE_BINS, SPREAD_PIECES, grid_cells, few_shot_config, few_shot_fit
@@ -140,7 +141,8 @@ def main(argv: list[str]) -> None:
     overrides = [a for a in argv if "=" in a]
     cfg = compose_config("crosswire", ["profile=full", "tracking.enabled=false", *overrides])
     OmegaConf.set_struct(cfg, False)  # a variant may replace a whole section (e.g. the lr schedule)
-    print("| wire | variant | kind | from [s] | coverage [%] | val / linear | val RMSE [mm] | linear val [mm] | test RMSE [mm] | val out [%] "
+    print("| wire | variant | kind | from [s] | coverage [%] | val / linear | val RMSE [mm] | linear val [mm] "
+          "| test RMSE [mm] | val out [%] "
           "| val in range: model / linear [mm] | val out of range: model / linear [mm] | train RMSE at kept [mm] "
           "| epochs | kept | stopped by | fit s |")
     print("|---|---|---|" + "---:|" * 11 + "---|---:|")

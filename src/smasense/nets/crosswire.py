@@ -23,6 +23,8 @@ the slice's R, P range, the line 0.049), so ``spread`` takes the 60 s as 6 piece
 a constant rate with patience 5 stopped on validation noise (kept epoch 2-3) and the 40-epoch cap stopped
 type 2's scratch model, so the fits take the per-wire training's plateau schedule and patience; and on the
 spread slice a fresh network's ReLU output started negative on every window (:func:`start_alive`).
+Known limit: which 60 s decides much; on five wires no rule (spread in 3, 6 or 12 pieces, covering) passes every
+wire, and a ReLU output can still die during the first epoch (type 3, spread in 3 pieces).
 """
 
 from __future__ import annotations
@@ -371,8 +373,8 @@ def markdown(result: dict) -> str:
         if fs["slice"] == "spread" else ""
     lines += ["", f"## Few-shot calibration: {fs['seconds']:g} s of the target wire's log, test RMSE [mm]", "",
               f"The {fs['seconds']:g} s: `{fs['slice']}` (`crosswire.few_shot_slice`), starting at *from* in the "
-              f"training log{spread_note}. Baselines fitted on the same {fs['seconds']:g} s. *vs full data*: test RMSE over that "
-              "of the wire's NN10 trained on its whole training log.", "",
+              f"training log{spread_note}. Baselines fitted on the same {fs['seconds']:g} s. *vs full data*: test "
+              "RMSE over that of the wire's NN10 trained on its whole training log.", "",
               "| target wire | from [s] | type-1 model unchanged | fine-tuned | scratch | constant | linear | "
               f"fine-tuned / linear ({split}) | scratch / linear ({split}) | fine-tuned vs full data | "
               "scratch vs full data | fine-tuned / scratch |", "|---|" + "---:|" * 11]
