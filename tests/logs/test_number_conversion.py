@@ -211,3 +211,22 @@ def test_long_numbers_below_one_stay_on_the_decimal_lines_fast_form():
     end, values = decimal_line(texts)
     assert end == len(",".join(texts)) + 1
     assert_bits_of_float(texts, values)
+
+
+def test_eight_digits_at_once_count_and_value_as_the_digit_loop():
+    """``reader._eight_digits`` (8 bytes at once) against the digits' count and value read one by one: every
+    run of 0 to 8 digits followed by each byte value that is no digit (the bytes next to '0'..'9', ':' and '/',
+    and those whose low nibble is a digit's, 0xB5, 0x35 with another high nibble), and random bytes."""
+    rng = random.Random(18)
+    others = [b for b in range(256) if not 48 <= b <= 57]
+    words = []
+    for count in range(9):
+        for other in others:
+            digits = bytes(rng.choice(b"0123456789") for _ in range(count))
+            words.append((digits + bytes([other]) + bytes(rng.randrange(256) for _ in range(7)))[:8])
+    words += [bytes(rng.randrange(256) for _ in range(8)) for _ in range(2000)]
+    for word in words:
+        count = next((k for k, b in enumerate(word) if not 48 <= b <= 57), 8)
+        expected = (count, int(word[:count]) if count else 0)
+        got = reader._eight_digits(np.uint64(int.from_bytes(word, "little")))
+        assert got == expected, (word, got, expected)
