@@ -11,6 +11,7 @@ import warnings
 from decimal import Decimal
 
 import numpy as np
+from numba import njit
 
 from smasense.logs import reader
 
@@ -225,8 +226,16 @@ def test_eight_digits_at_once_count_and_value_as_the_digit_loop():
             digits = bytes(rng.choice(b"0123456789") for _ in range(count))
             words.append((digits + bytes([other]) + bytes(rng.randrange(256) for _ in range(7)))[:8])
     words += [bytes(rng.randrange(256) for _ in range(8)) for _ in range(2000)]
-    for word in words:
-        count = next((k for k, b in enumerate(word) if not 48 <= b <= 57), 8)
-        expected = (count, int(word[:count]) if count else 0)
-        got = reader._eight_digits(np.uint64(int.from_bytes(word, "little")))
-        assert got == expected, (word, got, expected)
+    got = _eight_digits_of(np.array([int.from_bytes(word, "little") for word in words], dtype=np.uint64))
+    for word, count, value in zip(words, *got):
+        expected = next((k for k, b in enumerate(word) if not 48 <= b <= 57), 8)
+        assert (count, value) == (expected, int(word[:expected]) if expected else 0), word
+
+
+@njit
+def _eight_digits_of(words):
+    """``reader._eight_digits`` (an intrinsic: callable in compiled code only) of each word."""
+    counts, values = np.empty(len(words), np.int64), np.empty(len(words), np.int64)
+    for k in range(len(words)):
+        counts[k], values[k] = reader._eight_digits(words[k])
+    return counts, values

@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 from llvmlite import ir
 from numba import njit, types
-from numba.cpython.unsafe.numbers import leading_zeros, trailing_zeros
+from numba.cpython.unsafe.numbers import leading_zeros
 from numba.extending import intrinsic
 
 from smasense.logs.errors import IngestError
@@ -411,7 +411,7 @@ _EL_LO = np.array([t & (2 ** 64 - 1) for t, _ in _EL_POW10], dtype=np.uint64)
 _EL_BIN_EXP = np.array([b for _, b in _EL_POW10], dtype=np.int64)
 del _EL_POW10
 _U9_MASK, _U_ONE = np.uint64(0x1FF), np.uint64(1)
-_U_ZERO, _U_THREE, _U_32, _U_52, _U_63 = np.uint64(0), np.uint64(3), np.uint64(32), np.uint64(52), np.uint64(63)
+_U_ZERO, _U_THREE, _U_52, _U_63 = np.uint64(0), np.uint64(3), np.uint64(52), np.uint64(63)
 _U_2_53, _U_52_MASK = np.uint64(1 << 53), np.uint64((1 << 52) - 1)
 
 
@@ -440,30 +440,41 @@ def _load_u64(typingctx, buf, at):
     return sig, codegen
 
 
-# for ``_eight_digits``: bytes of a little-endian word (each byte's high nibble, low nibble, "0" in each byte...)
-_U_HIGH_NIBBLES, _U_LOW_NIBBLES = np.uint64(0xF0F0F0F0F0F0F0F0), np.uint64(0x0F0F0F0F0F0F0F0F)
-_U_ZERO_CHARS, _U_SIXES = np.uint64(0x3030303030303030), np.uint64(0x0606060606060606)
-_U_8, _U_10, _U_16, _U_64 = np.uint64(8), np.uint64(10), np.uint64(16), np.uint64(64)
-_U_BYTES_0_4 = np.uint64(0x000000FF000000FF)
-_U_100_1000000, _U_1_10000 = np.uint64(100 + (1000000 << 32)), np.uint64(1 + (10000 << 32))
+@intrinsic
+def _eight_digits(typingctx, word):
+    """(count, value) of the decimal digits that begin the 8 bytes of the uint64 ``word`` (little-endian: its
+    lowest byte first), up to the first other byte: 0 to 8 digits converted at once, without a branch (SWAR, as
+    in Lemire's fast_float ``parse_eight_digits``). A byte is a digit where its high nibble is 3 and its low
+    nibble at most 9 (nibble-wise: no carry between bytes); the digits' low nibbles are shifted to the word's
+    top (its last places) so that the bytes after them become zeros before them, and pairs, fours and eights
+    of digits are combined by three multiplications. LLVM IR written here (an intrinsic, inlined as it is):
+    as a numba function inlined at each of its uses it added 5 s to the scanners' compile time."""
+    if word != types.uint64:
+        return None
+    sig = types.UniTuple(types.int64, 2)(types.uint64)
 
+    def codegen(context, builder, signature, args):
+        i64 = ir.IntType(64)
 
-@njit(cache=True, inline="always")
-def _eight_digits(word):
-    """(count, value) of the decimal digits that begin the 8 bytes of ``word`` (little-endian: its lowest byte
-    first), up to the first other byte: 0 to 8 digits converted at once, without a branch (SWAR, as in
-    Lemire's simdjson/fast_float ``parse_eight_digits``). A byte is a digit where its high nibble is 3 and its
-    low nibble at most 9 (nibble-wise: no carry between bytes); the digits are shifted to the word's top (its
-    last places) so that the bytes after them are zeros before them, and pairs, fours and eights of digits
-    are combined by three multiplications."""
-    low = word & _U_LOW_NIBBLES
-    other = ((word & _U_HIGH_NIBBLES) ^ _U_ZERO_CHARS) | ((low + _U_SIXES) & _U_HIGH_NIBBLES)
-    count = trailing_zeros(other) >> _U_THREE  # the first non-digit's byte (8: none; cttz(0) is 64)
-    shift = _U_64 - (count << _U_THREE)
-    v = (low << (shift >> _U_ONE)) << (shift - (shift >> _U_ONE))  # two shifts: a shift by 64 is undefined
-    v = v * _U_10 + (v >> _U_8)
-    v = ((v & _U_BYTES_0_4) * _U_100_1000000 + ((v >> _U_16) & _U_BYTES_0_4) * _U_1_10000) >> _U_32
-    return np.int64(count), np.int64(v)
+        def const(x):
+            return ir.Constant(i64, x)
+
+        w = args[0]
+        low = builder.and_(w, const(0x0F0F0F0F0F0F0F0F))
+        other = builder.or_(builder.xor(builder.and_(w, const(0xF0F0F0F0F0F0F0F0)), const(0x3030303030303030)),
+                            builder.and_(builder.add(low, const(0x0606060606060606)), const(0xF0F0F0F0F0F0F0F0)))
+        count = builder.lshr(builder.cttz(other, ir.Constant(ir.IntType(1), 0)), const(3))  # 8: all digits
+        shift = builder.sub(const(64), builder.shl(count, const(3)))
+        half = builder.lshr(shift, const(1))  # two shifts: one by 64 is undefined
+        v = builder.shl(builder.shl(low, half), builder.sub(shift, half))
+        v = builder.add(builder.mul(v, const(10)), builder.lshr(v, const(8)))
+        pairs = const(0x000000FF000000FF)
+        v = builder.lshr(builder.add(builder.mul(builder.and_(v, pairs), const(100 + (1000000 << 32))),
+                                     builder.mul(builder.and_(builder.lshr(v, const(16)), pairs),
+                                                 const(1 + (10000 << 32)))), const(32))
+        return context.make_tuple(builder, signature.return_type, (count, v))
+
+    return sig, codegen
 
 
 @njit(cache=True, inline="always")
