@@ -1178,11 +1178,7 @@ class _ChunkBuilder:
                                header[len(_UTF8_BOM):] if header.startswith(_UTF8_BOM) else header)
         pos = 0
         while pos < len(block):
-            capacity = (len(block) - pos) // 16 + 64
-            # column-major: each column of ``values`` is contiguous for the column-wise checks and conversions
-            values = np.empty((4, capacity)).T
-            flags = np.empty(capacity, dtype=np.uint8)
-            spans = np.empty((capacity, 2), dtype=np.int64)
+            values, flags, spans = _scan_arrays((len(block) - pos) // 16 + 64)
             slow_before = self.flag_lines[7]
             n, end = scan_block(self.scan, block, pos, self.delimiter, self.decimal, self.fmt.slot, values, flags,
                                 spans, self.flag_lines, self.odd, spacing=self.spacing_arrays)
@@ -1193,7 +1189,9 @@ class _ChunkBuilder:
                 pos, self.line = end, self.line + n
             else:  # a header of another column order: the lines after it are scanned again with its mapping
                 pos, self.line = int(spans[remap_at, 1]), self.line + remap_at + 1
+            del values, flags, spans  # (their memory serves the next scan where the chunk's reader drops it)
             yield chunk
+            del chunk
         for bit in _COUNTED_BITS:
             self.notes.flag_lines[1 << bit] = int(self.flag_lines[bit])
         self.notes.slow_lines = int(self.flag_lines[7])
@@ -1593,6 +1591,31 @@ def header_starts(raw: bytes, names: set[str]) -> list[int]:
 # one after the other. At most one is kept (bounded memory); a reader that finds none (the first file, or two
 # files read at once) makes its own.
 _SPARE_BUFFER: list[bytearray] = []
+# the memory of the last scan's ``values``, ``flags`` and ``spans`` (``_scan_arrays``), for one block at most
+_SPARE_SCAN: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+_MAX_SPARE_LINES = BLOCK_BYTES // 16 + 64
+
+
+def _scan_arrays(capacity: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``values`` (column-major: each column contiguous for the column-wise checks and conversions), ``flags`` and
+    ``spans`` for a scan of ``capacity`` lines, in the memory of the scan before where nothing holds it any more
+    (no chunk, no kept rows that are views of it: their reference counts say so), else in new memory. New
+    memory is faulted in and zeroed by the kernel as it is first written: 3-4 ms of a 300 k-row log of pandas'
+    to_csv or a DAQ's decimals, whose scan takes 15-25 ms."""
+    memory = None
+    if _SPARE_SCAN:
+        memory, flags, spans = _SPARE_SCAN.pop()
+        # 2: the name here and getrefcount's argument; a view of the memory (values[:n], a kept column) is one more
+        if not (len(flags) >= capacity and sys.getrefcount(memory) == 2 and sys.getrefcount(flags) == 2
+                and sys.getrefcount(spans) == 2):
+            memory = None
+    if memory is None:
+        memory, flags, spans = np.empty(4 * capacity), np.empty(capacity, np.uint8), np.empty((capacity, 2), np.int64)
+    if len(flags) <= _MAX_SPARE_LINES:
+        _SPARE_SCAN[:] = [(memory, flags, spans)]
+    return memory[:4 * capacity].reshape(4, capacity).T, flags[:capacity], spans[:capacity]
+
+
 def _scanner_spaces(allowed: frozenset | None) -> int:
     """The spaces the scanner expects at a field's place (``_scan_lines``' ``lead``, ``trail``) for the whitespace
     ``allowed`` there (``_ChunkBuilder._spacing_habit``)."""
