@@ -67,6 +67,8 @@ def test_random_16_to_19_digit_numbers_read_as_float_does():
     assert_bits_of_float(texts, values)
     values, _ = scanned(texts, scan=reader._scan)  # the ADC scanner: integer lines tried first
     assert_bits_of_float(texts, values)
+    values, _ = scanned(texts, scan=reader._scan_long_decimals)  # fractions read by words
+    assert_bits_of_float(texts, values)
 
 
 def test_numbers_of_up_to_18_digits_of_a_normal_value_stay_in_the_scanner():
@@ -75,9 +77,10 @@ def test_numbers_of_up_to_18_digits_of_a_normal_value_stay_in_the_scanner():
     rng = random.Random(15)
     texts = [t for t in random_texts(rng, 80_000) if len(t.split("e")[0].strip("-").replace(".", "").lstrip("0")) <= 18
              and MIN_NORMAL <= abs(float(t)) < np.inf]
-    values, compiled = scanned(texts, long_capacity=0)
-    assert compiled[:len(texts)].all(), [t for t, c in zip(texts, compiled) if not c][:5]
-    assert_bits_of_float(texts, values)
+    for scan in (reader._scan_decimals_first, reader._scan_long_decimals):
+        values, compiled = scanned(texts, long_capacity=0, scan=scan)
+        assert compiled[:len(texts)].all(), [t for t, c in zip(texts, compiled) if not c][:5]
+        assert_bits_of_float(texts, values)
 
 
 def exact_ties(rng: random.Random, count: int) -> list[tuple[int, int]]:
@@ -212,6 +215,20 @@ def test_long_numbers_below_one_stay_on_the_decimal_lines_fast_form():
     end, values = decimal_line(texts)
     assert end == len(",".join(texts)) + 1
     assert_bits_of_float(texts, values)
+    values, compiled = scanned(texts * 8, scan=reader._scan_long_decimals)  # (a block's end: 16 bytes left)
+    assert compiled.all()
+    assert_bits_of_float(texts * 8, values)
+
+
+def test_the_scanner_of_long_fractions_is_taken_for_pandas_to_csv_numbers_only():
+    # a choice of speed (both scanners give float's bits, tests above): wrong, DAQ decimals were read 5 % slower
+    to_csv = b"".join(b"%.3f,%r,%r,%r\n" % (k / 1000, 0.1 * k + 1 / 3, 4.98665084916 + k / 7, -k / 9e5)
+                      for k in range(1, 40))
+    daq = b"".join(b"%.3f,%.5f,%.4f,%.5f\n" % (k / 1000, 0.1 * k, 4.98 + k / 7, -k / 9e5) for k in range(1, 40))
+    assert reader._long_fractions(np.frombuffer(to_csv, np.uint8), ".")
+    assert not reader._long_fractions(np.frombuffer(daq, np.uint8), ".")
+    assert reader._long_fractions(np.frombuffer(to_csv.replace(b".", b"_").replace(b",", b";").replace(b"_", b","),
+                                                np.uint8), ",")
 
 
 def test_eight_digits_at_once_count_and_value_as_the_digit_loop():

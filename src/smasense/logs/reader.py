@@ -480,9 +480,10 @@ def _eight_digits(typingctx, word):
 @njit(cache=True, inline="always")
 def _sixteen_digits(buf, q, n, mant):
     """``mant`` continued by up to 16 decimal digits at ``buf[q:n]``, read as two words (the second where the
-    first is all digits): (mant, the position after them). A fraction of pandas' 17-digit numbers is read 12 %
-    faster than digit by digit; not the integer parts (one to three digits), where the word's latency costs
-    more than the digits' loop."""
+    first is all digits): (mant, the position after them). pandas' 17-digit fractions are read 12 % faster than
+    digit by digit (the scanner of 300 k such rows 26 -> 23 ms), a DAQ's 3 to 5 decimals 5 % slower (a word's
+    latency costs more than a short loop): ``_scan_long_decimals`` only; nor the integer parts (one to three
+    digits)."""
     if q + 16 <= n:
         count, value = _eight_digits(_load_u64(buf, q))
         mant = mant * _POW10_INT[count] + value
@@ -723,7 +724,7 @@ def _plain_line(buf, pos, delimiter, slot, values, line):
 
 
 @njit(cache=True, inline="always")
-def _decimal_line(buf, pos, delimiter, decimal, slot, values, line):
+def _decimal_line(buf, pos, delimiter, decimal, slot, values, line, long_fractions=False):
     """The next commonest lines, a DAQ's physical units: plain decimal numbers (``[-]digits[<decimal>digits]``,
     at most 18 digits in all, leading zeros counted but those of a number below 1, ``0.000123``) between
     delimiters, ended by LF or CRLF. Returns the position after the LF, or -1 (the general scanner decides), as
@@ -758,8 +759,9 @@ def _decimal_line(buf, pos, delimiter, decimal, slot, values, line):
                 while q < n and buf[q] == 48:
                     q += 1
                 width = f - q  # (the fraction's digits are added below)
-            mant, q = _sixteen_digits(buf, q, n, mant)
-            while q < n:  # what is left of a longer fraction
+            if long_fractions:  # (a constant of the compiled scanner: DAQ decimals are read faster without)
+                mant, q = _sixteen_digits(buf, q, n, mant)
+            while q < n:  # (what is left of) the fraction
                 digit = np.int64(buf[q]) - 48
                 if digit < 0 or digit > 9:
                     break
@@ -795,23 +797,24 @@ def _decimal_line(buf, pos, delimiter, decimal, slot, values, line):
     return p
 
 
-def _make_scan(decimals_first: bool):
+def _make_scan(decimals_first: bool, long_fractions: bool = False):
     """The scanner, compiled with the fast forms tried in the order a variant's lines take them: an ADC log's
     integer lines first, a physical-unit log's decimal lines first (both forms give the same values for a line
     both accept, so the order changes only the speed; a constant, so each compiled loop has one order only:
-    a run-time choice slowed the integer lines by 15 %)."""
+    a run-time choice slowed the integer lines by 15 %). ``long_fractions``: a decimal line's fraction is read
+    by words (``_sixteen_digits``): pandas' 17-digit numbers faster, a DAQ's 3 to 5 decimals slower."""
 
     @njit(cache=True)
     def scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, longs, lead, trail):
         return _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, longs,
-                           decimals_first, lead, trail)
+                           decimals_first, long_fractions, lead, trail)
 
     return scan
 
 
 @njit(cache=True, inline="always")
 def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, longs, decimals_first,
-                lead, trail):
+                long_fractions, lead, trail):
     """Split ``buf[pos:]`` (whole lines) into lines in one pass; parse those in the strict form into ``values``.
 
     ``flags[k]``: the repairs seen on line k, or ``_SLOW`` for a line the reference path must read.
@@ -835,13 +838,13 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
     while pos < n and line < capacity:
         if all_mapped:
             if decimals_first:
-                p = _decimal_line(buf, pos, delimiter, decimal, slot, values, line)
+                p = _decimal_line(buf, pos, delimiter, decimal, slot, values, line, long_fractions)
                 if p < 0:
                     p = _plain_line(buf, pos, delimiter, slot, values, line)
             else:
                 p = _plain_line(buf, pos, delimiter, slot, values, line)
                 if p < 0:
-                    p = _decimal_line(buf, pos, delimiter, decimal, slot, values, line)
+                    p = _decimal_line(buf, pos, delimiter, decimal, slot, values, line, long_fractions)
             if p >= 0:
                 if buf[p - 2] == 13:  # a CRLF line end (a digit precedes the LF of an LF one)
                     flags[line] = _CR
@@ -952,6 +955,17 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
 
 _scan = _make_scan(decimals_first=False)               # ADC counts
 _scan_decimals_first = _make_scan(decimals_first=True)  # physical units
+# physical units of 8 and more fraction digits (pandas' to_csv: 17 significant), read by words (``_long_fractions``)
+_scan_long_decimals = _make_scan(decimals_first=True, long_fractions=True)
+_LONG_FRACTION_DIGITS = 8
+
+
+def _long_fractions(block: np.ndarray, decimal: str) -> bool:
+    """Whether most of the first lines of ``block`` hold a number of ``_LONG_FRACTION_DIGITS`` fraction digits or
+    more: ``_scan_long_decimals`` then reads them faster (the same values: it is a choice of speed only)."""
+    lines = block[:4096].tobytes().split(b"\n")[:-1][:20]
+    long_fraction = re.compile(re.escape(decimal.encode()) + rb"[0-9]{%d}" % _LONG_FRACTION_DIGITS)
+    return 2 * sum(bool(long_fraction.search(line)) for line in lines) > len(lines)
 
 
 @njit(cache=True)
@@ -1176,6 +1190,8 @@ class _ChunkBuilder:
             header = before_rows.rstrip(b"\n").rsplit(b"\n", 1)[-1]  # behind a 'sep=' line
             self._judge_habits(self.peek(self.fmt.data_offset, HABIT_SAMPLE_BYTES),
                                header[len(_UTF8_BOM):] if header.startswith(_UTF8_BOM) else header)
+            if self.fmt.variant == "physical" and _long_fractions(block, self.fmt.decimal):
+                self.scan = _scan_long_decimals
         pos = 0
         while pos < len(block):
             values, flags, spans = _scan_arrays((len(block) - pos) // 16 + 64)
