@@ -1612,6 +1612,16 @@ _SPARE_SCAN: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
 _MAX_SPARE_LINES = BLOCK_BYTES // 16 + 64
 
 
+def _count_of_unheld() -> int:
+    """``sys.getrefcount`` of an array that only a local name holds (2 in CPython 3.11: the name and the call's
+    argument; measured rather than assumed, as later versions count borrowed references differently)."""
+    memory = np.empty(1)
+    return sys.getrefcount(memory)
+
+
+_UNHELD = _count_of_unheld()
+
+
 def _scan_arrays(capacity: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``values`` (column-major: each column contiguous for the column-wise checks and conversions), ``flags`` and
     ``spans`` for a scan of ``capacity`` lines, in the memory of the scan before where nothing holds it any more
@@ -1621,9 +1631,9 @@ def _scan_arrays(capacity: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     memory = None
     if _SPARE_SCAN:
         memory, flags, spans = _SPARE_SCAN.pop()
-        # 2: the name here and getrefcount's argument; a view of the memory (values[:n], a kept column) is one more
-        if not (len(flags) >= capacity and sys.getrefcount(memory) == 2 and sys.getrefcount(flags) == 2
-                and sys.getrefcount(spans) == 2):
+        # a view of the memory (values[:n], a kept column) is one reference more
+        if not (len(flags) >= capacity and sys.getrefcount(memory) == _UNHELD and sys.getrefcount(flags) == _UNHELD
+                and sys.getrefcount(spans) == _UNHELD):
             memory = None
     if memory is None:
         memory, flags, spans = np.empty(4 * capacity), np.empty(capacity, np.uint8), np.empty((capacity, 2), np.int64)
