@@ -686,7 +686,7 @@ def _parse_number(buf, p, e, decimal):
 
 
 @njit(cache=True, inline="always")
-def _plain_line(buf, pos, delimiter, slot, values, line):
+def _plain_line(buf, pos, delimiter, slot, values, line, words=True):
     """The commonest line, read without any branch for the rarer forms: unsigned integers of at most 15
     digits (no leading zero) between delimiters, ended by LF or CRLF. Returns the position after the LF, or -1
     (the line is not in this form: the general scanner decides; what was written to ``values`` is then
@@ -697,7 +697,7 @@ def _plain_line(buf, pos, delimiter, slot, values, line):
     for col in range(ncols):
         q = p
         mant = 0
-        if q + 8 <= n:  # an ADC count's digits at once (ADC logs 15 % faster; at most 8: the loop below reads on)
+        if words and q + 8 <= n:  # an ADC count's digits at once (ADC logs 15 % faster; at most 8: the loop reads on)
             count, mant = _eight_digits(_load_u64(buf, q))
             q += count
         while q < n:
@@ -839,8 +839,8 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
         if all_mapped:
             if decimals_first:
                 p = _decimal_line(buf, pos, delimiter, decimal, slot, values, line, long_fractions)
-                if p < 0:
-                    p = _plain_line(buf, pos, delimiter, slot, values, line)
+                if p < 0:  # (digit by digit: words in this rare fallback slowed the decimal lines by 2 %)
+                    p = _plain_line(buf, pos, delimiter, slot, values, line, False)
             else:
                 p = _plain_line(buf, pos, delimiter, slot, values, line)
                 if p < 0:
