@@ -11,6 +11,7 @@ import warnings
 from decimal import Decimal
 
 import numpy as np
+from numba import njit
 
 from smasense.logs import reader
 
@@ -66,6 +67,8 @@ def test_random_16_to_19_digit_numbers_read_as_float_does():
     assert_bits_of_float(texts, values)
     values, _ = scanned(texts, scan=reader._scan)  # the ADC scanner: integer lines tried first
     assert_bits_of_float(texts, values)
+    values, _ = scanned(texts, scan=reader._scan_long_decimals)  # fractions read by words
+    assert_bits_of_float(texts, values)
 
 
 def test_numbers_of_up_to_18_digits_of_a_normal_value_stay_in_the_scanner():
@@ -74,9 +77,10 @@ def test_numbers_of_up_to_18_digits_of_a_normal_value_stay_in_the_scanner():
     rng = random.Random(15)
     texts = [t for t in random_texts(rng, 80_000) if len(t.split("e")[0].strip("-").replace(".", "").lstrip("0")) <= 18
              and MIN_NORMAL <= abs(float(t)) < np.inf]
-    values, compiled = scanned(texts, long_capacity=0)
-    assert compiled[:len(texts)].all(), [t for t, c in zip(texts, compiled) if not c][:5]
-    assert_bits_of_float(texts, values)
+    for scan in (reader._scan_decimals_first, reader._scan_long_decimals):
+        values, compiled = scanned(texts, long_capacity=0, scan=scan)
+        assert compiled[:len(texts)].all(), [t for t, c in zip(texts, compiled) if not c][:5]
+        assert_bits_of_float(texts, values)
 
 
 def exact_ties(rng: random.Random, count: int) -> list[tuple[int, int]]:
@@ -211,3 +215,44 @@ def test_long_numbers_below_one_stay_on_the_decimal_lines_fast_form():
     end, values = decimal_line(texts)
     assert end == len(",".join(texts)) + 1
     assert_bits_of_float(texts, values)
+    values, compiled = scanned(texts * 8, scan=reader._scan_long_decimals)  # (a block's end: 16 bytes left)
+    assert compiled.all()
+    assert_bits_of_float(texts * 8, values)
+
+
+def test_the_scanner_of_long_fractions_is_taken_for_pandas_to_csv_numbers_only():
+    # a choice of speed (both scanners give float's bits, tests above): wrong, DAQ decimals were read 5 % slower
+    to_csv = b"".join(b"%.3f,%r,%r,%r\n" % (k / 1000, 0.1 * k + 1 / 3, 4.98665084916 + k / 7, -k / 9e5)
+                      for k in range(1, 40))
+    daq = b"".join(b"%.3f,%.5f,%.4f,%.5f\n" % (k / 1000, 0.1 * k, 4.98 + k / 7, -k / 9e5) for k in range(1, 40))
+    assert reader._long_fractions(np.frombuffer(to_csv, np.uint8), ".")
+    assert not reader._long_fractions(np.frombuffer(daq, np.uint8), ".")
+    assert reader._long_fractions(np.frombuffer(to_csv.replace(b".", b"_").replace(b",", b";").replace(b"_", b","),
+                                                np.uint8), ",")
+
+
+def test_eight_digits_at_once_count_and_value_as_the_digit_loop():
+    """``reader._eight_digits`` (8 bytes at once) against the digits' count and value read one by one: every
+    run of 0 to 8 digits followed by each byte value that is no digit (the bytes next to '0'..'9', ':' and '/',
+    and those whose low nibble is a digit's, 0xB5, 0x35 with another high nibble), and random bytes."""
+    rng = random.Random(18)
+    others = [b for b in range(256) if not 48 <= b <= 57]
+    words = []
+    for count in range(9):
+        for other in others:
+            digits = bytes(rng.choice(b"0123456789") for _ in range(count))
+            words.append((digits + bytes([other]) + bytes(rng.randrange(256) for _ in range(7)))[:8])
+    words += [bytes(rng.randrange(256) for _ in range(8)) for _ in range(2000)]
+    got = _eight_digits_of(np.array([int.from_bytes(word, "little") for word in words], dtype=np.uint64))
+    for word, count, value in zip(words, *got):
+        expected = next((k for k, b in enumerate(word) if not 48 <= b <= 57), 8)
+        assert (count, value) == (expected, int(word[:expected]) if expected else 0), word
+
+
+@njit
+def _eight_digits_of(words):
+    """``reader._eight_digits`` (an intrinsic: callable in compiled code only) of each word."""
+    counts, values = np.empty(len(words), np.int64), np.empty(len(words), np.int64)
+    for k in range(len(words)):
+        counts[k], values[k] = reader._eight_digits(words[k])
+    return counts, values

@@ -26,13 +26,17 @@ import csv
 import math
 import os
 import re
+import sys
 from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.cpython.unsafe.numbers import leading_zeros
+from numba.extending import intrinsic
 
 from smasense.logs.errors import IngestError
 from smasense.logs.schema import ADC_COLUMNS, PHYSICAL_COLUMNS
@@ -418,20 +422,89 @@ _EL_HI = np.array([t >> 64 for t, _ in _EL_POW10], dtype=np.uint64)
 _EL_LO = np.array([t & (2 ** 64 - 1) for t, _ in _EL_POW10], dtype=np.uint64)
 _EL_BIN_EXP = np.array([b for _, b in _EL_POW10], dtype=np.int64)
 del _EL_POW10
-_U32_MASK, _U32, _U9_MASK, _U_ONE = np.uint64(0xFFFFFFFF), np.uint64(32), np.uint64(0x1FF), np.uint64(1)
+_U9_MASK, _U_ONE = np.uint64(0x1FF), np.uint64(1)
 _U_ZERO, _U_THREE, _U_52, _U_63 = np.uint64(0), np.uint64(3), np.uint64(52), np.uint64(63)
 _U_2_53, _U_52_MASK = np.uint64(1 << 53), np.uint64((1 << 52) - 1)
 
 
 @njit(cache=True, inline="always")
 def _bit_length(x):
-    """The bits of ``x`` > 0 (as Python's ``int.bit_length``)."""
-    n = 0
-    for shift in (32, 16, 8, 4, 2, 1):
-        if x >> shift:
-            x >>= shift
-            n += shift
-    return n + x
+    """The bits of ``x`` > 0 (as Python's ``int.bit_length``): one instruction (LLVM's ctlz)."""
+    return 64 - leading_zeros(x)
+
+
+@intrinsic
+def _load_u64(typingctx, buf, at):
+    """The 8 bytes ``buf[at:at + 8]`` of a uint8 array as one little-endian uint64 (an unaligned load; the
+    caller makes sure that ``at + 8 <= len(buf)``). For a contiguous 1-d uint8 array only, on a little-endian
+    machine (x86-64, AArch64)."""
+    if sys.byteorder != "little" or not (isinstance(buf, types.Array) and buf.ndim == 1 and buf.layout == "C"
+                                         and buf.dtype == types.uint8):
+        return None  # no such signature: numba's typing error
+    sig = types.uint64(buf, at)
+
+    def codegen(context, builder, signature, args):
+        data = context.make_array(signature.args[0])(context, builder, args[0]).data
+        at64 = context.cast(builder, args[1], signature.args[1], types.intp)
+        word = builder.bitcast(builder.gep(data, [at64]), ir.IntType(64).as_pointer())
+        return builder.load(word, align=1)
+
+    return sig, codegen
+
+
+@intrinsic
+def _eight_digits(typingctx, word):
+    """(count, value) of the decimal digits that begin the 8 bytes of the uint64 ``word`` (little-endian: its
+    lowest byte first), up to the first other byte: 0 to 8 digits converted at once, without a branch (SWAR, as
+    in Lemire's fast_float ``parse_eight_digits``). A byte is a digit where its high nibble is 3 and its low
+    nibble at most 9 (nibble-wise: no carry between bytes); the digits' low nibbles are shifted to the word's
+    top (its last places) so that the bytes after them become zeros before them, and pairs, fours and eights
+    of digits are combined by three multiplications. LLVM IR written here (an intrinsic, inlined as it is):
+    as a numba function inlined at each of its uses it added 5 s to the scanners' compile time."""
+    if word != types.uint64:
+        return None
+    sig = types.UniTuple(types.int64, 2)(types.uint64)
+
+    def codegen(context, builder, signature, args):
+        i64 = ir.IntType(64)
+
+        def const(x):
+            return ir.Constant(i64, x)
+
+        w = args[0]
+        low = builder.and_(w, const(0x0F0F0F0F0F0F0F0F))
+        other = builder.or_(builder.xor(builder.and_(w, const(0xF0F0F0F0F0F0F0F0)), const(0x3030303030303030)),
+                            builder.and_(builder.add(low, const(0x0606060606060606)), const(0xF0F0F0F0F0F0F0F0)))
+        count = builder.lshr(builder.cttz(other, ir.Constant(ir.IntType(1), 0)), const(3))  # 8: all digits
+        shift = builder.sub(const(64), builder.shl(count, const(3)))
+        half = builder.lshr(shift, const(1))  # two shifts: one by 64 is undefined
+        v = builder.shl(builder.shl(low, half), builder.sub(shift, half))
+        v = builder.add(builder.mul(v, const(10)), builder.lshr(v, const(8)))
+        pairs = const(0x000000FF000000FF)
+        v = builder.lshr(builder.add(builder.mul(builder.and_(v, pairs), const(100 + (1000000 << 32))),
+                                     builder.mul(builder.and_(builder.lshr(v, const(16)), pairs),
+                                                 const(1 + (10000 << 32)))), const(32))
+        return context.make_tuple(builder, signature.return_type, (count, v))
+
+    return sig, codegen
+
+
+@njit(cache=True, inline="always")
+def _sixteen_digits(buf, q, n, mant):
+    """``mant`` continued by up to 16 decimal digits at ``buf[q:n]``, read as two words (the second where the
+    first is all digits): (mant, the position after them). pandas' 17-digit fractions are read 12 % faster than
+    digit by digit (the scanner of 300 k such rows 26 -> 23 ms), a DAQ's 3 to 5 decimals 5 % slower (a word's
+    latency costs more than a short loop): ``_scan_long_decimals`` only; nor the integer parts (one to three
+    digits)."""
+    if q + 16 <= n:
+        count, value = _eight_digits(_load_u64(buf, q))
+        mant = mant * _POW10_INT[count] + value
+        q += count
+        if count == 8:
+            count, value = _eight_digits(_load_u64(buf, q))
+            mant = mant * _POW10_INT[count] + value
+            q += count
+    return mant, q
 
 
 @njit(cache=True)
@@ -468,15 +541,20 @@ def _divide_pow10(mant, k):
     return math.ldexp(float(m53), drop - s - k)
 
 
-@njit(cache=True)
-def _mul_64x64(a, b):
-    """(high, low) 64-bit halves of the 128-bit product of the uint64s ``a`` and ``b``, from their 32-bit halves
-    (numba has no 128-bit integer)."""
-    a_lo, a_hi = a & _U32_MASK, a >> _U32
-    b_lo, b_hi = b & _U32_MASK, b >> _U32
-    ll, lh, hl = a_lo * b_lo, a_lo * b_hi, a_hi * b_lo
-    mid = (ll >> _U32) + (lh & _U32_MASK) + (hl & _U32_MASK)  # below 3 * 2**32: nothing lost
-    return a_hi * b_hi + (lh >> _U32) + (hl >> _U32) + (mid >> _U32), (mid << _U32) | (ll & _U32_MASK)
+@intrinsic
+def _mul_64x64(typingctx, a, b):
+    """(high, low) 64-bit halves of the 128-bit product of the uint64s ``a`` and ``b``: LLVM's i128 multiply, one
+    instruction on x86-64 and AArch64 (numba has no 128-bit integer type; from 32-bit halves it took four
+    multiplications and their carries: the Eisel-Lemire conversion of pandas' 17-digit numbers ran 12 % slower)."""
+    sig = types.UniTuple(types.uint64, 2)(types.uint64, types.uint64)
+
+    def codegen(context, builder, signature, args):
+        i64, i128 = ir.IntType(64), ir.IntType(128)
+        product = builder.mul(builder.zext(args[0], i128), builder.zext(args[1], i128))
+        high = builder.trunc(builder.lshr(product, ir.Constant(i128, 64)), i64)
+        return context.make_tuple(builder, signature.return_type, (high, builder.trunc(product, i64)))
+
+    return sig, codegen
 
 
 @njit(cache=True)
@@ -620,7 +698,7 @@ def _parse_number(buf, p, e, decimal):
 
 
 @njit(cache=True, inline="always")
-def _plain_line(buf, pos, delimiter, slot, values, line):
+def _plain_line(buf, pos, delimiter, slot, values, line, words=True):
     """The commonest line, read without any branch for the rarer forms: unsigned integers of at most 15
     digits (no leading zero) between delimiters, ended by LF or CRLF. Returns the position after the LF, or -1
     (the line is not in this form: the general scanner decides; what was written to ``values`` is then
@@ -631,6 +709,9 @@ def _plain_line(buf, pos, delimiter, slot, values, line):
     for col in range(ncols):
         q = p
         mant = 0
+        if words and q + 8 <= n:  # an ADC count's digits at once (ADC logs 15 % faster; at most 8: the loop reads on)
+            count, mant = _eight_digits(_load_u64(buf, q))
+            q += count
         while q < n:
             digit = np.int64(buf[q]) - 48
             if digit < 0 or digit > 9:
@@ -655,7 +736,7 @@ def _plain_line(buf, pos, delimiter, slot, values, line):
 
 
 @njit(cache=True, inline="always")
-def _decimal_line(buf, pos, delimiter, decimal, slot, values, line):
+def _decimal_line(buf, pos, delimiter, decimal, slot, values, line, long_fractions=False):
     """The next commonest lines, a DAQ's physical units: plain decimal numbers (``[-]digits[<decimal>digits]``,
     at most 18 digits in all, leading zeros counted but those of a number below 1, ``0.000123``) between
     delimiters, ended by LF or CRLF. Returns the position after the LF, or -1 (the general scanner decides), as
@@ -690,7 +771,9 @@ def _decimal_line(buf, pos, delimiter, decimal, slot, values, line):
                 while q < n and buf[q] == 48:
                     q += 1
                 width = f - q  # (the fraction's digits are added below)
-            while q < n:
+            if long_fractions:  # (a constant of the compiled scanner: DAQ decimals are read faster without)
+                mant, q = _sixteen_digits(buf, q, n, mant)
+            while q < n:  # (what is left of) the fraction
                 digit = np.int64(buf[q]) - 48
                 if digit < 0 or digit > 9:
                     break
@@ -726,23 +809,24 @@ def _decimal_line(buf, pos, delimiter, decimal, slot, values, line):
     return p
 
 
-def _make_scan(decimals_first: bool):
+def _make_scan(decimals_first: bool, long_fractions: bool = False):
     """The scanner, compiled with the fast forms tried in the order a variant's lines take them: an ADC log's
     integer lines first, a physical-unit log's decimal lines first (both forms give the same values for a line
     both accept, so the order changes only the speed; a constant, so each compiled loop has one order only:
-    a run-time choice slowed the integer lines by 15 %)."""
+    a run-time choice slowed the integer lines by 15 %). ``long_fractions``: a decimal line's fraction is read
+    by words (``_sixteen_digits``): pandas' 17-digit numbers faster, a DAQ's 3 to 5 decimals slower."""
 
     @njit(cache=True)
     def scan(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, longs, lead, trail):
         return _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, longs,
-                           decimals_first, lead, trail)
+                           decimals_first, long_fractions, lead, trail)
 
     return scan
 
 
 @njit(cache=True, inline="always")
 def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_lines, odd, longs, decimals_first,
-                lead, trail):
+                long_fractions, lead, trail):
     """Split ``buf[pos:]`` (whole lines) into lines in one pass; parse those in the strict form into ``values``.
 
     ``flags[k]``: the repairs seen on line k, or ``_SLOW`` for a line the reference path must read.
@@ -766,13 +850,13 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
     while pos < n and line < capacity:
         if all_mapped:
             if decimals_first:
-                p = _decimal_line(buf, pos, delimiter, decimal, slot, values, line)
-                if p < 0:
-                    p = _plain_line(buf, pos, delimiter, slot, values, line)
+                p = _decimal_line(buf, pos, delimiter, decimal, slot, values, line, long_fractions)
+                if p < 0:  # (digit by digit: words in this rare fallback slowed the decimal lines by 2 %)
+                    p = _plain_line(buf, pos, delimiter, slot, values, line, False)
             else:
                 p = _plain_line(buf, pos, delimiter, slot, values, line)
                 if p < 0:
-                    p = _decimal_line(buf, pos, delimiter, decimal, slot, values, line)
+                    p = _decimal_line(buf, pos, delimiter, decimal, slot, values, line, long_fractions)
             if p >= 0:
                 if buf[p - 2] == 13:  # a CRLF line end (a digit precedes the LF of an LF one)
                     flags[line] = _CR
@@ -885,6 +969,17 @@ def _scan_lines(buf, pos, delimiter, decimal, slot, values, flags, spans, flag_l
 
 _scan = _make_scan(decimals_first=False)               # ADC counts
 _scan_decimals_first = _make_scan(decimals_first=True)  # physical units
+# physical units of 8 and more fraction digits (pandas' to_csv: 17 significant), read by words (``_long_fractions``)
+_scan_long_decimals = _make_scan(decimals_first=True, long_fractions=True)
+_LONG_FRACTION_DIGITS = 8
+
+
+def _long_fractions(block: np.ndarray, decimal: str) -> bool:
+    """Whether most of the first lines of ``block`` hold a number of ``_LONG_FRACTION_DIGITS`` fraction digits or
+    more: ``_scan_long_decimals`` then reads them faster (the same values: it is a choice of speed only)."""
+    lines = block[:4096].tobytes().split(b"\n")[:-1][:20]
+    long_fraction = re.compile(re.escape(decimal.encode()) + rb"[0-9]{%d}" % _LONG_FRACTION_DIGITS)
+    return 2 * sum(bool(long_fraction.search(line)) for line in lines) > len(lines)
 
 
 @njit(cache=True)
@@ -1109,13 +1204,11 @@ class _ChunkBuilder:
             header = before_rows.rstrip(b"\n").rsplit(b"\n", 1)[-1]  # behind a 'sep=' line
             self._judge_habits(self.peek(self.fmt.data_offset, HABIT_SAMPLE_BYTES),
                                header[len(_UTF8_BOM):] if header.startswith(_UTF8_BOM) else header)
+            if self.fmt.variant == "physical" and _long_fractions(block, self.fmt.decimal):
+                self.scan = _scan_long_decimals
         pos = 0
         while pos < len(block):
-            capacity = (len(block) - pos) // 16 + 64
-            # column-major: each column of ``values`` is contiguous for the column-wise checks and conversions
-            values = np.empty((4, capacity)).T
-            flags = np.empty(capacity, dtype=np.uint8)
-            spans = np.empty((capacity, 2), dtype=np.int64)
+            values, flags, spans = _scan_arrays((len(block) - pos) // 16 + 64)
             slow_before = self.flag_lines[7]
             n, end = scan_block(self.scan, block, pos, self.delimiter, self.decimal, self.fmt.slot, values, flags,
                                 spans, self.flag_lines, self.odd, spacing=self.spacing_arrays)
@@ -1126,7 +1219,9 @@ class _ChunkBuilder:
                 pos, self.line = end, self.line + n
             else:  # a header of another column order: the lines after it are scanned again with its mapping
                 pos, self.line = int(spans[remap_at, 1]), self.line + remap_at + 1
+            del values, flags, spans  # (their memory serves the next scan where the chunk's reader drops it)
             yield chunk
+            del chunk
         for bit in _COUNTED_BITS:
             self.notes.flag_lines[1 << bit] = int(self.flag_lines[bit])
         self.notes.slow_lines = int(self.flag_lines[7])
@@ -1602,6 +1697,41 @@ def header_starts(raw: bytes, names: set[str]) -> list[int]:
 # one after the other. At most one is kept (bounded memory); a reader that finds none (the first file, or two
 # files read at once) makes its own.
 _SPARE_BUFFER: list[bytearray] = []
+# the memory of the last scan's ``values``, ``flags`` and ``spans`` (``_scan_arrays``), for one block at most
+_SPARE_SCAN: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+_MAX_SPARE_LINES = BLOCK_BYTES // 16 + 64
+
+
+def _count_of_unheld() -> int:
+    """``sys.getrefcount`` of an array that only a local name holds (2 in CPython 3.11: the name and the call's
+    argument; measured rather than assumed, as later versions count borrowed references differently)."""
+    memory = np.empty(1)
+    return sys.getrefcount(memory)
+
+
+_UNHELD = _count_of_unheld()
+
+
+def _scan_arrays(capacity: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``values`` (column-major: each column contiguous for the column-wise checks and conversions), ``flags`` and
+    ``spans`` for a scan of ``capacity`` lines, in the memory of the scan before where nothing holds it any more
+    (no chunk, no kept rows that are views of it: their reference counts say so), else in new memory. New
+    memory is faulted in and zeroed by the kernel as it is first written: 3-4 ms of a 300 k-row log of pandas'
+    to_csv or a DAQ's decimals, whose scan takes 15-25 ms."""
+    memory = None
+    if _SPARE_SCAN:
+        memory, flags, spans = _SPARE_SCAN.pop()
+        # a view of the memory (values[:n], a kept column) is one reference more
+        if not (len(flags) >= capacity and sys.getrefcount(memory) == _UNHELD and sys.getrefcount(flags) == _UNHELD
+                and sys.getrefcount(spans) == _UNHELD):
+            memory = None
+    if memory is None:
+        memory, flags, spans = np.empty(4 * capacity), np.empty(capacity, np.uint8), np.empty((capacity, 2), np.int64)
+    if len(flags) <= _MAX_SPARE_LINES:
+        _SPARE_SCAN[:] = [(memory, flags, spans)]
+    return memory[:4 * capacity].reshape(4, capacity).T, flags[:capacity], spans[:capacity]
+
+
 def _scanner_spaces(allowed: frozenset | None) -> int:
     """The spaces the scanner expects at a field's place (``_scan_lines``' ``lead``, ``trail``) for the whitespace
     ``allowed`` there (``_ChunkBuilder._spacing_habit``)."""
