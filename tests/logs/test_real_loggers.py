@@ -3,6 +3,8 @@ rejected clearly (README "Raw-log format"), and the cases of issue 14 that used 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -1222,7 +1224,6 @@ def test_two_rows_side_by_side_damaged_alike_are_no_fixed_width_column(tmp_path)
     lambda k: f"{9000 + k:8d},{10000 + k % 300},{20000 + k % 400},{13000 + k % 700}",     # %8lu tick from 9000
     lambda k: f"{999000 + k:8d}, {10000 + k % 300}, {20000 + k % 400}, {13000 + k % 700}",  # millis() crossing 1e6
     lambda k: ",".join(f"{x:6d}" for x in (9000 + k, 9000 + k, 20000 + k % 400, 13000 + k % 700)),
-    lambda k: ",".join(f"{x:6d}" for x in (k, 11000 - k, 20000 + k % 400, 13000 + k % 700)),  # below 10000 late
     lambda k: ", ".join(f"{x:6d}" for x in (k, 11000 - k, 20000 + k % 400, 13000 + k % 700))])
 def test_fixed_width_columns_widening_or_narrowing_after_the_judged_rows_are_kept(tmp_path, row):
     # printf columns of one width whose numbers all had one length over the first 1000 rows (a tick from 9000,
@@ -1287,14 +1288,97 @@ def test_quoted_decimal_comma_numbers_on_a_few_of_the_first_lines_are_those_rows
 
 @pytest.mark.parametrize("block_bytes", [None, 64])
 def test_a_padded_number_with_a_leading_zero_in_a_fixed_width_column_is_damage(tmp_path, monkeypatch, block_bytes):
-    # printf("%6d,%6d,..."): 20100 with its first digit damaged into a space (" 0100") has the column's width and
+    # printf("%6d, %6d,..."): 20100 with its first digit damaged into a space ("  0100") has the column's width and
     # any padding is its habit, so it was kept as 100 counts; printf's space padding never writes a leading zero
     monkeypatch.setattr(reader, "BLOCK_BYTES", block_bytes or reader.BLOCK_BYTES)
+    # (", ": "%6d,%6d" of 5-digit channels writes what "%6d, %d" does, so those keep their exact habit)
     rows = [(k, 10000 + k % 300, 20000 + k % 400, 13000 + k % 700) for k in range(1200)]
-    lines = ["sample,v_adc,i_adc,laser_adc"] + [",".join(f"{x:6d}" for x in row) for row in rows]
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [", ".join(f"{x:6d}" for x in row) for row in rows]
     for k in (300, 1100):
-        lines[1 + k] = lines[1 + k].replace(f",{20000 + k % 400:6d},", f",  0{k % 400:03d},")
+        lines[1 + k] = lines[1 + k].replace(f", {20000 + k % 400:6d},", f",    0{k % 400:03d},")
     result, entry = ingest(write(tmp_path, lines))
     assert [r[:2] for r in result.quarantine] == [(302, "malformed_row"), (1102, "malformed_row")]
     assert "a leading zero in i_adc" in result.quarantine[0][3] and entry["rows_kept"] == 1198
     assert result.sample.tolist()[:3] == [0, 1, 2]  # "     0": a zero alone is a number printf pads
+
+
+# ---------------------------------------------------------------- fixed-width columns (review rev14i)
+
+@pytest.mark.parametrize("tick", ["{:6d}", "{:5d}"])
+def test_the_separators_space_is_no_padding_of_a_fixed_width_tick_s_width(tmp_path, tick):
+    # sprintf("%6lu, %u, ..."): an Arduino ", " channel of 5 digits beside a tick 6 wide is 6 wide with its
+    # separator's space; it was taken as the tick's width habit, and 21200 damaged into "  1200" was kept as 1200
+    # counts (review rev14i H1). "%6lu,%6u" writes the same text: the column keeps its exact habit
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [f"{tick.format(k)}, {10000 + k % 300}, {21000 + k % 300}, "
+                                                f"{13000 + k % 700}" for k in range(1500)]
+    for k in (500, 1200):
+        lines[1 + k] = f"{tick.format(k)}, {10000 + k % 300},  1{k % 300:03d}, {13000 + k % 700}"
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[0] for r in result.quarantine] == [502, 1202] and entry["rows_kept"] == 1498
+
+
+@pytest.mark.parametrize("row", [
+    lambda k: f"{k / 1000:.3f},{4 + k % 5 * 0.01:8.3f},{5 + k * 0.00625:8.3f},{5 + k % 7 * 0.01:8.3f}",  # MATLAB
+    lambda k: f"{k / 1000:.3f}, {4 + k % 5 * 0.01:8.3f}, {5 + k * 0.00625:8.3f}, {5 + k % 7 * 0.01:8.3f}",  # dtostrf
+    lambda k: f"{k},{9150 + k:6d},{20000 + k % 400:6d},{13000 + k % 700:6d}"])  # printf("%d,%6d,...")
+def test_a_fixed_width_column_crossing_a_decade_once_in_the_judged_rows_is_kept(tmp_path, row):
+    # a ramp crossing 10 (or 10000) once, at row 800: one padding change, which persists, was no evidence of a
+    # format (two were needed), and the 3200 rows from it on were quarantined (review rev14i H2)
+    lines = ["t_s,v_V,i_mA,laser_mm" if "." in row(0) else "sample,v_adc,i_adc,laser_adc"] + [
+        row(k) for k in range(4000)]
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_kept"] == 4000 and not entry["reasons"]
+
+
+@pytest.mark.parametrize("separator", [",", ", "])
+def test_a_fixed_width_column_crossing_zero_is_kept(tmp_path, separator):
+    # "%8.3f" around 0 (a laser 0.27 + 0.3 sin, under 0 on 14 % of the rows): -0.123 beside 0.087 is no factor of
+    # 2 apart, so the sign's padding change showed no format and every negative excursion was quarantined
+    # (review rev14i H3)
+    def row(k):
+        laser = 0.27 + 0.3 * math.sin(2 * math.pi * k / 500)
+        return f"{k / 1000:.3f}{separator}{5 + k % 3 * 0.01:8.3f}{separator}{50 + k % 7:8.3f}{separator}{laser:8.3f}"
+    lines = ["t_s,v_V,i_mA,laser_mm"] + [row(k) for k in range(3000)]
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_kept"] == 3000 and not entry["reasons"] and np.ptp(result.d_mm) > 0.59  # the whole swing
+
+
+def test_a_first_digit_damaged_just_below_a_decade_is_no_format(tmp_path):
+    # a channel at 1999x: 19999 with its first digit damaged ("  9999") is within a factor of 2 of a neighbour
+    # (19992); twice in the judged rows it made the column "fixed-width" and every such damage was kept at half
+    # the value (review rev14i H4)
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [f"{k}, {10000 + k % 300}, {19990 + k % 10}, {13000 + k % 700}"
+                                                for k in range(3000)]
+    for k in (109, 709, 1509, 2509):
+        lines[1 + k] = f"{k}, {10000 + k % 300},  9999, {13000 + k % 700}"
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[0] for r in result.quarantine] == [111, 711, 1511, 2511] and entry["rows_kept"] == 2996
+
+
+def test_a_padded_column_shows_the_width_habit_of_any_fixed_width_column(tmp_path):
+    # printf("%d,%6d,%6d,%6d"): v_adc crosses 10000 in the judged rows (a format), i_adc is padded beyond the
+    # separator to the same width and crosses later; the tick is unpadded: rule (c) with a reference column
+    # that is not the line's first
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [f"{k},{9500 + k:6d},{9000 + k % 7 + k // 2:6d},{13000 + k % 700:6d}"
+                                                for k in range(3000)]
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_kept"] == 3000 and not entry["reasons"]
+
+
+def test_a_quoted_comma_number_with_a_leading_zero_is_a_decimal_comma(tmp_path):
+    # "0,500" is no number written with a thousands separator (that has no leading zero): a decimal comma
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [f'{k},"0,{k % 1000:03d}","20,000","13,{k % 1000:03d}"'
+                                                for k in range(N)]
+    with pytest.raises(IngestError, match=r'line 2: numbers with a decimal comma in quotes \("0,000"\)'):
+        ingest(write(tmp_path, lines))
+
+
+def test_a_leading_zero_unpadded_is_judged_alike_by_the_scanner_and_the_reference_path(tmp_path):
+    # printf("%d,%6d,..."), v_adc crossing 10000 in the judged rows: "021000" (no padding before it) is no
+    # padded zero; the quoted row, read by the reference path, is judged as the scanner judges the other
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [f"{k},{9500 + k:6d},{20000 + k % 400},{13000 + k % 700}"
+                                                for k in range(1500)]
+    lines[1 + 1200] = f"1200,021000,{20000 + 1200 % 400},{13000 + 1200 % 700}"
+    lines[1 + 1300] = f'1300,"021000",{20000 + 1300 % 400},{13000 + 1300 % 700}'
+    result, entry = ingest(write(tmp_path, lines))
+    assert entry["rows_kept"] == 1500

@@ -30,6 +30,7 @@ from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -59,7 +60,9 @@ HABIT_SHARE = 0.25
 _ANY_SPACES = -1        # a field's spacing the scanner does not check (fixed-width padding, an ignored column)
 _SPACES_SLOW = 1 << 20  # a spacing the scanner never matches (a tab, or several spacings): the reference path judges
 HABIT_SAMPLE_BYTES = 65536
-FIXED_WIDTH_ROWS = 2  # padded fields that show fixed-width columns (``_ChunkBuilder._fixed_width``)
+FIXED_WIDTH_ROWS = 2  # padding changes that show a fixed-width column where none persists (``_padding_varies``)
+SEPARATOR_SPACES = 1  # at most, in a separator between fields: "," or ", " (``_ChunkBuilder._fixed_width``)
+FIXED_WIDTH_STEPS = 4  # a format's padding change moves the value by at most this many usual row-to-row changes
 _REPAIR_WORDS = {_SPACE: "spaces before numbers stripped", _CR: "CRLF line ends",
                  _QUOTE: "quotes around fields removed", _TRAILING: "trailing delimiter dropped",
                  _TRAIL_SPACE: "spaces after numbers stripped"}
@@ -1081,6 +1084,60 @@ class _CrRowsOfALongLine:
         self.rows = _count_cr_rows(parts, self.fmt, self.line, self.rows)
 
 
+class _PaddedColumn(NamedTuple):
+    """A column of the judged rows whose commonest field width (padding included) is a habit
+    (``_ChunkBuilder._fixed_width``)."""
+    width: int
+    pads: tuple[list[int | None], list[int | None]]  # per side (before, after) and row; None: another width
+    values: list[float | None]  # per row, of a field of any width (None: no number)
+    unit: float  # the last digit's unit (0.001 for "%8.3f")
+
+    def least(self, side: int) -> int:
+        """The fewest spaces on ``side`` (0 before the number, 1 after) of the fields of the column's width."""
+        return min(p for p in self.pads[side] if p is not None)
+
+
+def _padding_varies(pads: list[int | None], others: list[int | None], values: list[float | None],
+                    unit: float) -> bool:
+    """Whether a column's padding on one side (``pads``, per judged row; None: a field of another width) changes
+    as a format's does, not as damage does (the rule above ``_ChunkBuilder._fixed_width``): with the number's
+    length (the other side's padding, ``others``, the same: `` 50   `` beside ``49    `` is a shift) between two
+    rows whose values (``values``) differ by less than a digit's loss would make (``_written_change``), the new
+    padding persisting on the next row, or so on FIXED_WIDTH_ROWS rows."""
+    steps = [abs(b - a) for a, b in zip(values, values[1:]) if a is not None and b is not None]
+    if not steps:
+        return False
+    usual = FIXED_WIDTH_STEPS * max(float(np.median(steps)), unit)  # the column's row-to-row change, at most
+    changes = 0
+    for k in range(1, len(pads)):
+        before, now, a, b = pads[k - 1], pads[k], values[k - 1], values[k]
+        if before is None or now is None or before == now or others[k - 1] != others[k] or a is None or b is None:
+            continue
+        if not _written_change(a, b, usual):
+            continue
+        if k + 1 < len(pads) and pads[k + 1] == now:
+            return True  # the new padding persists
+        changes += 1
+        if changes >= FIXED_WIDTH_ROWS:
+            return True
+    return False
+
+
+def _written_change(a: float, b: float, usual: float) -> bool:
+    """Whether a padding change between the values ``a`` and ``b`` of two rows in a row is one no digit damaged
+    into a space makes, the column's row-to-row change being at most ``usual``. Across zero the sign, not a
+    digit, changes the number's length: the value moves by a usual change (-0.123 beside 0.087). Else the
+    number with more padding, had it lost its first digit, was a unit of that digit's place (10**(its digits
+    before the point)) or more from what it is, and about that far from its neighbour (" 9999" from 19999
+    beside 19992; "1300 " from 13000, the last digit lost, as far): a change under half that place is a decade
+    crossed (9999 beside 10002; 9003 beside 13001, a channel's dip), unless the column changes by as much from
+    row to row (then nothing tells the two apart, and its exact habit is kept)."""
+    if (a < 0) != (b < 0):
+        return abs(b - a) <= usual
+    place = 10.0 ** len(str(int(min(abs(a), abs(b)))))
+    return abs(b - a) < place / 2 and usual < place / 2
+
+
 class _ChunkBuilder:
     """Turns one block of lines into Chunks, the scanner's rows and the reference path's merged in order."""
 
@@ -1390,62 +1447,53 @@ class _ChunkBuilder:
                 return k
         return None
 
+    # ---- fixed-width columns: what a format's padding does, and what damage does (one place for the rule) ----
+    # A format (printf "%6d", "%8.3f", dtostrf(x, 8, 3), a tick "%8lu") pads a number to one field width, so its
+    # padding changes where the value's length does: where it crosses a decade or zero. There the value moves by
+    # the column's usual row-to-row change, and the new padding persists over the rows that follow. A digit
+    # damaged into a space changes ONE row's value by at least one unit of the damaged digit's place (the first
+    # digit: by 10**(n-1) or more of an n-digit number; the last: by about 90 % of it), far beyond the usual
+    # change, and the next row has the old padding again. So a change of padding is a format's (``_padding_varies``)
+    # where (i) the value's change is within FIXED_WIDTH_STEPS times this column's usual change (the median
+    # |row-to-row change| of the judged rows, at least the last digit's unit) and under half the place of the
+    # wider number's first digit, and (ii) one such change persists on the next row, or FIXED_WIDTH_ROWS such
+    # changes are seen (a noisy signal flipping across a decade). A column is fixed-width on a side where its
+    # fields have one width as a habit and (a) its padding changes so, or (b) it is the line's first field padded
+    # at the line start (no separator comes before it: its spaces are a format's), or (c) its padding never
+    # changes but goes beyond the separator's spaces (the ", " one every read field after the first shows) and
+    # its width, with or without them, is that of a column shown by (a) or (b) (``%6d, %6d``: ``     7,  30000``).
+    # The separator's spaces are no padding: ``%6lu, %u`` and ``%6lu,%6u`` write `` 21200`` alike, so such a
+    # column keeps its exact habit (a row that cannot be shown whole is never kept). A still signal over the
+    # judged rows shows no crossing (a known limit: README).
+
     def _fixed_width(self, rows: list[bytes]) -> list[tuple[bool, bool]]:
         """Per column: whether its numbers are padded to one width before them (right-aligned: ``printf("%6d")``,
-        a tick ``%8lu``, ``dtostrf(x, 8, 3)``, MATLAB's ``%8.4f``) and after them (left-aligned, ``%-6d``): any
-        padding is then allowed on that side for the whole file (its numbers widen and narrow after the ``rows``
-        judged). The rule, from what a format writes and what damage does: the fields, padding included, have one
-        width on the habit's share of the rows (``_is_habit``), and on that side
-        (a) the padding varies with the number's length on at least FIXED_WIDTH_ROWS fields a printf could have
-            written (``_padding_varies``: ``     7`` beside ``   123``; `` 9000`` beside ``13023``, a channel
-            rarely below 10000 counts), or
-        (b) it is the line's first field padded at the line's start (``    5000,...``, a tick ``%8lu`` from 5000:
-            no separator comes before it, so its spaces are a format's; a tick's values are judged as a counter), or
-        (c) its padding never varies but the column has the width of a column shown by (a) or (b), the same
-            printf's width habit (``%6d,%6d``: ``     7, 30000``; ``%6d, %6d``: ``     7,  30000``, whose one space
-            more is the ", " separator every column after the first shows), a channel first below 10000 after the
-            rows judged. A column of another width keeps its exact habit beside it (``%6d,  %d``:
-            ``     7,  10000,20000``: two spaces before 10000 and none elsewhere are no ", " separator).
-        Damage is not a format: one padded field, or several that are each one row's jump (an Arduino ``", "``
-        column's ``  0000`` or ``1300 ``, twice in the judged rows), keeps the column's exact habit."""
+        a tick ``%8lu``, ``dtostrf(x, 8, 3)``, MATLAB's ``%8.4f``) and after them (left-aligned, ``%-6d``), judged
+        on the ``rows`` by the rule above: any padding is then allowed on that side for the whole file."""
         if not any(b" " in r for r in rows):  # padding is spaces: none, no padded row (the commonest case)
             return [(False, False)] * len(self.fmt.header)
         delimiter = self.fmt.delimiter.encode()
         split = [r.rstrip(b"\r").split(delimiter) for r in rows]
-        columns = [self._padded_column(split, c, len(rows)) for c in range(len(self.fmt.header))]
-        fixed = [[False, False] for _ in columns]
-        for c, column in enumerate(columns):
-            if column is not None:
-                width, pads, values = column
-                fixed[c] = [self._padding_varies(pads[0], values), self._padding_varies(pads[1], values)]
-                fixed[c][0] = fixed[c][0] or (c == 0 and min(p for p in pads[0] if p is not None) >= 1)  # (b)
-        # (c): the spaces every read field after the first shows before its number (", "'s one), at most
-        separator = min((min(p for p in columns[c][1][0] if p is not None)
-                         for c in self._read_positions(len(columns)) if c > 0 and columns[c] is not None), default=0)
-        shown = [(c, columns[c][0]) for c in range(len(columns)) if columns[c] is not None]
+        columns = {c: column for c in self._read_positions(len(self.fmt.header)) if (column := self._padded_column(split, c, len(rows))) is not None}
+        # the separator's spaces: "," or ", " (Arduino's, Python's ", ".join), those every read field after the
+        # first shows; more are a format's padding ("%6d, %6d": "  30000" everywhere)
+        separator = min([SEPARATOR_SPACES] + [column.least(0) for c, column in columns.items() if c > 0])
+        fixed = {c: [_padding_varies(column.pads[side], column.pads[1 - side], column.values, column.unit)
+                     for side in (0, 1)]
+                 for c, column in columns.items()}
+        if 0 in columns and columns[0].least(0) >= 1:  # (b)
+            fixed[0][0] = True
         for side in (0, 1):
-            formats = [(c, width) for c, width in shown if fixed[c][side]]
-            for c, width in shown:
-                least = min(p for p in columns[c][1][side] if p is not None)
-                fixed[c][side] = fixed[c][side] or least >= 1 and any(
-                    self._width_habit_of(c, width, least, f, other, side == 0, separator)
-                    for f, other in formats if f != c)
-        return [tuple(f) for f in fixed]
+            spaces = {c: separator if side == 0 and c > 0 else 0 for c in columns}  # the separator's, on this side
+            widths = {c: {column.width, column.width - spaces[c]} for c, column in columns.items()}
+            formats = [c for c in columns if fixed[c][side]]
+            for c, column in columns.items():
+                fixed[c][side] = fixed[c][side] or column.least(side) > spaces[c] and any(  # (c)
+                    widths[c] & widths[f] for f in formats if f != c)
+        return [tuple(fixed[c]) if c in fixed else (False, False) for c in range(len(self.fmt.header))]
 
-    @staticmethod
-    def _width_habit_of(c: int, width: int, least: int, f: int, other: int, before: bool, separator: int) -> bool:
-        """(c) of ``_fixed_width``: whether column ``c`` (its fields' ``width``, at least ``least`` spaces on the
-        side judged) has the width habit of column ``f``, fixed-width, of fields ``other`` wide: the same width,
-        or, before the numbers of a later column than the line's first, that width and up to ``separator`` spaces
-        more (the separator the first field has not: ``%6d, %6d``), with padding beyond them."""
-        if width == other:
-            return True
-        return before and c > 0 and f == 0 and any(width - s == other and least > s for s in range(separator + 1))
-
-    def _padded_column(self, split: list[list[bytes]], c: int, rows: int) -> tuple | None:
-        """Column ``c`` of the judged rows (``split``): its commonest field width, where that is a habit, and per row
-        (None where the field has another width, is empty or holds a space inside): its padding before and after
-        the number, and the value of its field of any width (None where it is no number); else None."""
+    def _padded_column(self, split: list[list[bytes]], c: int, rows: int) -> _PaddedColumn | None:
+        """Column ``c`` of the judged rows (``split``) where its commonest field width is a habit, else None."""
         fields = [f[c] if len(f) > c and f[c].strip(b" ") and b" " not in f[c].strip(b" ") else None for f in split]
         widths = Counter(len(f) for f in fields if f is not None)
         if not widths:
@@ -1456,37 +1504,17 @@ class _ChunkBuilder:
         same = [f if f is not None and len(f) == width else None for f in fields]
         pads = ([None if f is None else len(f) - len(f.lstrip(b" ")) for f in same],
                 [None if f is None else len(f) - len(f.rstrip(b" ")) for f in same])
-        values = []  # of every field (a neighbour's number may be wider than the column's commonest width)
+        values, decimals = [], 0  # of every field (a neighbour's number may be wider than the commonest width)
+        mark = self.fmt.decimal.encode()
         for number in (None if f is None else f.strip(b" ") for f in fields):
             try:
-                values.append(None if number is None else float(number.replace(self.fmt.decimal.encode(), b".")))
+                values.append(None if number is None else float(number.replace(mark, b".")))
             except ValueError:
                 values.append(None)
-        return width, pads, values
-
-    @staticmethod
-    def _padding_varies(pads: list[int | None], values: list[float | None]) -> bool:
-        """Whether another padding (``pads``, per judged row; None: no field of the column's width) than the
-        commonest is shown by at least FIXED_WIDTH_ROWS fields that a format could have written: where the field's
-        value (``values``) is within a factor of 2 of the column's value on the row before or after whose padding
-        differs (where the signal crosses a decade, the number's length and padding change while its value
-        barely does: 9000 beside 13023, 999 beside 1000). A digit damaged into a space changes one field of one
-        row by more than that: the first digit's loss divides a number by more than 2 (21345 -> `` 1345``; 20000
-        -> `` 0000`` by more than 10, and printf's padding never writes that leading zero:
-        ``_padded_leading_zero``), the last's by about 10 (13000 -> ``1300 ``); two rows damaged alike side by
-        side are near each other's values but have the same padding."""
-        shown = [p for p in pads if p is not None]
-        if not shown:
-            return False
-        common = Counter(shown).most_common(1)[0][0]
-        other = 0
-        for k, pad in enumerate(pads):
-            if pad is None or pad == common or values[k] is None:
                 continue
-            near = [values[j] for j in (k - 1, k + 1)  # where the length changes (a run's ends)
-                    if 0 <= j < len(values) and values[j] is not None and pads[j] != pad]
-            other += any(abs(values[k] - v) <= max(abs(values[k]), abs(v)) / 2 for v in near)
-        return other >= FIXED_WIDTH_ROWS
+            if number is not None and mark in number:
+                decimals = max(decimals, len(number) - number.index(mark) - 1)
+        return _PaddedColumn(width, pads, values, 10.0 ** -decimals)
 
     def _odd_words(self, raw: bytes) -> str:
         bits = self._repairs_of(raw) & self.odd
