@@ -1304,15 +1304,15 @@ def test_a_padded_number_with_a_leading_zero_in_a_fixed_width_column_is_damage(t
 
 # ---------------------------------------------------------------- fixed-width columns (review rev14i)
 
-@pytest.mark.parametrize("tick", ["{:6d}", "{:5d}"])
-def test_the_separators_space_is_no_padding_of_a_fixed_width_tick_s_width(tmp_path, tick):
+@pytest.mark.parametrize("tick, base", [("{:6d}", 10000), ("{:5d}", 1000)])  # a 16-bit and a 12-bit ADC
+def test_the_separators_space_is_no_padding_of_a_fixed_width_tick_s_width(tmp_path, tick, base):
     # sprintf("%6lu, %u, ..."): an Arduino ", " channel of 5 digits beside a tick 6 wide is 6 wide with its
     # separator's space; it was taken as the tick's width habit, and 21200 damaged into "  1200" was kept as 1200
     # counts (review rev14i H1). "%6lu,%6u" writes the same text: the column keeps its exact habit
-    lines = ["sample,v_adc,i_adc,laser_adc"] + [f"{tick.format(k)}, {10000 + k % 300}, {21000 + k % 300}, "
-                                                f"{13000 + k % 700}" for k in range(1500)]
-    for k in (500, 1200):
-        lines[1 + k] = f"{tick.format(k)}, {10000 + k % 300},  1{k % 300:03d}, {13000 + k % 700}"
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [f"{tick.format(k)}, {base + k % 300}, {2 * base + base // 10 + k % 300}, "
+                                                f"{base + 300 + k % 700}" for k in range(1500)]
+    for k in (500, 1200):  # 2100 + ... with its first digit damaged
+        lines[1 + k] = f"{tick.format(k)}, {base + k % 300},  {str(2 * base + base // 10 + k % 300)[1:]}, {base + 300 + k % 700}"
     result, entry = ingest(write(tmp_path, lines))
     assert [r[0] for r in result.quarantine] == [502, 1202] and entry["rows_kept"] == 1498
 

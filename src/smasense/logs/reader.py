@@ -60,9 +60,7 @@ HABIT_SHARE = 0.25
 _ANY_SPACES = -1        # a field's spacing the scanner does not check (fixed-width padding, an ignored column)
 _SPACES_SLOW = 1 << 20  # a spacing the scanner never matches (a tab, or several spacings): the reference path judges
 HABIT_SAMPLE_BYTES = 65536
-FIXED_WIDTH_ROWS = 2  # padding changes that show a fixed-width column where none persists (``_padding_varies``)
 SEPARATOR_SPACES = 1  # at most, in a separator between fields: "," or ", " (``_ChunkBuilder._fixed_width``)
-FIXED_WIDTH_STEPS = 4  # a format's padding change moves the value by at most this many usual row-to-row changes
 _REPAIR_WORDS = {_SPACE: "spaces before numbers stripped", _CR: "CRLF line ends",
                  _QUOTE: "quotes around fields removed", _TRAILING: "trailing delimiter dropped",
                  _TRAIL_SPACE: "spaces after numbers stripped"}
@@ -1090,52 +1088,34 @@ class _PaddedColumn(NamedTuple):
     width: int
     pads: tuple[list[int | None], list[int | None]]  # per side (before, after) and row; None: another width
     values: list[float | None]  # per row, of a field of any width (None: no number)
-    unit: float  # the last digit's unit (0.001 for "%8.3f")
 
     def least(self, side: int) -> int:
         """The fewest spaces on ``side`` (0 before the number, 1 after) of the fields of the column's width."""
         return min(p for p in self.pads[side] if p is not None)
 
 
-def _padding_varies(pads: list[int | None], others: list[int | None], values: list[float | None],
-                    unit: float) -> bool:
+def _padding_varies(pads: list[int | None], others: list[int | None], values: list[float | None]) -> bool:
     """Whether a column's padding on one side (``pads``, per judged row; None: a field of another width) changes
-    as a format's does, not as damage does (the rule above ``_ChunkBuilder._fixed_width``): with the number's
-    length (the other side's padding, ``others``, the same: `` 50   `` beside ``49    `` is a shift) between two
-    rows whose values (``values``) differ by less than a digit's loss would make (``_written_change``), the new
-    padding persisting on the next row, or so on FIXED_WIDTH_ROWS rows."""
-    steps = [abs(b - a) for a, b in zip(values, values[1:]) if a is not None and b is not None]
-    if not steps:
-        return False
-    usual = FIXED_WIDTH_STEPS * max(float(np.median(steps)), unit)  # the column's row-to-row change, at most
-    changes = 0
-    for k in range(1, len(pads)):
+    as a format's does, not as damage does (the rule above ``_ChunkBuilder._fixed_width``): between two rows in a
+    row, with the number's length (the other side's padding, ``others``, the same: `` 50   `` beside ``49    ``
+    is a shift, no length's change), by less than a digit's loss would change the value (``_written_change``),
+    and persisting on the row after."""
+    for k in range(1, len(pads) - 1):
         before, now, a, b = pads[k - 1], pads[k], values[k - 1], values[k]
-        if before is None or now is None or before == now or others[k - 1] != others[k] or a is None or b is None:
-            continue
-        if not _written_change(a, b, usual):
-            continue
-        if k + 1 < len(pads) and pads[k + 1] == now:
-            return True  # the new padding persists
-        changes += 1
-        if changes >= FIXED_WIDTH_ROWS:
+        if (before is not None and now is not None and before != now and pads[k + 1] == now
+                and others[k - 1] == others[k] and a is not None and b is not None and _written_change(a, b)):
             return True
     return False
 
 
-def _written_change(a: float, b: float, usual: float) -> bool:
-    """Whether a padding change between the values ``a`` and ``b`` of two rows in a row is one no digit damaged
-    into a space makes, the column's row-to-row change being at most ``usual``. Across zero the sign, not a
-    digit, changes the number's length: the value moves by a usual change (-0.123 beside 0.087). Else the
-    number with more padding, had it lost its first digit, was a unit of that digit's place (10**(its digits
-    before the point)) or more from what it is, and about that far from its neighbour (" 9999" from 19999
-    beside 19992; "1300 " from 13000, the last digit lost, as far): a change under half that place is a decade
-    crossed (9999 beside 10002; 9003 beside 13001, a channel's dip), unless the column changes by as much from
-    row to row (then nothing tells the two apart, and its exact habit is kept)."""
-    if (a < 0) != (b < 0):
-        return abs(b - a) <= usual
-    place = 10.0 ** len(str(int(min(abs(a), abs(b)))))
-    return abs(b - a) < place / 2 and usual < place / 2
+def _written_change(a: float, b: float) -> bool:
+    """Whether two rows in a row whose values are ``a`` and ``b`` and whose paddings differ can be a format's
+    decade (or zero) crossed, not a digit damaged into a space: the number with more padding, had it lost its
+    first digit, was a unit of that digit's place (10**(its digits before the point)) or more from what it is,
+    and about that far from its neighbour (" 9999" from 19999 beside 19992; "1300 " from 13000, its last digit
+    lost, as far); a format's crossing moves it by under half that (9999 beside 10002; -0.123 beside 0.087;
+    9003 beside 13001, a channel's dip)."""
+    return abs(b - a) < 10.0 ** len(str(int(min(abs(a), abs(b))))) / 2
 
 
 class _ChunkBuilder:
@@ -1449,22 +1429,23 @@ class _ChunkBuilder:
 
     # ---- fixed-width columns: what a format's padding does, and what damage does (one place for the rule) ----
     # A format (printf "%6d", "%8.3f", dtostrf(x, 8, 3), a tick "%8lu") pads a number to one field width, so its
-    # padding changes where the value's length does: where it crosses a decade or zero. There the value moves by
-    # the column's usual row-to-row change, and the new padding persists over the rows that follow. A digit
+    # padding changes where the number's length does: where the value crosses a decade or zero. There the value
+    # moves by the column's row-to-row change, and the new padding persists on the rows that follow. A digit
     # damaged into a space changes ONE row's value by at least one unit of the damaged digit's place (the first
-    # digit: by 10**(n-1) or more of an n-digit number; the last: by about 90 % of it), far beyond the usual
-    # change, and the next row has the old padding again. So a change of padding is a format's (``_padding_varies``)
-    # where (i) the value's change is within FIXED_WIDTH_STEPS times this column's usual change (the median
-    # |row-to-row change| of the judged rows, at least the last digit's unit) and under half the place of the
-    # wider number's first digit, and (ii) one such change persists on the next row, or FIXED_WIDTH_ROWS such
-    # changes are seen (a noisy signal flipping across a decade). A column is fixed-width on a side where its
-    # fields have one width as a habit and (a) its padding changes so, or (b) it is the line's first field padded
-    # at the line start (no separator comes before it: its spaces are a format's), or (c) its padding never
-    # changes but goes beyond the separator's spaces (the ", " one every read field after the first shows) and
-    # its width, with or without them, is that of a column shown by (a) or (b) (``%6d, %6d``: ``     7,  30000``).
-    # The separator's spaces are no padding: ``%6lu, %u`` and ``%6lu,%6u`` write `` 21200`` alike, so such a
-    # column keeps its exact habit (a row that cannot be shown whole is never kept). A still signal over the
-    # judged rows shows no crossing (a known limit: README).
+    # digit of an n-digit number: by 10**(n-1) or more; the last: by about 90 % of it), and the next row has the
+    # old padding again. So a change of padding between two rows is a format's (``_padding_varies``) where
+    # (i) the number's length changes with it (the other side's padding stays), (ii) the value moves by under half
+    # the place the first digit of the more padded number would have had, had it lost one (``_written_change``:
+    # what no digit's loss can do, whatever the column's usual change; across zero and just below a decade too,
+    # where a factor of 2 failed), and (iii) the new padding persists on the next row (one crossing is enough).
+    # A column is fixed-width on a side where its fields have one width as a habit and (a) its padding changes
+    # so, or (b) it is the line's first field padded at the line start (no separator comes before it: its spaces
+    # are a format's), or (c) its padding never changes but goes beyond the separator's spaces (the ", " one
+    # every read field after the first shows, SEPARATOR_SPACES at most) and its width, with or without them, is
+    # that of a read column shown by (a) or (b) (``%6d, %6d``: ``     7,  30000``). The separator's spaces are no
+    # padding: ``%6lu, %u`` and ``%6lu,%6u`` write `` 21200`` alike, so such a column keeps its exact habit (a row
+    # that cannot be shown whole is never kept). A still signal over the judged rows shows no crossing (a known
+    # limit: README).
 
     def _fixed_width(self, rows: list[bytes]) -> list[tuple[bool, bool]]:
         """Per column: whether its numbers are padded to one width before them (right-aligned: ``printf("%6d")``,
@@ -1478,8 +1459,7 @@ class _ChunkBuilder:
         # the separator's spaces: "," or ", " (Arduino's, Python's ", ".join), those every read field after the
         # first shows; more are a format's padding ("%6d, %6d": "  30000" everywhere)
         separator = min([SEPARATOR_SPACES] + [column.least(0) for c, column in columns.items() if c > 0])
-        fixed = {c: [_padding_varies(column.pads[side], column.pads[1 - side], column.values, column.unit)
-                     for side in (0, 1)]
+        fixed = {c: [_padding_varies(column.pads[side], column.pads[1 - side], column.values) for side in (0, 1)]
                  for c, column in columns.items()}
         if 0 in columns and columns[0].least(0) >= 1:  # (b)
             fixed[0][0] = True
@@ -1504,17 +1484,13 @@ class _ChunkBuilder:
         same = [f if f is not None and len(f) == width else None for f in fields]
         pads = ([None if f is None else len(f) - len(f.lstrip(b" ")) for f in same],
                 [None if f is None else len(f) - len(f.rstrip(b" ")) for f in same])
-        values, decimals = [], 0  # of every field (a neighbour's number may be wider than the commonest width)
-        mark = self.fmt.decimal.encode()
+        values = []  # of every field (a neighbour's number may be wider than the commonest width)
         for number in (None if f is None else f.strip(b" ") for f in fields):
             try:
-                values.append(None if number is None else float(number.replace(mark, b".")))
+                values.append(None if number is None else float(number.replace(self.fmt.decimal.encode(), b".")))
             except ValueError:
                 values.append(None)
-                continue
-            if number is not None and mark in number:
-                decimals = max(decimals, len(number) - number.index(mark) - 1)
-        return _PaddedColumn(width, pads, values, 10.0 ** -decimals)
+        return _PaddedColumn(width, pads, values)
 
     def _odd_words(self, raw: bytes) -> str:
         bits = self._repairs_of(raw) & self.odd
