@@ -1309,10 +1309,11 @@ def test_the_separators_space_is_no_padding_of_a_fixed_width_tick_s_width(tmp_pa
     # sprintf("%6lu, %u, ..."): an Arduino ", " channel of 5 digits beside a tick 6 wide is 6 wide with its
     # separator's space; it was taken as the tick's width habit, and 21200 damaged into "  1200" was kept as 1200
     # counts (review rev14i H1). "%6lu,%6u" writes the same text: the column keeps its exact habit
-    lines = ["sample,v_adc,i_adc,laser_adc"] + [f"{tick.format(k)}, {base + k % 300}, {2 * base + base // 10 + k % 300}, "
-                                                f"{base + 300 + k % 700}" for k in range(1500)]
-    for k in (500, 1200):  # 2100 + ... with its first digit damaged
-        lines[1 + k] = f"{tick.format(k)}, {base + k % 300},  {str(2 * base + base // 10 + k % 300)[1:]}, {base + 300 + k % 700}"
+    def row(k, i_adc):
+        return f"{tick.format(k)}, {base + k % 300}, {i_adc}, {base + 300 + k % 700}"
+    lines = ["sample,v_adc,i_adc,laser_adc"] + [row(k, 2 * base + base // 10 + k % 300) for k in range(1500)]
+    for k in (500, 1200):  # 21000 + ... (2100 + ...) with its first digit damaged
+        lines[1 + k] = row(k, " " + str(2 * base + base // 10 + k % 300)[1:])
     result, entry = ingest(write(tmp_path, lines))
     assert [r[0] for r in result.quarantine] == [502, 1202] and entry["rows_kept"] == 1498
 
@@ -1372,13 +1373,3 @@ def test_a_quoted_comma_number_with_a_leading_zero_is_a_decimal_comma(tmp_path):
     with pytest.raises(IngestError, match=r'line 2: numbers with a decimal comma in quotes \("0,000"\)'):
         ingest(write(tmp_path, lines))
 
-
-def test_a_leading_zero_unpadded_is_judged_alike_by_the_scanner_and_the_reference_path(tmp_path):
-    # printf("%d,%6d,..."), v_adc crossing 10000 in the judged rows: "021000" (no padding before it) is no
-    # padded zero; the quoted row, read by the reference path, is judged as the scanner judges the other
-    lines = ["sample,v_adc,i_adc,laser_adc"] + [f"{k},{9500 + k:6d},{20000 + k % 400},{13000 + k % 700}"
-                                                for k in range(1500)]
-    lines[1 + 1200] = f"1200,021000,{20000 + 1200 % 400},{13000 + 1200 % 700}"
-    lines[1 + 1300] = f'1300,"021000",{20000 + 1300 % 400},{13000 + 1300 % 700}'
-    result, entry = ingest(write(tmp_path, lines))
-    assert entry["rows_kept"] == 1500

@@ -1455,7 +1455,8 @@ class _ChunkBuilder:
             return [(False, False)] * len(self.fmt.header)
         delimiter = self.fmt.delimiter.encode()
         split = [r.rstrip(b"\r").split(delimiter) for r in rows]
-        columns = {c: column for c in self._read_positions(len(self.fmt.header)) if (column := self._padded_column(split, c, len(rows))) is not None}
+        columns = {c: column for c in self._read_positions(len(self.fmt.header))  # read ones: a text's are its own
+                   if (column := self._padded_column(split, c, len(rows))) is not None}
         # the separator's spaces: "," or ", " (Arduino's, Python's ", ".join), those every read field after the
         # first shows; more are a format's padding ("%6d, %6d": "  30000" everywhere)
         separator = min([SEPARATOR_SPACES] + [column.least(0) for c, column in columns.items() if c > 0])
