@@ -1356,6 +1356,38 @@ def test_a_first_digit_damaged_just_below_a_decade_is_no_format(tmp_path):
     assert [r[0] for r in result.quarantine] == [111, 711, 1511, 2511] and entry["rows_kept"] == 2996
 
 
+@pytest.mark.parametrize("separator", [",", ", "])  # a plain DAQ export; Serial.print(x, 3) with ", "
+@pytest.mark.parametrize("column, damage", [
+    (2, lambda text: text[:-1] + " "),  # i_mA's last digit: 52.394 -> "52.39 " (0.004 off)
+    (1, lambda text: " " + text[1:]),   # v_V's first digit, of a one-digit integer part: 3.499 -> " .499"
+])
+def test_one_damaged_row_in_the_judged_rows_makes_no_column_fixed_width(tmp_path, separator, column, damage):
+    # one row damaged changes the padding twice, into the damage and back; the change back "persisted" on the
+    # next row, so a single damaged row made the column fixed-width and every such damage was kept, in files
+    # with no padding at all (review rev14j H1)
+    def fields(k):
+        return [f"{k / 1000:.3f}", f"{3.1 + k % 400 * 0.001:.3f}", f"{52.1 + k % 300 * 0.001:.3f}",
+                f"{0.3 + k % 500 * 0.001:.3f}"]
+    lines = ["t_s,v_V,i_mA,laser_mm"] + [separator.join(fields(k)) for k in range(3000)]
+    for k in (300, 2500):  # one in the judged rows, one after
+        damaged = fields(k)
+        damaged[column] = damage(damaged[column])
+        lines[1 + k] = separator.join(damaged)
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[0] for r in result.quarantine] == [302, 2502] and entry["rows_kept"] == 2998
+
+
+@pytest.mark.parametrize("special", ["     NaN", "     nan", "    -Inf"])
+def test_a_nan_or_an_infinity_in_a_fixed_width_column_is_a_row_s_fault_not_a_traceback(tmp_path, special):
+    # MATLAB fprintf('%8.3f', NaN) writes "     NaN", numpy savetxt "     nan": the crossing check took the
+    # number's digits with int(), which raises on NaN and infinity (review rev14j H2)
+    lines = ["t_s,v_V,i_mA,laser_mm"] + [f"{k / 1000:.3f},{5 + k * 0.00625:8.3f},{50 + k % 7:8.3f},{0.5:8.3f}"
+                                         for k in range(3000)]
+    lines[1 + 300] = f"{0.3:.3f},{special},{50:8.3f},{0.5:8.3f}"
+    result, entry = ingest(write(tmp_path, lines))
+    assert [r[0] for r in result.quarantine] == [302] and entry["rows_kept"] == 2999
+
+
 def test_a_padded_column_shows_the_width_habit_of_any_fixed_width_column(tmp_path):
     # printf("%d,%6d,%6d,%6d"): v_adc crosses 10000 in the judged rows (a format), i_adc is padded beyond the
     # separator to the same width and crosses later; the tick is unpadded: rule (c) with a reference column

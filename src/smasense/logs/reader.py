@@ -1189,14 +1189,20 @@ class _PaddedColumn(NamedTuple):
         return min(p for p in self.pads[side] if p is not None)
 
 
-def _padding_varies(pads: list[int | None], others: list[int | None], values: list[float | None]) -> bool:
+def _padding_varies(pads: list[int | None], others: list[int | None], values: list[float | None],
+                    trailing: bool = False) -> bool:
     """Whether a column's padding on one side (``pads``, per judged row; None: a field of another width) changes
     as a format's does, not as damage does (the rule above ``_ChunkBuilder._fixed_width``): between two rows in a
     row, with the number's length (the other side's padding, ``others``, the same: `` 50   `` beside ``49    ``
     is a shift, no length's change), by less than a digit's loss would change the value (``_written_change``),
-    and persisting on the row after."""
+    and persisting on the row after. On the ``trailing`` side (a left-aligned ``%-8.3f``) the value cannot tell:
+    a last digit damaged into a space moves it by less than a unit of that digit (``52.394`` -> ``52.39 ``), so
+    there the old padding must also be held on the row before the change. One damaged row changes the padding
+    twice, into the damage and back, and neither change has both sides held (review rev14j H1)."""
     for k in range(1, len(pads) - 1):
         before, now, a, b = pads[k - 1], pads[k], values[k - 1], values[k]
+        if trailing and (k < 2 or pads[k - 2] != before):
+            continue
         if (before is not None and now is not None and before != now and pads[k + 1] == now
                 and others[k - 1] == others[k] and a is not None and b is not None and _written_change(a, b)):
             return True
@@ -1205,12 +1211,14 @@ def _padding_varies(pads: list[int | None], others: list[int | None], values: li
 
 def _written_change(a: float, b: float) -> bool:
     """Whether two rows in a row whose values are ``a`` and ``b`` and whose paddings differ can be a format's
-    decade (or zero) crossed, not a digit damaged into a space: the number with more padding, had it lost its
-    first digit, was a unit of that digit's place (10**(its digits before the point)) or more from what it is,
-    and about that far from its neighbour (" 9999" from 19999 beside 19992; "1300 " from 13000, its last digit
-    lost, as far); a format's crossing moves it by under half that (9999 beside 10002; -0.123 beside 0.087;
-    9003 beside 13001, a channel's dip)."""
-    return abs(b - a) < 10.0 ** len(str(int(min(abs(a), abs(b))))) / 2
+    decade (or zero) crossed, not a digit damaged into a space: a number that lost its first digit moved by a
+    unit of that digit's place or more, the place of the larger number's first digit (10**(its digits before
+    the point - 1): " 1200" beside 21200, "  9999" beside 19992, " .499" beside 3.499, " 0.418" beside -0.418);
+    a format's crossing moves it by under half that (9999 beside 10002; -0.123 beside 0.087; 9003 beside 13001,
+    a channel's dip). A NaN or an infinity (MATLAB's ``     NaN``) crosses nothing."""
+    if not (math.isfinite(a) and math.isfinite(b)):
+        return False
+    return abs(b - a) < 10.0 ** (len(str(int(max(abs(a), abs(b))))) - 1) / 2
 
 
 class _ChunkBuilder:
@@ -1530,9 +1538,10 @@ class _ChunkBuilder:
     # digit of an n-digit number: by 10**(n-1) or more; the last: by about 90 % of it), and the next row has the
     # old padding again. So a change of padding between two rows is a format's (``_padding_varies``) where
     # (i) the number's length changes with it (the other side's padding stays), (ii) the value moves by under half
-    # the place the first digit of the more padded number would have had, had it lost one (``_written_change``:
-    # what no digit's loss can do, whatever the column's usual change; across zero and just below a decade too,
-    # where a factor of 2 failed), and (iii) the new padding persists on the next row (one crossing is enough).
+    # the place of the larger number's first digit (``_written_change``: what no digit's loss can do, whatever
+    # the column's usual change; across zero, below a decade and in a one-digit integer part too), and (iii) the
+    # new padding persists on the next row (one crossing is enough); on the trailing side, where a last digit's
+    # loss moves the value by less than (ii) sees, the old padding is held on the row before too (rev14j H1).
     # A column is fixed-width on a side where its fields have one width as a habit and (a) its padding changes
     # so, or (b) it is the line's first field padded at the line start (no separator comes before it: its spaces
     # are a format's), or (c) its padding never changes but goes beyond the separator's spaces (the ", " one
@@ -1555,7 +1564,7 @@ class _ChunkBuilder:
         # the separator's spaces: "," or ", " (Arduino's, Python's ", ".join), those every read field after the
         # first shows; more are a format's padding ("%6d, %6d": "  30000" everywhere)
         separator = min([SEPARATOR_SPACES] + [column.least(0) for c, column in columns.items() if c > 0])
-        fixed = {c: [_padding_varies(column.pads[side], column.pads[1 - side], column.values) for side in (0, 1)]
+        fixed = {c: [_padding_varies(column.pads[side], column.pads[1 - side], column.values, side == 1) for side in (0, 1)]
                  for c, column in columns.items()}
         if 0 in columns and columns[0].least(0) >= 1:  # (b)
             fixed[0][0] = True
