@@ -195,6 +195,12 @@ def test_the_line_in_use_is_shown_beside_the_cubic_it_replaced_and_is_no_failed_
     assert failed_fits(scores) == []
     check(scores, required, "closed_loop.md")  # required, and nothing failed: the loop uses the baseline
     assert "the baseline, in use (the seed's cubic:" in markdown(scores, [])
+    assert "in use because the seed's cubic does not clearly beat it" in s["model"]
+    # the line asked for where the cubic would have won says so, not that the cubic lost
+    curved, curved_val = _signals(20_000, 0), _signals(5_000, 1)
+    line, _ = choose_feedforward("linear", curved, curved_val, B)
+    asked = score_fitted({"feedforward": line}, curved, curved_val, B, "linear")["pi_feedforward"]
+    assert asked["seed_cubic"]["verdict"]["passed"] and "as configured (feedforward: linear)" in asked["model"]
     # the same line reported as a fitted model (the kind not passed on) fails its own baseline
     as_model = {"type1": score_fitted({"feedforward": coef}, train, val, B)}
     with pytest.raises(FailedFitError, match="pi_feedforward"):

@@ -128,8 +128,9 @@ def _baseline_in_use(score: dict, cubic: dict) -> dict:
     """The score of a feedforward that is the linear baseline itself: shown, with the cubic it replaced, never
     judged (a baseline cannot beat itself; it is what a failed fit falls back to)."""
     split = score["judged_on"]
-    out = {**score, "model": "least-squares line i(D) (input D): the linear baseline itself, in use because "
-                             "the seed's cubic does not clearly beat it",
+    why = ("as configured (feedforward: linear)" if "unscored" not in cubic and cubic["verdict"]["passed"]
+           else "because the seed's cubic does not clearly beat it")
+    out = {**score, "model": f"least-squares line i(D) (input D): the linear baseline itself, in use {why}",
            "verdict": {**score["verdict"], "passed": None, "baseline_in_use": "linear"}}
     if "unscored" not in cubic:
         out["seed_cubic"] = {f"{split}_rmse_mA": cubic[f"{split}_rmse_mA"], "verdict": cubic["verdict"]}
