@@ -192,8 +192,10 @@ def test_the_line_in_use_is_shown_beside_the_cubic_it_replaced_and_is_no_failed_
     s = scores["type1"]["pi_feedforward"]
     assert s["verdict"]["baseline_in_use"] == "linear" and s["verdict"]["passed"] is None
     assert not s["seed_cubic"]["verdict"]["passed"] and s["seed_cubic"]["val_rmse_mA"] > 0.8 * s["val_rmse_mA"]
-    assert failed_fits(scores) == []
-    check(scores, required, "closed_loop.md")  # required, and nothing failed: the loop uses the baseline
+    (name, msg), = failed_fits(scores)  # the cubic, not used, still warned as the failed fit it is
+    assert name == "pi_feedforward_cubic_not_used" and "a failed fit, not used" in msg
+    check(scores, required, "closed_loop.md")  # a warning only: what is in use, the baseline, did not fail
+    assert "WARNING: failed fits" in markdown(scores, failed_fits(scores))
     assert "the baseline, in use (the seed's cubic:" in markdown(scores, [])
     assert "in use because the seed's cubic does not clearly beat it" in s["model"]
     # the line asked for where the cubic would have won says so, not that the cubic lost

@@ -110,7 +110,9 @@ def choose_feedforward(kind: str, train: Mapping[str, np.ndarray], held_out: Map
     ``cubic``: the seed's eq. (8) fit (``fit_cubic_feedforward``); ``linear``: the least-squares line through the
     training samples in the tracked band, the linear baseline itself; ``auto``: the cubic where it clearly beats
     its baselines on ``baselines.judge_split`` (``score_one``'s verdict), else the line. A model that does not
-    beat the line is a failed fit, and the loop is better served by the line it failed to beat."""
+    beat the line is a failed fit: it is warned (``failed_fits``) and not used; the loop runs on the line, whose
+    in-loop tracking ``reports/closed_loop.md`` shows (on the simulated wires within a few % of the cubic's, better
+    on some wire and scenario, worse on others)."""
     if kind not in FEEDFORWARDS:
         raise ConfigError(f"unknown feedforward '{kind}' (controllers.pi_feedforward.feedforward); "
                           f"choices: {', '.join(FEEDFORWARDS)}")
@@ -128,8 +130,12 @@ def _baseline_in_use(score: dict, cubic: dict) -> dict:
     """The score of a feedforward that is the linear baseline itself: shown, with the cubic it replaced, never
     judged (a baseline cannot beat itself; it is what a failed fit falls back to)."""
     split = score["judged_on"]
-    why = ("as configured (feedforward: linear)" if "unscored" not in cubic and cubic["verdict"]["passed"]
-           else "because the seed's cubic does not clearly beat it")
+    if "unscored" in cubic:
+        why = "because the seed's cubic cannot be scored (too few samples in the band)"
+    elif cubic["verdict"]["passed"]:
+        why = "as configured (feedforward: linear)"
+    else:
+        why = "because the seed's cubic does not clearly beat it"
     out = {**score, "model": f"least-squares line i(D) (input D): the linear baseline itself, in use {why}",
            "verdict": {**score["verdict"], "passed": None, "baseline_in_use": "linear"}}
     if "unscored" not in cubic:
@@ -164,7 +170,13 @@ def failed_fits(scores: Mapping[str, Mapping[str, dict]]) -> list[tuple[str, str
             if "unscored" in s:
                 out.append((f"{controller}_inverse", f"{controller}'s {s['model']} on {wire}: {s['unscored']}"))
             elif s["verdict"].get("baseline_in_use"):
-                continue  # no fitted model in use: nothing failed
+                cubic = s.get("seed_cubic")
+                if cubic is not None and not cubic["verdict"]["passed"]:  # warned; not in use, so never required
+                    out.append((f"{controller}_cubic_not_used", (
+                        f"{controller}'s cubic feedforward i(D) (the seed's eq. 8) on {wire}: {s['judged_on']} RMSE "
+                        f"{cubic[s['judged_on'] + '_rmse_mA']:.2f} mA does not beat its linear baseline "
+                        f"({s['baselines_rmse_mA']['linear']:.2f} mA) by {100 * cubic['verdict']['min_improvement']:g} %: "
+                        f"a failed fit, not used (the loop's feedforward is that linear baseline)")))
             elif not s["verdict"]["passed"]:
                 split = s["judged_on"]
                 out.append((f"{controller}_inverse", (
