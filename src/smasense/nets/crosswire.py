@@ -102,19 +102,27 @@ def grid_cells(x: np.ndarray, lo: np.ndarray, span: np.ndarray, bins: int | None
     return np.ravel_multi_index(idx.T, (bins,) * x.shape[1])
 
 
-def covering_pieces(signals: np.ndarray, length: int, pieces: int, step: int) -> list[tuple[int, int]]:
-    """``pieces`` non-overlapping pieces of ``length`` samples (starts every ``step``) chosen greedily so that
-    together they visit the most of the log's samples' (signals) cells (:func:`grid_cells`): each next piece the
-    one adding the most not yet visited mass (the greedy rule for maximum coverage)."""
+def _cells_seen(signals: np.ndarray, length: int, step: int, bins: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Per candidate start ``k * step`` of a piece of ``length`` samples (whole steps): which cells of a
+    ``bins``-per-signal grid (:func:`grid_cells`) over the log's range the piece visits (starts x cells, bool),
+    and each cell's share of the log's samples (the occupied cells only: bins ** signals grows fast, the
+    occupied cells stay few)."""
     x = np.nan_to_num(np.asarray(signals, dtype=np.float64))
-    _, cell = np.unique(grid_cells(x, x.min(axis=0), np.ptp(x, axis=0)), return_inverse=True)
+    _, cell = np.unique(grid_cells(x, x.min(axis=0), np.ptp(x, axis=0), bins), return_inverse=True)
     cells, blocks, per_piece = int(cell.max()) + 1, len(x) // step, max(length // step, 1)
     visits = np.bincount(np.arange(blocks * step) // step * cells + cell[:blocks * step],
                          minlength=blocks * cells).reshape(blocks, cells)
     cum = np.vstack([np.zeros((1, cells), np.int64), np.cumsum(visits, axis=0)])
-    seen_by = (cum[per_piece:] - cum[:-per_piece]) > 0          # per candidate start block: the cells it visits
-    mass = np.bincount(cell, minlength=cells) / len(cell)
-    free, seen, chosen = np.ones(len(seen_by), bool), np.zeros(cells, bool), []
+    return (cum[per_piece:] - cum[:-per_piece]) > 0, np.bincount(cell, minlength=cells) / len(cell)
+
+
+def covering_pieces(signals: np.ndarray, length: int, pieces: int, step: int) -> list[tuple[int, int]]:
+    """``pieces`` non-overlapping pieces of ``length`` samples (starts every ``step``) chosen greedily so that
+    together they visit the most of the log's samples' (signals) cells (:func:`grid_cells`): each next piece the
+    one adding the most not yet visited mass (the greedy rule for maximum coverage)."""
+    seen_by, mass = _cells_seen(signals, length, step)
+    per_piece = max(length // step, 1)
+    free, seen, chosen = np.ones(len(seen_by), bool), np.zeros(len(mass), bool), []
     for _ in range(min(pieces, len(seen_by))):
         gain = np.where(free, (seen_by & ~seen) @ mass, -1.0)
         k = int(np.argmax(gain))
@@ -129,15 +137,8 @@ def coverage_scores(signals: np.ndarray, n: int, step: int, bins: int | None = N
     cells of a ``bins``-per-signal grid (default :data:`COVERAGE_BINS`) over the log's range that the slice
     visits at least once: how much of the wire's operation, weighted by how often it occurs, a model fitted on
     the slice has seen."""
-    x = np.nan_to_num(np.asarray(signals, dtype=np.float64))
-    # the occupied cells only: bins ** signals grows fast, the occupied cells stay few
-    _, cell = np.unique(grid_cells(x, x.min(axis=0), np.ptp(x, axis=0), bins), return_inverse=True)
-    cells, blocks, per_slice = int(cell.max()) + 1, len(x) // step, max(n // step, 1)
-    visits = np.bincount(np.arange(blocks * step) // step * cells + cell[:blocks * step],
-                         minlength=blocks * cells).reshape(blocks, cells)
-    cum = np.vstack([np.zeros((1, cells), np.int64), np.cumsum(visits, axis=0)])
-    mass = np.bincount(cell, minlength=cells) / len(cell)
-    return ((cum[per_slice:] - cum[:-per_slice]) > 0) @ mass
+    seen_by, mass = _cells_seen(signals, n, step, bins)
+    return seen_by @ mass
 
 
 def slice_pieces(table, n: int, pick: str, step: int, inputs: tuple[str, ...]) -> list[tuple[int, int]]:
