@@ -30,8 +30,6 @@ profile:
     - pi_feedforward_inverse
     - preisach_mrac_inverse
     - sliding_mode_nn_inverse
-  crosswire:
-    few_shot_max_epochs: 400
   calibrate:
     extra_training_wires:
     - flexinol_38um_200mm
@@ -1452,13 +1450,7 @@ crosswire:
     windows_per_epoch: 20000
     batch_size: 256
     lr: 0.001
-    lr_schedule:
-      kind: plateau
-      factor: 0.5
-      patience: 5
     min_improvement: 0.0
-    max_epochs: 400
-    patience: 12
 export:
   wires: null
   models: null

@@ -137,16 +137,13 @@ crosswire:
   # them. Which 60 s decides much (scripts/crosswire_few_shot_diagnosis.py: 3 or 12 pieces, or covering, pass other
   # wires and fail these): a known limit of 60 s cut from a random log
   few_shot_slice: spread
-  few_shot_train:               # both the fine-tuned and the from-scratch model
+  few_shot_train:               # both the fine-tuned and the from-scratch model: over the per-wire training's
+    # config (`train`), so its stopping rules too (train.lr_schedule, max_epochs, patience): a constant rate and
+    # patience 5 stopped type 3 at its noise (kept epoch 2-3) and type 2's scratch model at the 40-epoch cap
     windows_per_epoch: 20000
     batch_size: 256             # 60 s of data: small batches
     lr: 1.0e-3
-    # the per-wire training's stopping rules (train.lr_schedule, profile.train.patience): a constant rate and
-    # patience 5 stopped type 3 at its noise (kept epoch 2-3) and type 2's scratch model at the 40-epoch cap
-    lr_schedule: {kind: plateau, factor: 0.5, patience: 5}
     min_improvement: 0.0
-    max_epochs: ${profile.crosswire.few_shot_max_epochs}
-    patience: 12
 
 # export: ONNX and C of every trained model, parity checks, Cortex-M7 profile
 export:

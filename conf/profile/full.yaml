@@ -20,8 +20,6 @@ baselines:
   # pi_feedforward_inverse: the feedforward in use; with feedforward: auto (conf/controller/pi_feedforward.yaml)
   # it is the seed's cubic only where the cubic beats the line, else the line itself (no fitted model to fail).
   required: [nn10, pi_feedforward_inverse, preisach_mrac_inverse, sliding_mode_nn_inverse]
-crosswire:
-  few_shot_max_epochs: 400   # a guard, not the stop (as train.max_epochs): the few-shot fits stop early at 60-110
 calibrate:
   extra_training_wires: [flexinol_38um_200mm, flexinol_76um_150mm, flexinol_76um_300mm, flexinol_76um_400mm,
                          flexinol_100um_100mm, flexinol_100um_250mm]

@@ -13,8 +13,6 @@ train:
   latency_calls: 50
 baselines:
   required: []   # seconds of training cannot beat the baselines: failed fits are reported, not fatal
-crosswire:
-  few_shot_max_epochs: 2
 calibrate:
   extra_training_wires: []   # seconds of shared training: the report's three training wires are enough
   blind_wires: []            # the smoke profile simulates the report's six wires only

@@ -182,6 +182,18 @@ def test_auto_feedforward_is_the_cubic_where_it_beats_the_line_and_the_line_itse
         choose_feedforward("quintic", curved, curved_val, B)
 
 
+def test_auto_feedforward_is_judged_on_the_held_out_split_not_on_what_it_was_fitted_on():
+    """A cubic that fits its training data (a curved wire) but not the held-out data (whose current follows
+    no law of D: only noise around the mean) is not used: the choice is the held-out verdict's."""
+    from smasense.control.inverse_scores import choose_feedforward
+
+    curved = _signals(20_000, 0)
+    lawless = _signals(5_000, 1)
+    lawless["i_mA"] = np.random.default_rng(1).normal(float(curved["i_mA"].mean()), 5.0, 5_000)
+    assert choose_feedforward("auto", curved, curved, B)[1] == "cubic"  # on its own data it clearly wins
+    assert choose_feedforward("auto", curved, lawless, B)[1] == "linear"
+
+
 def test_the_line_in_use_is_shown_beside_the_cubic_it_replaced_and_is_no_failed_fit():
     from smasense.control.inverse_scores import choose_feedforward
 

@@ -93,6 +93,8 @@ def test_outputs_agree_with_each_other(pipeline):
     for wire, models in closed["inverse_models"].items():  # the PI loop's feedforward: never a failed fit
         verdict = models["pi_feedforward"]["verdict"]
         assert verdict["passed"] or verdict.get("baseline_in_use") == "linear", (wire, verdict)
+        if verdict.get("baseline_in_use") == "linear":  # auto: the line only where the cubic did not pass
+            assert models["pi_feedforward"]["seed_cubic"]["verdict"]["passed"] is False, (wire, models)
     gap = closed["tracking_gap"]  # its reference is the closed loop's own seed-gain laser run, rerun
     assert gap["variants"]["reference"]["rmse_mm"] == pytest.approx(
         closed["rmse_mm"][f"{gap['wire']}.{gap['scenario']}.{gap['controller']}.laser"], rel=1e-9)

@@ -9,6 +9,7 @@ import re
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
+from omegaconf import OmegaConf
 
 from smasense.config import compose_config
 from smasense.errors import SmasenseError
@@ -107,6 +108,50 @@ def test_a_fresh_network_starts_alive_at_the_training_mean():
         out = net(xb)
     assert float((out > 0).float().mean()) > 0.3
     assert float(out.mean()) == pytest.approx(float(y[900:].mean()), abs=0.05)
+
+
+def test_a_scratch_few_shot_fit_starts_alive_and_a_fine_tuned_one_from_the_source(smoke_models, monkeypatch,
+                                                                                  tmp_path):
+    """few_shot_fit hands training a from-scratch network whose output (before its ReLU) starts at the slice's
+    mean (start_alive), a fine-tuned one with the source's weights untouched."""
+    import torch
+
+    from smasense.nets import crosswire
+    from smasense.nets.train import load_net
+
+    root, common = smoke_models
+    source_dir = root / "models" / "type1" / "nn10"
+    cfg = OmegaConf.create(crosswire.few_shot_config(compose_config("crosswire", [*common, *STAGE]).crosswire,
+                                                     [*common, *STAGE]))
+    started = {}
+
+    def no_training(module, train_ds, val_ds, t, out_dir):  # what training would start from
+        x, y = train_ds[torch.arange(len(train_ds))]
+        with torch.no_grad():
+            started[len(started)] = (float(module.net.out(module.net.hidden(x)).mean()), float(y.mean()),
+                                     {k: v.clone() for k, v in module.net.state_dict().items()})
+        return None
+
+    monkeypatch.setattr(crosswire, "fit", no_training)
+    for init in (False, True):
+        crosswire.few_shot_fit(cfg, source_dir, root / "data" / "processed" / "type2", tmp_path / str(init), init)
+    (scratch_out, scratch_mean, _), (_, _, fine_tuned_weights) = started[0], started[1]
+    assert scratch_out == pytest.approx(scratch_mean, abs=1e-4)
+    source = load_net(source_dir)[0].state_dict()
+    assert all(torch.equal(fine_tuned_weights[k], source[k]) for k in source)
+
+
+def test_few_shot_fits_stop_by_the_per_wire_trainings_rules_with_their_own_batches():
+    """The few-shot fits run on the per-wire training's stopping rules (its lr schedule, epoch cap and patience
+    at profile full) and only their own batch and rate: nothing there can drift apart from them."""
+    from smasense.nets.crosswire import few_shot_config
+
+    cfg = compose_config("crosswire", ["profile=full"])
+    train = compose_config("train", ["profile=full", "wire=type1"]).train
+    fs = few_shot_config(cfg.crosswire, ["profile=full"])["train"]
+    for key in ("lr_schedule", "max_epochs", "patience"):
+        assert fs[key] == OmegaConf.to_container(train, resolve=True)[key], key
+    assert (fs["batch_size"], fs["windows_per_epoch"]) == (256, 20000)
 
 
 def _constant_baseline_test_rmse(root, wire):
