@@ -87,8 +87,9 @@ def test_table1_reports(smoke_sweep):
 
 
 def test_table1_rows_beside_their_baselines(smoke_sweep):
-    """Each row's baselines are fitted on its own inputs (NN1: R alone; NN10: R and P), scored on the same
-    splits, and a row that does not clearly beat them is flagged in both reports."""
+    """Every row is judged beside the constant and the line on the window's R and P (NN1, on R alone, too), an
+    R-only row also beside the line on R, all scored on the same splits; a row that does not clearly beat them all
+    is flagged in both reports."""
     import pyarrow.parquet as pq
 
     out, _, root = smoke_sweep
@@ -102,9 +103,13 @@ def test_table1_rows_beside_their_baselines(smoke_sweep):
         assert r["baselines_rmse_mm"]["constant"]["val"] == pytest.approx(const_val, rel=1e-6)
         assert r["verdict"]["vs_linear"] == pytest.approx(r["val_rmse_mm"] / r["baselines_rmse_mm"]["linear"]["val"])
         assert (not r["verdict"]["passed"]) == any(m.startswith(f"{r['name']}:") for m in table["failed_fits"])
-    assert rows["nn01"]["baselines_rmse_mm"]["linear"] != rows["nn10"]["baselines_rmse_mm"]["linear"]  # R vs R, P
+        best = min(b["val"] for b in r["baselines_rmse_mm"].values())
+        assert r["verdict"]["passed"] == (r["verdict"]["judged_rmse_mm"] <= 0.8 * best)
+    nn01, nn10 = rows["nn01"]["baselines_rmse_mm"], rows["nn10"]["baselines_rmse_mm"]
+    assert nn01["linear"] == nn10["linear"]  # the R and P line judges the R-only model too
+    assert "linear_own_inputs" not in nn10 and nn01["linear_own_inputs"]["train"] > nn01["linear"]["train"]  # R only
     md = (out / "reports" / "table1.md").read_text()
-    assert "linear train / val [mm]" in md
+    assert "linear (R, P) train / val [mm]" in md and "R-only line train / val [mm]" in md
     assert md.count("**FAILED FIT**") == len(table["failed_fits"])
 
 

@@ -6,7 +6,8 @@ own training data and scored on the same split as the model, make that visible:
 
 - ``constant``: the training-mean displacement (what a network that learned only its output bias predicts);
 - ``linear``: a least-squares fit, ``d = w . x + b``, on the model's inputs over the whole window (the
-  window's R and P, normalized as the model sees them).
+  window's R and P, normalized as the model sees them); Table 1 judges its R-only models against the line on R
+  and P too (:func:`smasense.nets.table1.add_baselines`).
 
 A model is a *failed fit* unless its RMSE is at most ``(1 - min_improvement)`` times the better of the two
 baselines on the judged split (``baselines`` in ``conf/pipeline.yaml``): out of distribution the constant can
@@ -34,6 +35,8 @@ from smasense.errors import SmasenseError
 
 log = logging.getLogger(__name__)
 BASELINES = ("constant", "linear")
+# baselines some stages add beside those two (Table 1: an R-only model's line on R alone, nets/table1.py)
+EXTRA_BASELINE_LABELS = {"linear_own_inputs": "the line on its own inputs"}
 CHUNK_WINDOWS = 65_536  # windows gathered at a time: one copy of the data in memory, not ten
 
 
@@ -146,9 +149,11 @@ def verdict(model_rmse_mm: float, baseline_rmse_mm: Mapping[str, float], min_imp
 
 def failed_fit_message(what: str, model_rmse_mm: float, baseline_rmse_mm: Mapping[str, float],
                        min_improvement: float, split: str) -> str:
+    others = "".join(f", {EXTRA_BASELINE_LABELS.get(name, name)} {float(v):.4f} mm"
+                     for name, v in baseline_rmse_mm.items() if name not in BASELINES)
     return (f"{what}: {split} RMSE {model_rmse_mm:.4f} mm does not beat its baselines by {100 * min_improvement:g} % "
             f"(linear least squares {baseline_rmse_mm['linear']:.4f} mm, training-mean constant "
-            f"{baseline_rmse_mm['constant']:.4f} mm): a failed fit")
+            f"{baseline_rmse_mm['constant']:.4f} mm{others}): a failed fit")
 
 
 def warn_mark(passed: bool) -> str:

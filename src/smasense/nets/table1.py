@@ -1,8 +1,8 @@
 """The reproduced Table 1: accuracy and cost of every architecture, beside the paper's figures.
 
 Reads the model cards under ``models/<wire>/`` and writes ``reports/table1.json`` and ``reports/table1.md``:
-every model beside the training-mean constant and a linear least-squares fit on its inputs (failed fits
-flagged, and an error for the models the pipeline uses downstream), the checks the paper makes (R and P against R alone, recurrent against simple H1, NN10's accuracy),
+every model beside the training-mean constant and a linear least-squares fit on the window's R and P (failed
+fits flagged, and an error for the models the pipeline uses downstream; an R-only model also beside the line on R), the checks the paper makes (R and P against R alone, recurrent against simple H1, NN10's accuracy),
 the accuracy-versus-cost and NN5-versus-NN10 figures, and an MLflow run.
 """
 
@@ -21,6 +21,7 @@ from smasense.errors import SmasenseError
 from smasense.features.dataset import WindowDataset
 from smasense.nets import baselines as bl
 from smasense.nets import judged
+from smasense.profiling import embedded_estimate as estimate
 from smasense.targets import PAPER_NN10_VAL_PCT_OF_MAX as PAPER_NN10_VAL_PCT, PAPER_RECURRENT_GAIN_PCT
 from smasense.util.io import atomic_write_bytes
 
@@ -72,21 +73,33 @@ def collect_rows(models_dir: Path, wire: str, mcu_profile: dict | None = None) -
 
 
 def add_baselines(rows: list[dict], processed_wire: Path, b, models_wire: Path) -> list[tuple[str, str]]:
-    """Score every row beside its baselines (fitted on the wire's training split, on the row's inputs) on the
-    table's splits, and judge the saved weights (``models_wire/<name>/``, re-evaluated on the judged split; an
-    error where the card disagrees); returns ``(model name, message)`` for every failed fit."""
+    """Score every row beside its baselines (fitted on the wire's training split) on the table's splits, and
+    judge the saved weights (``models_wire/<name>/``, re-evaluated on the judged split; an error where the card
+    disagrees); returns ``(model name, message)`` for every failed fit.
+
+    Every row is judged against the training-mean constant and the linear fit on the window's R and P (``linear``:
+    what every model could read, issue 11): a network on R alone that does not clearly beat that line is a failed
+    fit, however well it fits R. Such a row also shows the line on its own inputs (``linear_own_inputs``), which
+    tells a training that failed from inputs that do not carry the displacement."""
     from smasense.features.normalization import Normalization
+    from smasense.features.preprocess import FEATURES
     from smasense.nets.train import load_net
 
     scored: dict[tuple[str, ...], dict] = {}  # the R-only rows share one fit, the R-and-P rows another
     split, margin, failed = bl.judge_split(b), float(b.min_improvement), []
-    for r in rows:
-        inputs = tuple(r["inputs"])
+
+    def baselines_on(inputs: tuple[str, ...]) -> dict:
         if inputs not in scored:
             splits = {s: WindowDataset.from_processed(processed_wire, s, inputs) for s in ("train", "val", split)}
             scored[inputs] = bl.score(bl.window_baselines(splits["train"]), splits)
-        r["baselines_rmse_mm"] = scored[inputs]
-        at_split = {k: v[split] for k, v in scored[inputs].items()}
+        return scored[inputs]
+
+    for r in rows:
+        inputs = tuple(r["inputs"])
+        r["baselines_rmse_mm"] = dict(baselines_on(tuple(FEATURES)))
+        if inputs != tuple(FEATURES):
+            r["baselines_rmse_mm"]["linear_own_inputs"] = baselines_on(inputs)["linear"]
+        at_split = {k: v[split] for k, v in r["baselines_rmse_mm"].items()}
         net, card = load_net(models_wire / r["name"])
         model_mm = judged.reevaluated_rmse_mm(f"{models_wire / r['name']}", net, processed_wire, split, inputs,
                                           Normalization.from_dict(card["normalization"]), r[f"{split}_rmse_mm"])
@@ -117,8 +130,8 @@ def checks(rows: list[dict]) -> list[dict]:
 
 
 def _pair(row: dict, baseline: str) -> str:
-    b = row["baselines_rmse_mm"][baseline]
-    return f"{b['train']:.4f} / {b['val']:.4f}"
+    b = row["baselines_rmse_mm"].get(baseline)
+    return "-" if b is None else f"{b['train']:.4f} / {b['val']:.4f}"
 
 
 def _fmt(x, spec):
@@ -141,14 +154,18 @@ def markdown(rows: list[dict], wire: str, check_rows: list[dict], profile: str, 
              + ("" if all("emulated" in r["embedded_source"] for r in rows)
                 else " Values marked * are a **MAC-based estimate, not a measurement** (the export stage's emulated "
                      "Cortex-M7 profile replaces them when arm-none-eabi-gcc is installed)."),
-             "", "Baselines beside every model, fitted on the same training data and inputs: the training-mean "
-             f"constant and a linear least-squares fit on the window. *model / linear* is judged on the {split} split: "
-             f"a model must be at least {100 * rows[0]['verdict']['min_improvement']:g} % below the better baseline "
-             "(`baselines.min_improvement`).", "",
+             "", "Baselines beside every model, fitted on the same training data: the training-mean constant and a "
+             "linear least-squares fit on the window's R and P, the signals every model could read. *model / linear* "
+             f"is judged on the {split} split: a model must be at least "
+             f"{100 * rows[0]['verdict']['min_improvement']:g} % below the best baseline "
+             "(`baselines.min_improvement`). An R-only model is also shown beside the line on R alone (*R-only "
+             "line*): one that beats that line but not the R and P line has learned R well, but R alone does not "
+             "carry the displacement.", "",
              "| NN | inputs | H1 sigmoid | H2 ReLU | params | MACs | torch [µs] | onnxruntime [µs] | embedded [ms] (est.) | "
              "train RMSE [mm] | val RMSE [mm] | val [% max] | epochs (stopped by) | constant train / val [mm] | "
-             f"linear train / val [mm] | model / linear ({split}) | paper train / val [mm] | paper exec [ms] |",
-             "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|"]
+             f"linear (R, P) train / val [mm] | R-only line train / val [mm] | model / linear ({split}) | "
+             "paper train / val [mm] | paper exec [ms] |",
+             "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         paper = (f"{r['paper_train_rmse_mm']:.3f} / {r['paper_val_rmse_mm']:.3f}" if r["paper_row"] else "-")
         lines.append(
@@ -156,11 +173,14 @@ def markdown(rows: list[dict], wire: str, check_rows: list[dict], profile: str, 
             f"{r['parameters']} | {r['macs']} | {r['torch_latency_us']:.1f} | {r['onnxruntime_latency_us']:.1f} | "
             f"{_embedded_cell(r)} | {r['train_rmse_mm']:.4f} | "
             f"{r['val_rmse_mm']:.4f} | {r['val_rmse_pct_of_max']:.2f} | {r['epochs']:.0f} ({r['stopped_by'] or '?'}) | "
-            f"{_pair(r, 'constant')} | {_pair(r, 'linear')} | "
+            f"{_pair(r, 'constant')} | {_pair(r, 'linear')} | {_pair(r, 'linear_own_inputs')} | "
             f"{r['verdict']['vs_linear']:.2f} {bl.warn_mark(r['verdict']['passed'])} | {paper} | "
             f"{_fmt(r['paper_execution_ms'], '.2f')} |")
-    lines += ["", "\\* MAC-based estimate (4 cycles per MAC, 60 per sigmoid, at 200 MHz).", "", "## Checks against the paper's claims",
-              "", "| claim | measured | holds |", "|---|---|---|"]
+    if not all("emulated" in r["embedded_source"] for r in rows):
+        lines += ["", f"\\* MAC-based estimate ({estimate.CYCLES_PER_MAC:g} cycles per MAC, "
+                      f"{estimate.CYCLES_PER_SIGMOID:g} per sigmoid, {estimate.CYCLES_PER_RELU:g} per ReLU, at "
+                      f"{estimate.CPU_HZ / 1e6:g} MHz: smasense.profiling.embedded_estimate)."]
+    lines += ["", "## Checks against the paper's claims", "", "| claim | measured | holds |", "|---|---|---|"]
     lines += [f"| {c['check']} | {c['measured']} | {'yes' if c['pass'] else '**no**'} |" for c in check_rows]
     return "\n".join(lines) + "\n"
 

@@ -23,6 +23,7 @@ import numpy as np
 
 from smasense.errors import SmasenseError
 from smasense.profiling import m7_cycles
+from smasense.profiling.embedded_estimate import CPU_HZ  # the seed's STM32H743 clock: one constant for both
 
 ARM_GCC = "arm-none-eabi-gcc"
 CPU_FLAGS = ("-mcpu=cortex-m7", "-mfpu=fpv5-d16", "-mfloat-abi=hard", "-mthumb")
@@ -31,7 +32,6 @@ FLASH, FLASH_SIZE = 0x08000000, 0x200000
 RAM, RAM_SIZE = 0x20000000, 0x80000
 STACK_TOP = RAM + RAM_SIZE
 RETURN = FLASH + FLASH_SIZE - 0x100  # an address the code never reaches: emulation stops there
-CPU_HZ = 200e6
 
 LINKER_SCRIPT = f"""MEMORY {{ FLASH (rx) : ORIGIN = {FLASH:#x}, LENGTH = {FLASH_SIZE // 1024}K
          RAM (rwx) : ORIGIN = {RAM:#x}, LENGTH = {RAM_SIZE // 1024}K }}

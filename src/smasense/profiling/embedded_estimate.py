@@ -7,7 +7,7 @@ loads ~4 cycles on the M7's single-precision FPU, ``expf`` for a sigmoid ~60 cyc
 
 from __future__ import annotations
 
-CPU_HZ = 200e6
+CPU_HZ = 200e6  # the seed's STM32H743 at 200 MHz (section 2.3); cortex_m7 reads it from here
 CYCLES_PER_MAC = 4.0
 CYCLES_PER_SIGMOID = 60.0
 CYCLES_PER_RELU = 2.0
