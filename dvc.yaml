@@ -373,6 +373,7 @@ stages:
       - data/interim
     params:
       - calibrate
+      - baselines
       - train
       - models
       - wires

@@ -30,6 +30,7 @@ profile:
     - pi_feedforward_inverse
     - preisach_mrac_inverse
     - sliding_mode_nn_inverse
+    - calibrated_export
   calibrate:
     extra_training_wires:
     - flexinol_38um_200mm
@@ -1431,6 +1432,7 @@ baselines:
   - pi_feedforward_inverse
   - preisach_mrac_inverse
   - sliding_mode_nn_inverse
+  - calibrated_export
   inverse_band_fraction_of_stroke:
   - 0.1
   - 0.85

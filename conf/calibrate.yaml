@@ -15,7 +15,7 @@ ambient_C: null        # with R_cold_ohm: the run's ambient temperature [C] (nul
 
 # The sections this stage reads: its MLflow params and config_hash, and its params in dvc.yaml
 # (tests/test_pipeline_config.py keeps the two equal).
-pipeline_sections: [calibrate, train, models, wires, rig, export, profile.name]
+pipeline_sections: [calibrate, baselines, train, models, wires, rig, export, profile.name]
 
 tracking:
   experiment: calibrate

@@ -119,7 +119,9 @@ baselines:
   # nothing worth its cost; the margin also covers the split-to-split spread of the RMSE estimates.
   min_improvement: 0.2
   judge_split: val            # the split models are selected on; test stays untouched by every decision
-  required: ${profile.baselines.required}   # models exported and used downstream: a failed fit stops the stage
+  # the models used downstream (registered, run by the closed loop): a failed fit stops the stage. Every sweep model
+  # is exported and profiled for Table 1's cost columns, failed fits too (table1.md marks them); none is used after
+  required: ${profile.baselines.required}
   # The controllers' inverse models are scored where the controllers use them: held-out samples whose displacement
   # lies in the targets' band, these fractions of the stroke (covers every conf/scenario/ level; a test checks it)
   inverse_band_fraction_of_stroke: [0.1, 0.85]

@@ -19,7 +19,8 @@ baselines:
   # (control/inverse_features.py) it beats the linear fit on the same inputs (type 1: 1.78 vs 2.36 mA).
   # pi_feedforward_inverse: the feedforward in use; with feedforward: auto (conf/controller/pi_feedforward.yaml)
   # it is the seed's cubic only where the cubic beats the line, else the line itself (no fitted model to fail).
-  required: [nn10, pi_feedforward_inverse, preisach_mrac_inverse, sliding_mode_nn_inverse]
+  # calibrated_export: the calibrate stage's per-wire exports (few-shot, beside the baselines on the same seconds)
+  required: [nn10, pi_feedforward_inverse, preisach_mrac_inverse, sliding_mode_nn_inverse, calibrated_export]
 calibrate:
   extra_training_wires: [flexinol_38um_200mm, flexinol_76um_150mm, flexinol_76um_300mm, flexinol_76um_400mm,
                          flexinol_100um_100mm, flexinol_100um_250mm]

@@ -184,6 +184,18 @@ def test_calibrate_stage_and_calibrated_export(calibrated):
     assert set(result["stage_seconds"]) == {"shared and reference trainings", "learning curves and exports",
                                             "ablation, embedded cost, figures"}
     assert (root / "reports" / "figures" / "calibrate" / "learning_curves.png").exists()
+    # every model of the curves and every export judged beside its baselines; each failed fit in the report
+    for w, r in result["wires"].items():
+        for row in r["curve"]:
+            judged = {k for k in ("calibration_excitation", "compared_method", "random_log", "scratch")
+                      if f"{k}_rmse_mm" in row}
+            assert set(row["verdicts"]) == judged
+        assert "passed" in result["exports"][w]["verdict"] and "passed" in r["reference_verdict"]
+    marks = sum(not v["passed"] for r in result["wires"].values() for row in r["curve"] for v in row["verdicts"].values())
+    marks += sum(not e["verdict"]["passed"] for e in result["exports"].values())
+    table_lines = [line for line in md.splitlines() if line.startswith("|")]
+    assert sum(line.count("**FAILED FIT**") for line in table_lines) == marks
+    assert ("WARNING: failed fits" in md) == bool(result["failed_fits"])
 
 
 def test_fits_and_early_stopping_never_see_the_test_split(smoke_models, tmp_path, monkeypatch):
@@ -539,3 +551,68 @@ def test_output_ridge_refits_the_output_neuron_and_ignores_clipped_windows():
     assert b == pytest.approx(b_true, abs=2e-3)
     with torch.no_grad():
         np.testing.assert_allclose(calibrated_forward(net, calib, x).numpy(), y.numpy(), atol=2e-3)
+
+
+def test_the_linear_baseline_reads_the_whole_window():
+    """A displacement that follows the window's oldest sample (900 ms back) is a line of the window's inputs:
+    the baseline fits it; a line on the current sample alone could not."""
+    from smasense.features.windows import WindowSpec
+    from smasense.nets.calibrate import baseline_rmse_mm
+    from smasense.nets.shared import WireSplit
+
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal((20_000, 2))
+    d = np.r_[np.zeros(900), 0.5 * x[:-900, 0] + 1.0]
+    ends = np.arange(900, 20_000)
+    split = lambda e: WireSplit("w", x, d, d, e, WindowSpec(10, 100), [], 1.0)   # noqa: E731
+    base = baseline_rmse_mm(split(ends[:15_000]), split(ends[15_000:]))
+    assert base["linear"] < 1e-9 and base["training_mean"] > 0.4
+
+
+def _curve_result(few_shot_mm: float, export_mm: float) -> dict:
+    base = {"training_mean": 1.0, "linear": 0.1}
+    row = {"seconds": 20.0, "calibration_excitation_rmse_mm": few_shot_mm, "compared_method_rmse_mm": 0.05,
+           "random_log_rmse_mm": 0.05, "scratch_rmse_mm": 0.095, "calibration_excitation_baselines_rmse_mm": base,
+           "random_log_baselines_rmse_mm": base}
+    return {"compared_method": "gradient constants", "export_seconds": 20.0,
+            "wires": {"w": {"curve": [row]}},
+            "exports": {"w": {"test_rmse_mm": export_mm, "baselines_rmse_mm": base,
+                              "verdict": {"passed": export_mm <= 0.08, "vs_linear": export_mm / 0.1}}}}
+
+
+def test_every_calibrated_model_is_judged_beside_the_baselines_of_its_own_seconds():
+    from omegaconf import OmegaConf
+
+    from smasense.nets.calibrate_report import add_verdicts
+
+    b = OmegaConf.create({"min_improvement": 0.2})
+    result = _curve_result(few_shot_mm=0.05, export_mm=0.05)
+    (name, msg), = add_verdicts(result, b)   # only the scratch model (0.095 of a 0.1 mm line) fails
+    assert name == "calibrate_curve" and "from scratch on w (20 s): test RMSE 0.0950 mm" in msg
+    v = result["wires"]["w"]["curve"][0]["verdicts"]
+    assert v["calibration_excitation"]["passed"] and not v["scratch"]["passed"]
+    assert v["scratch"]["vs_linear"] == pytest.approx(0.95) and v["scratch"]["judged_on"] == "test"
+    failed = add_verdicts(_curve_result(few_shot_mm=0.09, export_mm=0.09), b)
+    assert [n for n, _ in failed] == ["calibrate_curve", "calibrate_curve", "calibrated_export"]
+    assert "calibrated export of w (20 s few-shot)" in failed[-1][1]
+
+
+def test_a_calibrated_export_that_fails_its_baselines_stops_before_it_is_written(calibrated, tmp_path):
+    """With a bar no model clears (99 % below its baselines) and calibrated_export required, the one-wire
+    calibration stops with the verdict's message and writes no export; not required, it exports and says so."""
+    from smasense.nets.baselines import FailedFitError
+    from smasense.nets.calibrate import run_stage
+
+    _, root, common = calibrated
+    moved = [*common, f"paths.models={tmp_path / 'models'}"]
+    import shutil
+    shutil.copytree(root / "models" / "calibrate" / "shared", tmp_path / "models" / "calibrate" / "shared")
+    out = tmp_path / "models" / "calibrate" / "exports" / "type2"
+    with pytest.raises(FailedFitError, match=r"calibrated export of type2 \(20 s few-shot\): test RMSE .* a failed fit"):
+        run_stage(_cfg(moved, "wire=type2", "seconds=20", "baselines.min_improvement=0.99",
+                       "baselines.required=[calibrated_export]"))
+    assert not out.exists()
+    result = run_stage(_cfg(moved, "wire=type2", "seconds=20", "baselines.min_improvement=0.99",
+                            "baselines.required=[]"))
+    assert result["verdict"]["passed"] is False and set(result["baselines_rmse_mm"]) == {"training_mean", "linear"}
+    assert (out / "calibrated.json").exists()

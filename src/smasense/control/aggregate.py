@@ -142,7 +142,7 @@ def judge_retrained(cfg: DictConfig, model_dir: Path, processed_wire: Path) -> d
     fitted on the same combined training split; a failed fit of a model the pipeline uses downstream
     (``baselines.required``) stops the stage before it is exported or evaluated."""
     from smasense.nets import baselines as bl
-    from smasense.nets.crosswire import wire_baselines
+    from smasense.nets.judged import wire_baselines
     from smasense.nets.train import load_net
 
     net, card = load_net(model_dir)  # judged on its saved weights, re-evaluated (not the card's figure)

@@ -46,6 +46,7 @@ from smasense.logs.ingest import read_interim
 from smasense.util.io import atomic_write_bytes
 from smasense.util.parallel import map_jobs
 from smasense.nets.architectures import ArchSpec
+from smasense.nets.baselines import FailedFitError
 from smasense.nets.shared import (Calibration, WireSplit, check_held_out, fit_calibration, fit_shared_normalization,
                                   load_shared, load_wire_split, normalized_split, pooled_dataset, predict_mm,
                                   train_shared)
@@ -171,15 +172,30 @@ def check_recording(rec: WireSplit, seconds: float, c: DictConfig) -> None:
 
 
 # --------------------------------------------------------------------------------------------- baselines
+def window_inputs(split: WireSplit) -> np.ndarray:
+    """Every window's inputs, all its samples side by side (what the network reads), one row per window."""
+    return split.x[split.ends[:, None] - split.window.offsets[None, :]].reshape(len(split.ends), -1)
+
+
 def baseline_rmse_mm(train: WireSplit, test: WireSplit) -> dict[str, float]:
     """The trivial baselines on the same data (smasense.nets.baselines): training mean, and linear least
-    squares on the current sample's inputs."""
+    squares on the window's inputs (issue 11: the window's R and P, here in the wire-normalized units)."""
     from smasense.nets.baselines import ConstantBaseline, LinearBaseline
 
-    x_tr, y_tr = train.x[train.ends], train.d_mm[train.ends]
-    x_te, y_te = test.x[test.ends], test.d_mm[test.ends]
+    x_tr, y_tr = window_inputs(train), train.d_mm[train.ends]
+    x_te, y_te = window_inputs(test), test.d_mm[test.ends]
     return {"training_mean": rmse(ConstantBaseline.fit(x_tr, y_tr).predict(x_te), y_te),
             "linear": rmse(LinearBaseline.fit(x_tr, y_tr).predict(x_te), y_te)}
+
+
+def few_shot_verdict(model_rmse_mm: float, baselines_rmse_mm: dict[str, float], b) -> dict:
+    """A calibrated model beside the baselines fitted on its own seconds, both on the test split (the split the
+    learning curves score: the few-shot fits never see it, and choose nothing on it)."""
+    from smasense.nets import baselines as bl
+
+    return {**bl.verdict(model_rmse_mm, {"constant": baselines_rmse_mm["training_mean"],
+                                         "linear": baselines_rmse_mm["linear"]}, float(b.min_improvement)),
+            "judged_on": "test"}
 
 
 # --------------------------------------------------------------------------------------------- normalization
@@ -394,11 +410,24 @@ def test_logs(interim_wire: Path) -> list[tuple[np.ndarray, np.ndarray, np.ndarr
     return logs
 
 
+EXPORT_BASELINE_NAME = "calibrated_export"  # in baselines.required: a calibrated export that fails stops the stage
+
+
+def export_failed_fit_message(wire: str, seconds: float, rmse_mm: float, base: dict, b) -> str:
+    from smasense.nets import baselines as bl
+
+    return bl.failed_fit_message(f"calibrated export of {wire} ({seconds:g} s few-shot)", rmse_mm,
+                                 {"constant": base["training_mean"], "linear": base["linear"]},
+                                 float(b.min_improvement), "test")
+
+
 def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_card: dict | None = None,
-                   shared_onnx: Path | None = None) -> dict:
+                   shared_onnx: Path | None = None, stop_on_failed_fit: bool = True) -> dict:
     """One wire's calibration (``seconds`` of laser data of the calibration excitation; 0: zero-shot) and
     its calibrated export to ``models/calibrate/exports/<wire>/`` (``shared_onnx``: the shared model's ONNX
-    file, exported once for every wire; None: exported here)."""
+    file, exported once for every wire; None: exported here). A few-shot calibration is judged beside the
+    baselines fitted on the same seconds; where it fails and ``calibrated_export`` is in ``baselines.required``,
+    a :class:`FailedFitError` before the export (``stop_on_failed_fit``; the stage stops after its reports)."""
     from smasense.export.calibrated import export_calibrated
     from smasense.export.stage import test_windows
     from smasense.features.windows import WindowSpec
@@ -431,6 +460,13 @@ def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_
     test = load_wire_split(d, card, "test", str(c.normalization))
     constants = constants or test.constants[0]   # zero-shot: the cold-resistance reading of the run
     rmse_mm = score(net, calib, test, norm)
+    judged = {}
+    if seconds > 0:  # zero-shot has no laser data to fit a baseline on: its figure stands alone
+        base = baseline_rmse_mm(rec, test)
+        judged = {"baselines_rmse_mm": base, "verdict": few_shot_verdict(rmse_mm, base, cfg.baselines)}
+        if stop_on_failed_fit and not judged["verdict"]["passed"] \
+                and EXPORT_BASELINE_NAME in set(cfg.baselines.required):   # before anything is exported
+            raise FailedFitError(export_failed_fit_message(wire, seconds, rmse_mm, base, cfg.baselines))
     window = WindowSpec(shared_card["window"]["n_samples"], shared_card["window"]["lag_samples"])
     out_dir = Path(cfg.paths.models) / "calibrate" / "exports" / wire
     result = export_calibrated(net, shared_card, wire, constants, calib,
@@ -439,7 +475,8 @@ def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_
                                extra={"mode": mode, "seconds": seconds, "held_out": wire in held_out_wires(c),
                                       "role": wire_role(c, wire),
                                       "test_rmse_mm": rmse_mm,
-                                      "test_rmse_pct_of_stroke": 100 * rmse_mm / float(np.max(test.d_mm[test.ends]))},
+                                      "test_rmse_pct_of_stroke": 100 * rmse_mm / float(np.max(test.d_mm[test.ends])),
+                                      **judged},
                                shared_onnx=shared_onnx)
     log.info("%s: %s calibration, test RMSE %.4f mm; export in %s", wire, mode, rmse_mm, out_dir)
     return result
@@ -546,10 +583,12 @@ def _wire_job(cfg: DictConfig, wire: str, card: WireCard, reference: str, shared
     norm = Normalization.from_dict(shared_card["normalization"])
     curve = learning_curve(cfg, wire, net, norm, card, reference_test_rmse_mm(Path(reference), processed_dir(cfg, wire)))
     curve["reference_model"] = reference
-    export = calibrate_wire(cfg, wire, float(cfg.calibrate.export_seconds), net, shared_card, shared_onnx)
+    export = calibrate_wire(cfg, wire, float(cfg.calibrate.export_seconds), net, shared_card, shared_onnx,
+                            stop_on_failed_fit=False)   # the stage stops after its reports
     keep = ("test_rmse_mm", "test_rmse_pct_of_stroke", "checks", "c_stream_vs_python_max_abs_mm",
-            "c_net_vs_onnxruntime_max_abs_mm", "c_wire_set_vs_onnxruntime_max_abs_mm", "onnx_vs_torch_max_abs_mm")
-    return curve, {k: export[k] for k in keep}
+            "c_net_vs_onnxruntime_max_abs_mm", "c_wire_set_vs_onnxruntime_max_abs_mm", "onnx_vs_torch_max_abs_mm",
+            "baselines_rmse_mm", "verdict")
+    return curve, {k: export[k] for k in keep if k in export}
 
 
 def _call(fn, *args):
@@ -603,6 +642,8 @@ def run_stage(cfg: DictConfig) -> dict:
     result["figures"] = calibrate_report.figures(cfg, result, cards, reports / "figures" / "calibrate")
     stage_s["ablation, embedded cost, figures"] = time.perf_counter() - timer
     result["stage_seconds"] = stage_s
+    failed = calibrate_report.add_verdicts(result, cfg.baselines) + reference_failed_fits(cfg, result)
+    result["failed_fits"] = [msg for _, msg in failed]
     result["targets"] = calibrate_report.targets(result, c.targets)
     atomic_write_bytes(reports / "calibrate.json", json.dumps(result, indent=2).encode())
     atomic_write_bytes(reports / "calibrate.md", calibrate_report.markdown(result).encode())
@@ -615,4 +656,33 @@ def run_stage(cfg: DictConfig) -> dict:
                                                             row["calibration_excitation_rmse_mm"] for row in r["curve"]}})
             mlf.log_artifact(str(reports / "calibrate.md"))
             mlf.log_artifact(str(reports / "calibrate.json"))
+    for _, msg in failed:
+        log.warning("%s", msg)
+    gated = [msg for name, msg in failed if name in set(cfg.baselines.required)]
+    if gated:  # after the reports: they show why
+        raise FailedFitError("; ".join(gated) + f" (see {reports / 'calibrate.md'})")
     return result
+
+
+def reference_failed_fits(cfg: DictConfig, result: dict) -> list[tuple[str, str]]:
+    """Each wire's reference (its per-wire NN10 on the full data, the targets' denominator) judged beside the
+    baselines on its own training split (``judged.wire_baselines``), recorded in ``result["wires"][w]``."""
+    from smasense.nets import baselines as bl
+    from smasense.nets.judged import wire_baselines
+    from smasense.nets.train import load_net
+
+    out = []
+    for w, r in result["wires"].items():
+        model_dir = Path(r["reference_model"])
+        net, card = load_net(model_dir)
+        judged = wire_baselines(processed_dir(cfg, w), model_dir, net, card, cfg.baselines)
+        r["reference_verdict"] = {**judged["verdict"], "judged_on": judged["judged_on"],
+                                  "judged_rmse_mm": judged["judged_rmse_mm"],
+                                  "baselines_rmse_mm": {k: v[judged["judged_on"]]
+                                                        for k, v in judged["baselines_rmse_mm"].items()}}
+        if not judged["verdict"]["passed"]:
+            out.append((f"{result['model']}_reference", bl.failed_fit_message(
+                f"reference {result['model']} on {w}", judged["judged_rmse_mm"],
+                r["reference_verdict"]["baselines_rmse_mm"], float(cfg.baselines.min_improvement),
+                judged["judged_on"])))
+    return out

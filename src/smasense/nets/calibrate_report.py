@@ -10,8 +10,8 @@ from matplotlib.ticker import NullFormatter
 from omegaconf import DictConfig
 
 from smasense.errors import ConfigError
-
 from smasense.features.wire_normalization import VARIANTS
+from smasense.nets import baselines as bl
 from smasense.plotting import plt, save_figure
 
 VARIANT_LABELS = {"none": "none (R, P, D)", "R": "R / R_cold", "R+P": "R / R_cold, P / P_scale",
@@ -147,6 +147,56 @@ ROLE_LABELS = {"training": "training wires (in the shared training, scored)",
 SAME_RMSE_REL = 1e-9   # few-shot and zero-shot "equal": the same network and constants, to rounding
 
 
+# a learning curve's models: (the row's key prefix, the baselines it is judged beside, what the report calls it)
+CURVE_MODELS = (("calibration_excitation", "calibration_excitation", "few-shot (calib.)"),
+                ("compared_method", "calibration_excitation", None),   # None: result["compared_method"]
+                ("random_log", "random_log", "few-shot on the random log"),
+                ("scratch", "calibration_excitation", "from scratch"))
+
+
+def add_verdicts(result: dict, b) -> list[tuple[str, str]]:
+    """Every model of the learning curves beside the baselines fitted on its own seconds (the verdicts go into
+    each row's ``verdicts``) and the calibrated exports' verdicts; ``(name, message)`` per failed fit, named
+    ``calibrated_export`` for an export (in ``baselines.required``: it stops the stage), ``calibrate_curve``
+    otherwise."""
+    from smasense.nets.calibrate import EXPORT_BASELINE_NAME, export_failed_fit_message, few_shot_verdict
+
+    failed = []
+    for w, r in result["wires"].items():
+        for row in r["curve"]:
+            row["verdicts"] = {}
+            for key, base_key, label in CURVE_MODELS:
+                if f"{key}_rmse_mm" not in row:
+                    continue
+                base = row[f"{base_key}_baselines_rmse_mm"]
+                v = row["verdicts"][key] = few_shot_verdict(row[f"{key}_rmse_mm"], base, b)
+                if not v["passed"]:
+                    failed.append(("calibrate_curve", bl.failed_fit_message(
+                        f"{label or result['compared_method']} on {w} ({row['seconds']:g} s)", row[f"{key}_rmse_mm"],
+                        {"constant": base["training_mean"], "linear": base["linear"]}, float(b.min_improvement),
+                        "test")))
+    for w, e in result.get("exports", {}).items():
+        if "verdict" in e and not e["verdict"]["passed"]:
+            failed.append((EXPORT_BASELINE_NAME, export_failed_fit_message(
+                w, result["export_seconds"], e["test_rmse_mm"], e["baselines_rmse_mm"], b)))
+    return failed
+
+
+def _min_improvement(result: dict) -> float:
+    """The verdicts' margin (the same for every verdict of the run)."""
+    for r in result["wires"].values():
+        for row in r["curve"]:
+            for v in row.get("verdicts", {}).values():
+                return float(v["min_improvement"])
+    return float("nan")
+
+
+def _judged(row: dict, key: str, spec: str = ".4f") -> str:
+    """A learning-curve figure, marked where its model does not clearly beat its baselines."""
+    v = row.get("verdicts", {}).get(key)
+    return format(row[f"{key}_rmse_mm"], spec) + ("" if v is None or v["passed"] else " **FAILED FIT**")
+
+
 def wire_roles(result: dict) -> dict[str, str]:
     """Each scored wire's role (``training``, ``validation``, ``blind``)."""
     return {w: r["role"] for w, r in result["wires"].items()}
@@ -190,7 +240,8 @@ def targets(result: dict, t: DictConfig) -> dict:
                           "few_shot_ratio_to_scratch": row["calibration_excitation_rmse_mm"] / row["scratch_rmse_mm"],
                           # a scratch model that does not beat the linear fit on the same seconds is a failed fit
                           "scratch_ratio_to_linear": row["scratch_rmse_mm"]
-                          / row["calibration_excitation_baselines_rmse_mm"]["linear"]}
+                          / row["calibration_excitation_baselines_rmse_mm"]["linear"],
+                          "verdict": row.get("verdicts", {}).get("scratch")}
     roles = wire_roles(result)
     groups = {g: [w for w in wires if roles[w] == g] for g in ROLES}
     few_max, zero_max = float(t.few_shot_max_ratio), float(t.zero_shot_max_pct_of_stroke)
@@ -266,7 +317,11 @@ def target_lines(result: dict) -> list[str]:
 
 def markdown(result: dict) -> str:
     t = result["targets"]
-    lines = ["# Cross-wire calibration: one shared self-sensing model", "",
+    lines = ["# Cross-wire calibration: one shared self-sensing model", ""]
+    if result.get("failed_fits"):
+        lines += ["> **WARNING: failed fits** (a model that does not clearly beat a trivial baseline fitted on the "
+                  "same data):", ">"] + [f"> - {msg}" for msg in result["failed_fits"]] + [""]
+    lines += [
              f"Shared {result['model'].upper()} trained on {', '.join(result['shared_wires'])}"
              + (f" and, for training only (not scored below), {', '.join(result['extra_training_wires'])}"
                 if result["extra_training_wires"] else "")
@@ -281,14 +336,16 @@ def markdown(result: dict) -> str:
              "the floor, heatings and coolings through the transformation at the wire's characterization rates), "
              f"*{result['compared_method']}*: the other method on the same recording, "
              "*random*: the first seconds of the random characterization log; baselines fitted on the same seconds "
-             "of the calibration excitation.", ""]
+             "(linear: least squares on the window's normalized R and P; mean: the training mean), scored on the "
+             "same test windows: a model not at least "
+             f"{100 * _min_improvement(result):g} % below the better of them is marked **FAILED FIT**.", ""]
     secs = result["curve_seconds"]
     lines += ["| wire | role | stroke [mm] | per-wire NN10 | zero-shot | zero-shot [% stroke] | "
               + " | ".join(f"{s:g} s calib. / {result['compared_method']} / random / linear / mean" for s in secs) + " |",
               "|---|---|---:|---:|---:|---:|" + "---:|" * len(secs)]
     for w, r in result["wires"].items():
-        cells = [f"{row['calibration_excitation_rmse_mm']:.4f} / {row['compared_method_rmse_mm']:.4f} / "
-                 f"{row['random_log_rmse_mm']:.4f} / "
+        cells = [f"{_judged(row, 'calibration_excitation')} / {_judged(row, 'compared_method')} / "
+                 f"{_judged(row, 'random_log')} / "
                  f"{row['calibration_excitation_baselines_rmse_mm']['linear']:.3f} / "
                  f"{row['calibration_excitation_baselines_rmse_mm']['training_mean']:.3f}" for row in r["curve"]]
         lines.append(f"| {w} | {r['role']} | {r['stroke_mm']:.2f} | {r['reference_rmse_mm']:.4f} | "
@@ -305,7 +362,7 @@ def markdown(result: dict) -> str:
             lines.append(f"| {w} | {v['scratch_rmse_mm'] * v['few_shot_ratio_to_scratch']:.4f} | "
                          f"{v['scratch_rmse_mm']:.4f} | {r['reference_rmse_mm']:.4f} | "
                          f"{v['few_shot_ratio_to_scratch']:.2f} | {v['scratch_ratio_to_reference']:.2f} | "
-                         f"{v['scratch_ratio_to_linear']:.2f}{' **failed fit**' if v['scratch_ratio_to_linear'] >= 1 else ''} |")
+                         f"{v['scratch_ratio_to_linear']:.2f}{' **FAILED FIT**' if v['verdict'] and not v['verdict']['passed'] else ''} |")
     lines += ["", "## What each normalization buys", "",
               "Leave-one-wire-out RMSE [% of stroke] of a 5-nearest-neighbour regression on the current sample's "
               "inputs, fitted on the other wires (no network): the smaller, the better the wires' maps coincide.", "",
@@ -317,11 +374,14 @@ def markdown(result: dict) -> str:
               "The C files as shipped, compiled and read back: C net with `sma_shared_wire_<wire>.c`'s constants; "
               "C wire set at run time: `sma_shared_wire_set` from R_cold, P_scale, D_scale and "
               "`sma_shared_calibration_<wire>.c`.", "",
-              "| wire | test RMSE [mm] | [% stroke] | ONNX vs torch [mm] | C net vs onnxruntime [mm] | "
-              "C wire set at run time vs onnxruntime [mm] | C stream vs Python [mm] | checks |",
-              "|---|---:|---:|---:|---:|---:|---:|---|"]
+              "| wire | test RMSE [mm] | [% stroke] | model / linear (same seconds, test) | ONNX vs torch [mm] | "
+              "C net vs onnxruntime [mm] | C wire set at run time vs onnxruntime [mm] | C stream vs Python [mm] | checks |",
+              "|---|---:|---:|---:|---:|---:|---:|---:|---|"]
     for w, e in result["exports"].items():
-        lines.append(f"| {w} | {e['test_rmse_mm']:.4f} | {e['test_rmse_pct_of_stroke']:.2f} | {e['onnx_vs_torch_max_abs_mm']:.1e} | "
+        judged = (f"{e['verdict']['vs_linear']:.2f} {bl.warn_mark(e['verdict']['passed'])}" if "verdict" in e
+                  else "- (zero-shot: no laser data)")
+        lines.append(f"| {w} | {e['test_rmse_mm']:.4f} | {e['test_rmse_pct_of_stroke']:.2f} | {judged} | "
+                     f"{e['onnx_vs_torch_max_abs_mm']:.1e} | "
                      f"{e['c_net_vs_onnxruntime_max_abs_mm']:.1e} | {e['c_wire_set_vs_onnxruntime_max_abs_mm']:.1e} | "
                      f"{e['c_stream_vs_python_max_abs_mm']:.1e} | "
                      f"{'pass' if all(e['checks'].values()) else 'FAIL'} |")

@@ -230,21 +230,6 @@ def _few_shot(cfg_dict: dict, source_dir: str, processed_wire: str, out_dir: str
             "train_windows": len(train_ds)}
 
 
-def wire_baselines(processed_wire: Path, model_dir: Path, net, card: dict, b: DictConfig) -> dict:
-    """The wire's baselines (fitted on its training split, normalized as its model) on every split, and the
-    verdict on its saved model (``net`` from ``model_dir``), re-evaluated on the judged split (an error where
-    its card disagrees)."""
-    inputs = tuple(card["architecture"]["inputs"])
-    splits = {s: WindowDataset.from_processed(processed_wire, s, inputs) for s in ("train", "val", "test")}
-    scores = bl.score(bl.window_baselines(splits["train"]), splits)
-    split = bl.judge_split(b)
-    model_mm = judged.reevaluated_rmse_mm(str(model_dir), net, processed_wire, split, inputs,
-                                      Normalization.from_dict(card["normalization"]),
-                                      card["metrics"].get(f"{split}_rmse_mm"))
-    return {"baselines_rmse_mm": scores, "judged_on": split, "judged_rmse_mm": model_mm,
-            "verdict": bl.verdict(model_mm, {k: v[split] for k, v in scores.items()}, float(b.min_improvement))}
-
-
 def transfer_findings(result: dict) -> dict:
     """Per transfer (row wire's model on column wire): which of the column wire's baselines it loses to.
     A finding about the wires, not a failed fit: the model was never trained on the column's wire."""
@@ -445,7 +430,7 @@ def run_stage(cfg: DictConfig) -> dict:
         result["per_wire"][w] = {k: card["metrics"][k] for k in ("train_rmse_mm", "val_rmse_mm", "test_rmse_mm",
                                                                  "val_rmse_pct_of_max")}
         result["per_wire"][w]["paper_train_val_mm"] = PAPER_RMSE_MM.get(w)
-        result["per_wire"][w].update(wire_baselines(processed / w, models / w / model, net, card, b))
+        result["per_wire"][w].update(judged.wire_baselines(processed / w, models / w / model, net, card, b))
     for i, (net, card) in nets.items():
         norm = Normalization.from_dict(card["normalization"])
         inputs = tuple(card["architecture"]["inputs"])

@@ -2,21 +2,24 @@
 
 A verdict is worth only what it judges: the weights the next stage loads, re-evaluated here, not a figure
 copied from a model card (which a stale or hand-edited card, or other weights, could hold). The stages that
-judge networks (table1, crosswire) measure the judged split's RMSE with :func:`reevaluated_rmse_mm` and stop
+judge networks (table1, crosswire, aggregate, calibrate) measure the judged split's RMSE with :func:`reevaluated_rmse_mm` and stop
 where the card disagrees.
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from smasense.errors import SmasenseError
 from smasense.features.dataset import WindowDataset
+from smasense.features.normalization import Normalization
+from smasense.nets import baselines as bl
 from smasense.nets.baselines import ds_targets
 from smasense.nets.train import predict, rmse
 
 CARD_RTOL = 1e-4  # the re-evaluation repeats the card's float32 forward pass: only summation order differs
-
 
 
 class CardMismatchError(SmasenseError):
@@ -38,3 +41,17 @@ def reevaluated_rmse_mm(what: str, net, processed_wire, split: str, inputs: tupl
         raise CardMismatchError(f"{what}: its saved weights give a {split} RMSE of {measured:.6f} mm, its card says "
                                 f"{float(claimed_mm):.6f} mm (a stale or edited card, or other weights): retrain it")
     return measured
+
+
+def wire_baselines(processed_wire: Path, model_dir: Path, net, card: dict, b) -> dict:
+    """The wire's baselines (fitted on its training split, normalized as its model) on every split, and the
+    verdict on its saved model (``net`` from ``model_dir``), re-evaluated on the judged split (an error where
+    its card disagrees)."""
+    inputs = tuple(card["architecture"]["inputs"])
+    splits = {s: WindowDataset.from_processed(processed_wire, s, inputs) for s in ("train", "val", "test")}
+    scores = bl.score(bl.window_baselines(splits["train"]), splits)
+    split = bl.judge_split(b)
+    model_mm = reevaluated_rmse_mm(str(model_dir), net, processed_wire, split, inputs,
+                                 Normalization.from_dict(card["normalization"]), card["metrics"].get(f"{split}_rmse_mm"))
+    return {"baselines_rmse_mm": scores, "judged_on": split, "judged_rmse_mm": model_mm,
+            "verdict": bl.verdict(model_mm, {k: v[split] for k, v in scores.items()}, float(b.min_improvement))}
