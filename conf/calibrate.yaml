@@ -4,6 +4,7 @@ defaults:
   - paths: default
   - tracking: mlflow
   - pipeline          # every parameter of the pipeline: conf/pipeline.yaml
+  - names             # the names it chooses and their valid choices: conf/names.yaml
   - wire: null            # `wire=<name>`: calibrate only this wire (conf/wire/<name>.yaml)
   - override hydra/help: smasense
   - _self_

@@ -3,18 +3,13 @@ defaults:
   - paths: default
   - tracking: mlflow
   - pipeline          # every parameter of the pipeline: conf/pipeline.yaml
+  - names             # the names it chooses and their valid choices: conf/names.yaml
   - override hydra/help: smasense
   - _self_
 
 # The sections this stage reads: its MLflow params and config_hash, and its params in dvc.yaml
 # (tests/test_pipeline_config.py keeps the two equal).
 pipeline_sections: [closedloop, controllers, scenarios, rig, wires, baselines]   # baselines: the inverse models (control/inverse_scores.py)
-# The names this stage chooses and where their valid choices are: an unknown one stops it before any work
-# (smasense.config.check_names).
-name_choices: {closedloop.main_wire: wires, closedloop.wires: wires, closedloop.estimator: models,
-               closedloop.controllers: controllers, closedloop.all_wire_controllers: controllers,
-               closedloop.scenarios: scenarios, closedloop.all_wire_scenarios: scenarios,
-               closedloop.plot_scenarios: scenarios, closedloop.feedback: [laser, self_sensing]}
 
 tracking:
   experiment: closedloop

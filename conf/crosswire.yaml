@@ -3,16 +3,13 @@ defaults:
   - paths: default
   - tracking: mlflow
   - pipeline          # every parameter of the pipeline: conf/pipeline.yaml
+  - names             # the names it chooses and their valid choices: conf/names.yaml
   - override hydra/help: smasense
   - _self_
 
 # The sections this stage reads: its MLflow params and config_hash, and its params in dvc.yaml
 # (tests/test_pipeline_config.py keeps the two equal).
 pipeline_sections: [crosswire, baselines, train, models, profile.name]
-# The names this stage chooses and where their valid choices are: an unknown one stops it before any work
-# (smasense.config.check_names).
-name_choices: {crosswire.wires: wires, crosswire.model: models, crosswire.reuse_trained: wires,
-               crosswire.few_shot_source: wires}
 
 tracking:
   experiment: crosswire

@@ -5,6 +5,7 @@ defaults:
   - paths: default
   - tracking: mlflow
   - pipeline          # every parameter of the pipeline: conf/pipeline.yaml
+  - names             # the names it chooses and their valid choices: conf/names.yaml
   - wire: type1       # which wire's processed data (data/processed/<wire>/) to train on
   - model: nn10
   - override hydra/launcher: local_parallel

@@ -4,10 +4,12 @@
     python pipelines/train.py -m 'model=glob(nn*)' wire=type1
 """
 
+import sys
+
 import hydra
 from omegaconf import DictConfig
 
-from smasense.cli import run_entry
+from smasense.cli import check_group_sweeps, run_entry
 
 
 @hydra.main(config_path="../conf", config_name="train", version_base="1.3")
@@ -18,4 +20,5 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
+    check_group_sweeps(sys.argv[1:])  # a sweep that matches no model stops here instead of running nothing
     main()

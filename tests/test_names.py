@@ -8,13 +8,17 @@ import functools
 import logging
 
 import pytest
-from omegaconf import OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from smasense.cli import run_entry
 from smasense.config import check_names, compose_config
 from smasense.errors import ConfigError
 
-STAGES = ["simulate", "crosswire", "export", "table1", "closedloop", "report"]
+from smasense.paths import conf_dir
+
+# every stage: each conf/<stage>.yaml but the pipeline's parameters and the names file they all include
+STAGES = sorted(p.stem for p in conf_dir().glob("*.yaml") if p.stem not in ("pipeline", "names"))
+NAMED = ("wires", "models", "controllers", "scenarios")  # the sections whose keys are names
 
 
 @functools.cache
@@ -22,10 +26,50 @@ def _composed(stage: str):
     return compose_config(stage)
 
 
+def _reads(cfg, key: str) -> bool:
+    return any(key == s or key.startswith(f"{s}.") for s in map(str, cfg.pipeline_sections))
+
+
 def _name_keys():
+    """(stage, key, choices) for every name key under the sections the stage reads."""
     for stage in STAGES:
-        for key, source in _composed(stage).name_choices.items():
-            yield stage, str(key), source
+        cfg = _composed(stage)
+        for key, source in cfg.name_choices.items():
+            if _reads(cfg, str(key)) and OmegaConf.select(cfg, str(key), default=None) is not None:
+                yield stage, str(key), source
+
+
+def _leaves(node, prefix: str):
+    if isinstance(node, DictConfig):
+        for k in node:
+            yield from _leaves(node._get_node(k)._dereference_node(), f"{prefix}.{k}")
+    else:
+        yield prefix, node._value() if hasattr(node, "_value") else node
+
+
+def test_every_stage_key_that_holds_a_name_is_checked():
+    """A key of a section a stage reads whose value is a wire, model, controller or scenario name (or a list of
+    them) is in conf/names.yaml: a new key of that kind cannot go unchecked. Hydra's own config groups (the
+    sweep's `model=`, calibrate's `wire=`) are Hydra's to refuse, with its list of options."""
+    unchecked = []
+    for stage in STAGES:
+        cfg = _composed(stage)
+        names = {group: {str(k) for k in cfg[group]} for group in NAMED}
+        for section in map(str, cfg.pipeline_sections):
+            node = OmegaConf.select(cfg, section)
+            if section.split(".")[0] in (*NAMED, *(cfg.get("pipeline_choices") or {})) or not isinstance(node, DictConfig):
+                continue
+            for key, value in _leaves(OmegaConf.create(OmegaConf.to_container(node, resolve=True)), section):
+                chosen = [value] if isinstance(value, str) else list(value) if isinstance(value, ListConfig) else []
+                if chosen and all(isinstance(c, str) for c in chosen) and key not in cfg.name_choices and \
+                        any(set(chosen) <= group for group in names.values()):
+                    unchecked.append(f"{stage}: {key}")
+    assert not unchecked, "keys holding names that conf/names.yaml does not check: " + "; ".join(unchecked)
+
+
+def test_every_stage_checks_names():
+    assert {"aggregate", "calibrate", "tune", "closedloop", "crosswire", "export", "report", "simulate",
+            "table1"} <= {stage for stage, _, _ in _name_keys()}
 
 
 @pytest.mark.parametrize("stage,key,source", list(_name_keys()), ids=lambda x: str(x))
@@ -40,15 +84,25 @@ def test_an_unknown_name_is_refused_with_the_valid_choices(stage, key, source):
         check_names(cfg)
 
 
-def test_the_entry_point_stops_before_the_stage_runs(caplog):
-    """An unknown scenario in the closed loop: exit status 2 and one line, and the stage (the C build, the
-    simulations) never starts."""
-    cfg = compose_config("closedloop", ["closedloop.scenarios=[paper_multisine,paper_multisne]"])
+@pytest.mark.parametrize("stage,override,message", [
+    ("closedloop", "closedloop.scenarios=[paper_multisine,paper_multisne]",
+     "closedloop.scenarios: unknown name(s) 'paper_multisne'; valid choices: paper_multisine"),
+    ("closedloop", "closedloop.gain_sets=[seed,bogus]", "closedloop.gain_sets: unknown name(s) 'bogus'; valid "
+                                                          "choices: seed, tuned"),
+    ("aggregate", "aggregate.model=bogus", "aggregate.model: unknown name(s) 'bogus'; valid choices: nn01, "),
+    ("aggregate", "aggregate.wire=bogus", "aggregate.wire: unknown name(s) 'bogus'; valid choices: type1, "),
+    ("calibrate", "calibrate.model=bogus", "calibrate.model: unknown name(s) 'bogus'; valid choices: nn01, "),
+    ("tune", "tune.wire=bogus", "tune.wire: unknown name(s) 'bogus'; valid choices: type1, "),
+])
+def test_the_entry_point_stops_before_the_stage_runs(caplog, stage, override, message):
+    """An unknown name: exit status 2 and one line naming the key and the choices, and the stage (aggregate's
+    cleaning of its outputs, the C build, the simulations, a training in a worker) never starts."""
+    cfg = compose_config(stage, [override])
     started = []
     with caplog.at_level(logging.ERROR, logger="smasense"), pytest.raises(SystemExit) as exit_:
         run_entry(started.append, cfg)
     assert exit_.value.code == 2 and not started
-    assert "closedloop.scenarios: unknown name(s) 'paper_multisne'; valid choices: paper_multisine" in caplog.text
+    assert message in caplog.text
 
 
 def test_a_misspelt_name_choices_key_is_itself_an_error():
@@ -56,3 +110,25 @@ def test_a_misspelt_name_choices_key_is_itself_an_error():
     OmegaConf.update(cfg, "name_choices", {"report.modle": "models"}, merge=False, force_add=True)
     with pytest.raises(ConfigError, match="name_choices: 'report.modle' is not a key"):
         check_names(cfg)
+
+
+def test_a_sweep_that_matches_no_model_stops_with_the_pattern_and_the_models(tmp_path):
+    """`python pipelines/train.py -m 'model=glob(zz*)'` launched no job and exited 0."""
+    import subprocess
+    import sys
+
+    from smasense.paths import repo_root
+
+    done = subprocess.run([sys.executable, str(repo_root() / "pipelines" / "train.py"), "-m", "model=glob(zz*)",
+                           "wire=type1", "tracking.enabled=false", f"hydra.sweep.dir={tmp_path}"],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert done.returncode == 2, done.stdout + done.stderr
+    assert "model=glob(zz*) matches no model; the options (conf/model/): nn01, nn02" in done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_a_sweep_that_matches_models_goes_on():
+    from smasense.cli import check_group_sweeps
+
+    check_group_sweeps(["-m", "model=glob(nn0*)", "wire=type1"])
+    check_group_sweeps(["model=nn10", "wire=type1"])  # no multirun: nothing to check

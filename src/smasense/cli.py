@@ -21,6 +21,29 @@ def _command_line_overrides() -> list[str]:
     return list(HydraConfig.get().overrides.task) if HydraConfig.initialized() else []
 
 
+def check_group_sweeps(argv: list[str]) -> None:
+    """A multirun's glob over a config group (``-m 'model=glob(nn*)'``) that matches none of the group's options
+    would launch no job and exit 0: stop with status 2 and a line naming the pattern and the options there are.
+    Call it before ``hydra.main`` (``argv``: the command line's arguments)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.core.override_parser.types import Glob
+
+    from smasense.paths import conf_dir
+
+    if not {"-m", "--multirun"} & set(argv):
+        return
+    overrides = [a for a in argv if "=" in a and not a.startswith("-")]
+    for override in OverridesParser.create().parse_overrides(overrides):
+        glob, group = override.value(), conf_dir() / override.key_or_group
+        if not isinstance(glob, Glob) or not group.is_dir():
+            continue
+        options = sorted(p.stem for p in group.glob("*.yaml"))
+        if not glob.filter(options):
+            log.error("configuration error: %s matches no %s; the options (conf/%s/): %s", override.input_line,
+                      override.key_or_group, override.key_or_group, ", ".join(options))
+            sys.exit(2)
+
+
 def run_entry(stage: Callable[[DictConfig], object], cfg: DictConfig) -> None:
     """Run ``stage(cfg)``; a bad config or input exits with status 2 and one clear line.
 

@@ -141,32 +141,50 @@ def stage_params(cfg: DictConfig) -> dict[str, Any]:
     return out
 
 
+def _reads(cfg: DictConfig, key: str) -> bool:
+    """Whether ``key`` lies in (or holds) a section the stage reads (``cfg.pipeline_sections``)."""
+    return any(key == s or key.startswith(f"{s}.") or s.startswith(f"{key}.")
+               for s in map(str, cfg.get("pipeline_sections") or []))
+
+
+def _choices(cfg: DictConfig, key: str, source) -> list[str]:
+    """The valid names of ``key``: the keys of the section ``source`` names, or ``source`` itself (a list)."""
+    if not isinstance(source, str):
+        return [str(v) for v in source]
+    valid_node = OmegaConf.select(cfg, source, default=None)
+    if not isinstance(valid_node, DictConfig):
+        raise ConfigError(f"name_choices: '{source}' (the choices of {key}) is not a section of the config")
+    return [str(k) for k in valid_node]
+
+
 def check_names(cfg: DictConfig) -> None:
     """Stop before any work when a name the stage's config chooses is not one it can run.
 
-    ``cfg.name_choices`` maps a key holding a name or a list of names (``closedloop.scenarios``) to where the
-    valid names are: the key of a mapping in the config (``scenarios``: its keys) or a list of the names
-    themselves. A null value (``export.wires: null``, "all of them") is not checked.
+    ``cfg.name_choices`` (conf/names.yaml) maps a key holding a name or a list of names (``closedloop.scenarios``)
+    to where the valid names are: the key of a mapping in the config (``scenarios``: its keys) or a list of the
+    names themselves. The keys under the sections the stage reads are checked; a null value (``export.wires:
+    null``, "all of them") or a null section above the key (``closedloop.tracking_gap: null``) is not.
     """
     for key, source in (cfg.get("name_choices") or {}).items():
-        chosen = OmegaConf.select(cfg, str(key), default=_ABSENT)
-        if chosen is _ABSENT:  # a typo here would silently check nothing
+        key = str(key)
+        chosen = OmegaConf.select(cfg, key, default=_ABSENT)
+        if chosen is _ABSENT and not _under_null(cfg, key):  # a typo here would silently check nothing
             raise ConfigError(f"name_choices: '{key}' is not a key of the config")
-        if chosen is None:
+        if chosen is _ABSENT or chosen is None or not _reads(cfg, key):
             continue
         names = [chosen] if isinstance(chosen, str) else [str(n) for n in chosen]
-        if isinstance(source, str):
-            valid_node = OmegaConf.select(cfg, source, default=None)
-            if not isinstance(valid_node, DictConfig):
-                raise ConfigError(f"name_choices: '{source}' (the choices of {key}) is not a section of the config")
-            valid = [str(k) for k in valid_node]
-        else:
-            valid = [str(v) for v in source]
+        valid = _choices(cfg, key, source)
         unknown = [n for n in names if n not in valid]
         if unknown:
             where = f" (conf/pipeline.yaml: {source})" if isinstance(source, str) else ""
             raise ConfigError(f"{key}: unknown name(s) {', '.join(map(repr, unknown))}; valid choices: "
                               f"{', '.join(valid)}{where}")
+
+
+def _under_null(cfg: DictConfig, key: str) -> bool:
+    """Whether a section above ``key`` is null (then ``key`` is absent by choice, not by a typo)."""
+    parts = key.split(".")
+    return any(OmegaConf.select(cfg, ".".join(parts[:k]), default=_ABSENT) is None for k in range(1, len(parts)))
 
 
 def compose_pipeline_params(overrides: list[str] | None = None) -> dict[str, Any]:
