@@ -36,6 +36,24 @@ def test_a_division_costs_its_latency_and_a_load_pairs_with_an_integer_op_only_i
     assert estimate_cycles(loads_and_fmas, LOW) >= 16  # never paired on the M7: a MAC costs two cycles
 
 
+def test_a_division_holds_the_fp_pipe_in_the_high_model_only():
+    """The high model's divider blocks the FP pipe until it is done: an independent VADD behind a VDIV waits for
+    it there, and issues at once in the low model."""
+    behind = ops("vdiv.f32 s0, s1, s2", "vadd.f32 s3, s4, s5")
+    assert estimate_cycles(behind, HIGH) >= HIGH.div_latency + HIGH.fp_latency
+    assert estimate_cycles(behind, LOW) <= LOW.div_latency + 1
+
+
+def test_the_low_model_takes_the_best_case_load_latency_of_its_source():
+    """[LLVM] ARMScheduleM7.td: word loads (WriteLd) and VLDR.32 (M7LoadSP) have load-use latency 1; the low
+    bound is that best case (a dependent op issues the next cycle), the high one pays more."""
+    word = ops("ldr r1, [r0, #4]", "adds r2, r1, #1")
+    single = ops("vldr s1, [r0, #4]", "vadd.f32 s2, s1, s1")
+    assert estimate_cycles(word, LOW) == 1 + 1
+    assert estimate_cycles(single, LOW) == 1 + LOW.fp_latency
+    assert estimate_cycles(word, HIGH) > estimate_cycles(word, LOW)
+
+
 def test_an_fma_chain_on_the_accumulator_is_faster_than_through_a_multiplicand():
     accumulate = ops(*["vfma.f32 s0, s1, s2"] * 4)
     through_product = ops("vfma.f32 s0, s1, s2", "vfma.f32 s3, s0, s2", "vfma.f32 s4, s3, s2", "vfma.f32 s5, s4, s2")

@@ -7,7 +7,8 @@ publish the M7's instruction timings (unlike the M3/M4 TRMs), so the figures com
 [LLVM]  LLVM's Cortex-M7 scheduling model, ``llvm/lib/Target/ARM/ARMScheduleM7.td`` (written by Arm):
         IssueWidth = 2, in order; one VFP pipe; FP add/sub/mul/moves latency 3; VFMA latency 6 with the
         accumulator read 3 cycles late (chained accumulations: 3); VDIV/VSQRT.F32 latency 16; load-use
-        latency 2 (best case); core<->FP moves latency 3; integer divide 7, single issue; load/store
+        latency 1 for word loads (WriteLd) and VLDR.32 (M7LoadSP), 2 for byte/halfword loads (M7SlowLoad)
+        and VLDR.64 (M7LoadDP); core<->FP moves latency 3; integer divide 7, single issue; load/store
         multiple single issue; mispredict penalty 4 (6 for forward branches).
 [CM4]   Arm Cortex-M4 Technical Reference Manual (DDI 0439), Table 7-1, FPU instruction cycle counts:
         VDIV.F32 and VSQRT.F32 14 cycles (the same divider design; TI errata #776924 restates 14 cycles).
@@ -20,11 +21,12 @@ its source registers are ready and an issue slot is free; its result is ready ``
 Two parameter sets bound the cost:
 
 - ``low``: dual issue of instructions that use different pipes (never two FP data-processing
-  instructions, nor an FP data-processing instruction with an FP load/store [QP]); best-case latencies
-  [LLVM]; VDIV 14 cycles [CM4], not blocking independent work; taken branches predicted (no penalty).
-- ``high``: single issue; latencies [LLVM] plus one cycle on every load (a data cache or flash wait
-  state); VDIV 16 cycles [LLVM] that also blocks the FP pipe; every taken branch mispredicted (6 cycles
-  [LLVM]).
+  instructions, nor an FP data-processing instruction with an FP load/store [QP]); the best case of
+  each cited latency: loads 1 (the word and VLDR.32 loads the generated C uses [LLVM]), the rest [LLVM];
+  VDIV 14 cycles [CM4], not blocking independent work; taken branches predicted (no penalty).
+- ``high``: single issue; latencies [LLVM], loads at their slowest (2) plus one cycle (a data cache or
+  flash wait state); VDIV 16 cycles [LLVM] that also blocks the FP pipe; every taken branch mispredicted
+  (6 cycles [LLVM]).
 
 Both assume code and data in tightly coupled memory or cache (no cache misses; the profile's loops are
 small and hot). It is an estimate, not a measurement: the bracket is the claim, not a point inside it.
@@ -60,7 +62,7 @@ class CostModel:
     multiple_cycles_per_register: float  # push/pop/ldm/stm/vpush/vpop
 
 
-LOW = CostModel("low", dual_issue=True, load_latency=2, fp_latency=3, fma_latency=6, fma_acc_latency=3,
+LOW = CostModel("low", dual_issue=True, load_latency=1, fp_latency=3, fma_latency=6, fma_acc_latency=3,
                 div_latency=14, div_blocks_fp=False, core_fp_move_latency=3, int_div_latency=7,
                 taken_branch_cycles=0, multiple_cycles_per_register=0.5)
 HIGH = CostModel("high", dual_issue=False, load_latency=3, fp_latency=3, fma_latency=6, fma_acc_latency=6,
