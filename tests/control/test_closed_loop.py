@@ -235,7 +235,7 @@ def test_the_closed_loop_reads_the_estimator_of_its_source(tmp_path):
         monitor_calibration(agg, "type1", None, {"low_current": {"threshold_mA": 2.0}})
 
 
-def test_closed_loop_stage_with_the_exported_estimator(smoke_models):
+def test_closed_loop_stage_with_the_exported_estimator(smoke_models, monkeypatch):
     from smasense.config import compose_config
     from smasense.control.stage import run_stage
     from smasense.export.stage import run_stage as export
@@ -278,6 +278,12 @@ def test_closed_loop_stage_with_the_exported_estimator(smoke_models):
     mon = result["monitor"]
     assert mon["runs"] == 2 and mon["ticks"] == sum(runs[(s, "self_sensing")]["monitor_counts"]["ticks"]
                                                    for s in ("paper_multisine", "step"))
+    # the self-sensing runs close the loop on the estimator, not on the laser: the same rig and seed on the laser
+    # give another trajectory (a self-sensing run that read the laser would repeat the laser run's figures)
+    for s in ("paper_multisine", "step"):
+        assert runs[(s, "self_sensing")]["rmse_mm"] != runs[(s, "laser")]["rmse_mm"]
+        assert runs[(s, "self_sensing")]["estimate_rmse_mm"] != runs[(s, "laser")]["estimate_rmse_mm"]
+    self_sensing_job_sees_the_estimator(cfg, runs[("paper_multisine", "self_sensing")], monkeypatch)
     md = (root / "reports" / "closed_loop.md").read_text()
     assert "Table 2" in md and "Self-sensing / laser RMSE" in md and "as a detector" in md
     assert "WARNING: failed fits" in md and "pi_feedforward" in result["inverse_models"]["type1"]
@@ -290,6 +296,52 @@ def test_closed_loop_stage_with_the_exported_estimator(smoke_models):
     assert tuned["feedback"] == "self_sensing" and tuned["n_trials"] == 2
     assert 0.0 < tuned["tuning_estimate_rmse_mm"] < 1.0 and 0.0 < tuned["laser_tuning_rmse_mm"] < 1.0
     assert tuned["tuning_rmse_mm"] <= tuned["seed_tuning_rmse_mm"]
+
+
+def self_sensing_job_sees_the_estimator(cfg, reported: dict, monkeypatch) -> None:
+    """One of the stage's self-sensing jobs again, here, with its traces: the controller tracked the estimate (the
+    target against the estimate is off by the PI's tracking error alone, the target against the true displacement
+    by the estimator's error besides), the row is the stage's, and the real-time factor leaves out the JIT time."""
+    import tempfile
+    from pathlib import Path
+
+    from smasense.control import stage
+    from smasense.profiling.latency import JitExcludingTimer
+    from smasense.rig.params import rig_from_config
+
+    timers = []
+
+    class SlowFirstCompile(JitExcludingTimer):
+        """The timer of a run whose JIT took 5 s more (as a first run's compile does): the timer counts it as JIT."""
+
+        def stop(self):
+            super().stop()
+            self.wall_s += 5.0
+            self.jit_s += 5.0
+            timers.append(self)
+            return self
+
+    monkeypatch.setattr(stage, "JitExcludingTimer", SlowFirstCompile)
+    rig0 = rig_from_config(cfg.rig)
+    job = stage.Job("type1", "paper_multisine", "pi_feedforward", "self_sensing", "seed")
+    # the monitor in its diagnostic mode (fallback none): the smoke estimator is flagged nearly throughout, and the
+    # feedforward fallback would decide the current instead of the controller
+    cfg = OmegaConf.merge(cfg, {"closedloop": {"monitor": {"fallback": "none"}}})
+    with tempfile.TemporaryDirectory() as tmp:
+        ctx = stage.load_wire(cfg, "type1", rig0, Path(tmp))
+        stage.fit_controller_models(cfg, ctx, rig0, ["pi_feedforward"])
+        out, setting = stage.simulate_job(cfg, ctx, rig0, job, None)
+    seen = tracking_metrics(out["target_mm"], out["estimate_mm"])["rmse_mm"]
+    truth = tracking_metrics(out["target_mm"], out["true_mm"])["rmse_mm"]
+    assert seen < 0.5 * truth, (seen, truth)
+    row = stage.score_run(job, out, setting, float(cfg.closedloop.warmup_s))
+    # the run's seconds are the timer's without its JIT: a slow first compile does not lower the real-time factor
+    (timer,) = timers
+    rate_Hz = setting["rig"].sample_rate_Hz
+    assert out["wall_s"] == timer.run_s and out["jit_compile_s"] == timer.jit_s >= 5.0
+    simulated_s = (len(out["target_mm"]) + float(cfg.closedloop.warmup_s) * rate_Hz) / rate_Hz
+    assert row["realtime_factor"] == pytest.approx(simulated_s / (timer.wall_s - timer.jit_s))
+    assert row["realtime_factor"] > simulated_s / 5.0
 
 
 def test_sensing_current_policy_holds_in_every_controller(setup):
@@ -428,3 +480,22 @@ def test_compiled_loop_equals_the_python_runner(setup, rig_params, tmp_path, fee
     assert python["monitor_checks"] == fast["monitor_checks"]
     if feedback == "self_sensing":
         assert 0 < python["fallback"].sum() < len(python["fallback"])  # both branches of the fallback ran
+
+
+def test_the_table2_ratio_line_states_the_target_and_the_papers_figures_of_smasense_targets(monkeypatch):
+    """Not figures typed into the sentence: the target and the paper's RMSEs come from where they live."""
+    from smasense.control import figures
+    from smasense.targets import PAPER_TABLE2, SELF_SENSING_OVER_LASER_MAX
+
+    def row(feedback, rmse_mm):
+        return {"wire": "type1", "scenario": "paper_multisine", "controller": "pi_feedforward", "gains": "seed",
+                "feedback": feedback, "rmse_mm": rmse_mm, "mae_mm": rmse_mm, "pe95_mm": rmse_mm,
+                "min_current_mA": 5.0, "max_current_mA": 80.0, "max_temperature_C": 70.0, "realtime_factor": 400.0}
+
+    result = {"runs": [row("laser", 0.02), row("self_sensing", 0.03)], "paper_table2": PAPER_TABLE2}
+    ss, laser = PAPER_TABLE2["self_sensing"][0], PAPER_TABLE2["laser"][0]
+    assert (f"**1.50** (target <= {SELF_SENSING_OVER_LASER_MAX:g}; paper {ss:g} / {laser:g} = {ss / laser:.2f})"
+            in figures.markdown(result, "type1"))
+    monkeypatch.setattr(figures, "SELF_SENSING_OVER_LASER_MAX", 1.2)
+    other = {"laser": (0.04, 0.0, 0.0), "self_sensing": (0.05, 0.0, 0.0)}
+    assert "(target <= 1.2; paper 0.05 / 0.04 = 1.25)" in figures.markdown({**result, "paper_table2": other}, "type1")
