@@ -16,7 +16,8 @@ train:
 baselines:
   # the models the pipeline exports and uses downstream (baselines in conf/pipeline.yaml; the controllers' inverse
   # models: control/inverse_scores.py). sliding_mode_nn_inverse: on D, the dead-band direction tag and the velocity
-  # (control/inverse_features.py) it beats the linear fit on the same inputs (type 1: 1.78 vs 2.36 mA).
+  # (control/inverse_features.py) it beats the linear fit on the same inputs (the figures: reports/closed_loop.md,
+  # inverse models).
   # pi_feedforward_inverse: the feedforward in use; with feedforward: auto (conf/controller/pi_feedforward.yaml)
   # it is the seed's cubic only where the cubic beats the line, else the line itself (no fitted model to fail).
   required: [nn10, pi_feedforward_inverse, preisach_mrac_inverse, sliding_mode_nn_inverse]

@@ -8,6 +8,8 @@ from smasense.plotting import save_figure  # noqa: I001  (selects the headless b
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from smasense.targets import SELF_SENSING_OVER_LASER_MAX  # noqa: E402
+
 
 def tracking(out: dict, rate: float, path: Path, title: str, metrics: dict) -> Path:
     t = np.arange(len(out["target_mm"])) / rate
@@ -47,8 +49,10 @@ def markdown(result: dict, main_wire: str) -> str:
                          f"{r['rmse_mm']:.4f} | {r['mae_mm']:.4f} | {r['pe95_mm']:.4f} | "
                          f"{' / '.join(f'{x:.4f}' for x in p) if p else '-'} |")
         ratio = pi[(main_wire, "self_sensing")]["rmse_mm"] / pi[(main_wire, "laser")]["rmse_mm"]
-        lines += ["", f"Self-sensing / laser RMSE on {main_wire}: **{ratio:.2f}** (target <= 1.5; paper 0.0282 / 0.0205 "
-                  "= 1.38).", ""]
+        paper_ss, paper_laser = paper["self_sensing"][0], paper["laser"][0]  # the RMSEs (smasense.targets)
+        lines += ["", f"Self-sensing / laser RMSE on {main_wire}: **{ratio:.2f}** (target <= "
+                  f"{SELF_SENSING_OVER_LASER_MAX:g}; paper {paper_ss:g} / {paper_laser:g} = "
+                  f"{paper_ss / paper_laser:.2f}).", ""]
     mon = result.get("monitor")
     if mon and mon.get("runs"):
         lines += ["## Plausibility monitor as a detector", "",
