@@ -35,11 +35,30 @@ def test_same_seed_gives_byte_identical_logs(tmp_path):
     assert other != (tmp_path / "a" / "data/raw/type2/type2_train.csv").read_bytes()
 
 
-def test_stage_writes_raw_logs_reports_and_mlflow_run(tmp_path):
+def test_stage_writes_raw_logs_reports_and_mlflow_run(tmp_path, monkeypatch):
+    import time
+
     import mlflow
 
+    from smasense.rig import simulate
+
+    # the seconds spent simulating, timed here around each run the stage simulates (and the whole stage): what
+    # its real-time factor must agree with, measured apart from the stage's own timer
+    simulated_s, real_simulate_run = [], simulate.simulate_run
+
+    def timed_simulate_run(*args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return real_simulate_run(*args, **kwargs)
+        finally:
+            simulated_s.append(time.perf_counter() - t0)
+
+    monkeypatch.setattr(simulate, "simulate_run", timed_simulate_run)
+
     # 30 s of training log: long enough that the wire moves and its statistics say something
+    stage_t0 = time.perf_counter()
     summary = run_stage(_cfg(tmp_path, "simulate.wires=[type1,type3]", "simulate.splits.train_s=30"))
+    stage_s = time.perf_counter() - stage_t0
     report = json.loads((tmp_path / "reports" / "simulate.json").read_text())
     assert report == json.loads(json.dumps(summary))  # the file holds what the stage returned ...
     for wire in ("type1", "type3"):
@@ -72,7 +91,12 @@ def test_stage_writes_raw_logs_reports_and_mlflow_run(tmp_path):
                 assert stats["resistance_max_ohm"] >= np.percentile(R_ohm, 99.9) * 0.997
     assert report["wires"]["type3"]["train"]["displacement_max_mm"] > 0.5  # the checks above had something to check
     assert 0.0 < report["isobaric_max_error_K"] <= 4.0
-    assert report["realtime_factor"] == pytest.approx(report["throughput_samples_per_s"] / 1000.0)
+    # the factor is the seconds of log written (the CSVs' rows at 1 kHz) over the seconds spent simulating them
+    written = sum(len(pd.read_csv(p)) for p in (tmp_path / "data" / "raw").rglob("*.csv"))
+    assert written == 2 * (30 + 2 + 2) * 1000 and len(simulated_s) == 6
+    assert report["throughput_samples_per_s"] == pytest.approx(written / sum(simulated_s), rel=0.02)
+    assert report["realtime_factor"] == pytest.approx(written / 1000.0 / sum(simulated_s), rel=0.02)
+    assert report["realtime_factor"] > written / 1000.0 / stage_s  # the stage does more than simulate
     figures = {p.name for p in (tmp_path / "reports" / "figures" / "simulate").glob("*.png")}
     assert {"type1_loops.png", "type1_timeseries.png", "type3_loops.png", "isobaric.png"} <= figures
 
