@@ -154,12 +154,16 @@ def test_few_shot_fits_stop_by_the_per_wire_trainings_rules_with_their_own_batch
     assert (fs["batch_size"], fs["windows_per_epoch"]) == (256, 20000)
 
 
-def _constant_baseline_test_rmse(root, wire):
-    """Independently of the stage: RMSE on the test windows of the training windows' mean displacement."""
-    def targets(split):
-        t = pq.read_table(root / "data" / "processed" / wire / f"{split}.parquet", columns=["d_mm", "window_end"])
-        return t.column("d_mm").to_numpy()[t.column("window_end").to_numpy(zero_copy_only=False)]
-    return float(np.sqrt(np.mean((targets("test") - targets("train").mean()) ** 2)))
+def _window_targets_mm(root, wire, split):
+    t = pq.read_table(root / "data" / "processed" / wire / f"{split}.parquet", columns=["d_mm", "window_end"])
+    return t.column("d_mm").to_numpy()[t.column("window_end").to_numpy(zero_copy_only=False)]
+
+
+def _constant_baseline_test_rmse(root, wire, train_mm=None):
+    """Independently of the stage: RMSE on the test windows of the mean displacement of the training windows
+    (``train_mm``: those targets, e.g. a few-shot slice's; default: the whole training split's)."""
+    train_mm = _window_targets_mm(root, wire, "train") if train_mm is None else train_mm
+    return float(np.sqrt(np.mean((_window_targets_mm(root, wire, "test") - train_mm.mean()) ** 2)))
 
 
 @pytest.fixture(scope="module")
@@ -199,6 +203,18 @@ def test_every_model_is_scored_beside_real_baselines(crosswire_result):
         assert (not v["passed"]) == any(msg.startswith(f"nn10 on {wire}:") for msg in result["failed_fits"])
     fs = result["few_shot"]["targets"]["type2"]
     assert {"constant", "linear"} == set(fs["baselines_rmse_mm"])
+    # the few-shot baselines learn from the same few seconds as the few-shot models, not the whole training split
+    cfg = compose_config("crosswire", STAGE)
+    inputs = tuple(json.loads((root / "models" / "type1" / "nn10" / "model_card.json").read_text())
+                   ["architecture"]["inputs"])  # the source model's, as the few-shot fits
+    slice_ds, _, _ = few_shot_slice(root / "data" / "processed" / "type2", 20.0, inputs,
+                                    str(cfg.crosswire.few_shot_slice))
+    slice_mm = slice_ds.target.numpy()[slice_ds.ends.numpy()]
+    assert len(slice_mm) == fs["scratch"]["train_windows"]
+    assert fs["baselines_rmse_mm"]["constant"]["test"] == pytest.approx(
+        _constant_baseline_test_rmse(root, "type2", slice_mm), rel=1e-6)
+    full_base = result["per_wire"]["type2"]["baselines_rmse_mm"]
+    assert fs["baselines_rmse_mm"]["linear"]["test"] != pytest.approx(full_base["linear"]["test"], rel=1e-3)
     for kind in ("fine_tuned", "scratch"):
         assert fs[kind]["test_rmse_vs_full_data"] == pytest.approx(
             fs[kind]["test_rmse_mm"] / result["per_wire"]["type2"]["test_rmse_mm"])
@@ -208,12 +224,25 @@ def test_every_model_is_scored_beside_real_baselines(crosswire_result):
         for j, lost_to in row.items():
             const = result["per_wire"][j]["baselines_rmse_mm"]["constant"]["test"]
             assert ("constant" in lost_to) == (result["transfer_rmse_mm"][i][j] >= const)
+            linear = result["per_wire"][j]["baselines_rmse_mm"]["linear"]["test"]
+            assert ("linear" in lost_to) == (result["transfer_rmse_mm"][i][j] >= linear)
     md = (root / "reports" / "crosswire.md").read_text()
     assert "linear val / test [mm]" in md and "baseline of the column's wire" in md
     assert md.count("**FAILED FIT**") == sum(not r["verdict"]["passed"] for r in result["per_wire"].values()) + \
         sum(not fs[k]["verdict"]["passed"] for k in ("fine_tuned", "scratch"))
     if result["failed_fits"]:
         assert "WARNING: failed fits" in md
+
+
+def test_a_transfer_that_loses_to_either_baseline_is_a_finding():
+    """Worse than the target wire's linear fit but better than its constant: a "> linear" finding; worse than
+    both: both; better than both: none."""
+    from smasense.nets.crosswire import transfer_findings
+
+    base = {"baselines_rmse_mm": {"constant": {"test": 0.9}, "linear": {"test": 0.4}}}
+    result = {"transfer_rmse_mm": {"a": {"a": 0.1, "b": 0.5}, "b": {"a": 1.0, "b": 0.1}, "c": {"a": 0.3}},
+              "per_wire": {"a": base, "b": base}}
+    assert transfer_findings(result) == {"a": {"b": ["linear"]}, "b": {"a": ["constant", "linear"]}, "c": {"a": []}}
 
 
 def test_a_dead_model_stops_the_stage(crosswire_result):
