@@ -92,3 +92,26 @@ def test_the_job_that_loses_the_dataset_race_still_logs_its_datasets(tmp_path):
                  "type1")
     inputs = real.get_run(run.info.run_id).inputs.dataset_inputs
     assert [(d.dataset.name, d.dataset.digest) for d in inputs] == [("type1-train", "ab" * 16)]
+
+
+def test_a_stage_run_names_the_data_of_the_models_it_fits_without_runs_of_their_own(tmp_path):
+    import json
+
+    from smasense.tracking.mlflow_utils import log_processed_datasets, stage_run
+
+    wire = tmp_path / "processed" / "type2"
+    wire.mkdir(parents=True)
+    for split in ("train", "val"):
+        (wire / f"{split}.parquet").write_bytes(split.encode())
+    (wire / "spec.json").write_text(json.dumps({"sha256": {"train.parquet": "cd" * 32, "val.parquet": "ef" * 32}}))
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    with stage_run({"enabled": True, "tracking_uri": uri, "experiment": "crosswire"}, run_name="crosswire") as mlf:
+        log_processed_datasets(mlf, wire, "type2-few-shot-60s-spread")
+        import mlflow
+        run_id = mlflow.active_run().info.run_id
+    log_processed_datasets(None, wire, "ignored")   # tracking disabled: nothing to log, no error
+    inputs = MlflowClient(uri).get_run(run_id).inputs.dataset_inputs
+    got = {(d.dataset.name, d.dataset.digest, next(t.value for t in d.tags if t.key == "mlflow.data.context"))
+           for d in inputs}
+    assert got == {("type2-few-shot-60s-spread-train", "cd" * 16, "training"),
+                   ("type2-few-shot-60s-spread-val", "ef" * 16, "validation")}

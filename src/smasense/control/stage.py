@@ -407,7 +407,7 @@ def summarize(rows: list[dict]) -> dict:
 
 def run_stage(cfg: DictConfig) -> dict:
     from smasense.control import figures
-    from smasense.tracking.mlflow_utils import stage_run
+    from smasense.tracking.mlflow_utils import log_processed_datasets, stage_run
 
     c = cfg.closedloop
     rig0 = rig_from_config(cfg.rig)
@@ -424,6 +424,8 @@ def run_stage(cfg: DictConfig) -> dict:
         for wire_name in dict.fromkeys(job.wire for job in jobs):  # every context built (and fitted) here, once
             contexts[wire_name] = load_wire(cfg, wire_name, rig0, Path(tmp))
             fit_controller_models(cfg, contexts[wire_name], rig0, {j.controller for j in jobs if j.wire == wire_name})
+            # the inverse models have no run of their own: what they were fitted on, on the stage's run
+            log_processed_datasets(mlf, Path(cfg.paths.processed) / wire_name, f"{wire_name}-inverse-models")
         chunks = job_chunks(jobs, int(c.n_jobs))
         done = map_jobs(run_jobs, [(cfg, dataclasses.replace(contexts[chunk[0].wire], host=None), rig0, chunk, tuned,
                                     reports / "figures" / "closedloop") for chunk in chunks], int(c.n_jobs),

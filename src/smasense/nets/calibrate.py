@@ -599,7 +599,7 @@ def _call(fn, *args):
 def run_stage(cfg: DictConfig) -> dict:
     from smasense.export.calibrated import export_shared_onnx
     from smasense.nets import calibrate_report
-    from smasense.tracking.mlflow_utils import stage_run
+    from smasense.tracking.mlflow_utils import log_processed_datasets, stage_run
 
     c = cfg.calibrate
     if cfg.get("wire"):
@@ -649,6 +649,8 @@ def run_stage(cfg: DictConfig) -> dict:
     atomic_write_bytes(reports / "calibrate.md", calibrate_report.markdown(result).encode())
     with stage_run(cfg.tracking, run_name="calibrate", params=stage_params(cfg),
                    tags={"stage": "calibrate", "wire": ",".join(wires), "architecture": str(c.model)}) as mlf:
+        for w in shared:   # the shared model has no run of its own: what it learned from, on the stage's run
+            log_processed_datasets(mlf, processed_dir(cfg, w), f"{w}-shared-{c.model}")
         if mlf:
             for w, r in result["wires"].items():
                 mlf.log_metrics({f"{w}.zero_shot_rmse_mm": r["zero_shot_rmse_mm"], f"{w}.reference_rmse_mm":

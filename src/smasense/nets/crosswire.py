@@ -405,7 +405,7 @@ def train_and_few_shot(c: DictConfig, trainings: list, few_shots: list, source_t
 
 
 def run_stage(cfg: DictConfig) -> dict:
-    from smasense.tracking.mlflow_utils import stage_run
+    from smasense.tracking.mlflow_utils import log_processed_datasets, stage_run
 
     c = cfg.crosswire
     wires, model = list(c.wires), str(c.model)
@@ -465,6 +465,9 @@ def run_stage(cfg: DictConfig) -> dict:
             for w, r in result["few_shot"]["targets"].items():
                 mlf.log_metrics({f"few_shot.{w}.{kind}.{k}": r[kind][k] for kind in FEW_SHOT_KINDS
                                  for k in ("test_rmse_mm", "test_rmse_vs_full_data")})
+                # the few-shot fits have no run of their own: what they learned from, on the stage's run
+                log_processed_datasets(mlf, processed / w, f"{w}-few-shot-{result['few_shot']['seconds']:g}s-"
+                                                           f"{result['few_shot']['slice']}")
             mlf.log_artifact(str(reports / "crosswire.md"))
             mlf.log_artifact(str(reports / "crosswire.json"))
     gated = [msg for what, msg in failed if what in set(b.required)]

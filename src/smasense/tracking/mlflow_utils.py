@@ -176,6 +176,21 @@ def log_datasets(client, run_id: str, files: Mapping[str, Path], sha256: Mapping
     _log_inputs_once_more_on_a_race(client, run_id, inputs)
 
 
+def log_processed_datasets(mlf, processed_wire: Path, name_prefix: str,
+                           contexts: Mapping[str, str] = (("training", "train"), ("validation", "val"))) -> None:
+    """Inside :func:`stage_run`: log a processed wire's splits (``contexts``: MLflow context -> split) as
+    datasets of the stage's run, for the models it fits without a run of their own (few-shot fits, the shared
+    model, the controllers' inverse models), with the hashes the preprocess stage recorded as digests."""
+    if mlf is None:
+        return
+    import mlflow
+
+    spec = json.loads((Path(processed_wire) / "spec.json").read_text())
+    log_datasets(mlflow.MlflowClient(), mlflow.active_run().info.run_id,
+                 files={c: Path(processed_wire) / f"{split}.parquet" for c, split in dict(contexts).items()},
+                 sha256=spec["sha256"], name_prefix=name_prefix)
+
+
 def _log_inputs_once_more_on_a_race(client, run_id: str, inputs: list) -> None:
     """Parallel jobs (a sweep's) log the same dataset to one experiment: the store inserts a dataset it did not
     find, so the job that loses the race hits the unique constraint; its second try finds the winner's row."""
