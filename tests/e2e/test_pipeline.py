@@ -131,8 +131,8 @@ def test_metrics_in_reports_equal_metrics_in_mlflow(pipeline):
     assert versions and int(versions[0].version) == 1
     # models fitted without a run of their own name their data on the stage's run (the Dataset column)
     for stage, name in (("crosswire", "few-shot"), ("closedloop", "inverse-models")):
-        run, = (r for r in client.search_runs([client.get_experiment_by_name(stage).experiment_id])
-                if r.info.run_name == stage)
+        run = next(r for r in client.search_runs([client.get_experiment_by_name(stage).experiment_id])
+                   if r.info.run_name == stage)   # the latest (search_runs: newest first)
         names = {d.dataset.name for d in run.inputs.dataset_inputs}
         assert names and all(name in n for n in names), (stage, names)
 
