@@ -328,3 +328,36 @@ def test_bad_names_stop_the_stage_before_any_work(smoke_data, tmp_path, override
     with pytest.raises(SmasenseError, match=re.escape(message)):
         run_stage(compose_config("crosswire", [*common, *STAGE, f"paths.models={tmp_path / 'models'}", override]))
     assert not (tmp_path / "models").exists()  # nothing trained
+
+
+def test_a_transfer_whose_output_is_dead_on_the_other_wire_is_marked(crosswire_result):
+    """judged.zero_output_share tells a network whose ReLU output is 0 on every window (an output bias far below
+    zero) from a live one; the transfer matrix marks a transfer dead on the column wire."""
+    import copy
+
+    import torch
+
+    from smasense.features.normalization import Normalization
+    from smasense.nets import judged
+    from smasense.nets.crosswire import markdown
+    from smasense.nets.train import load_net
+
+    root, _, result = crosswire_result
+    net, card = load_net(root / "models" / "type1" / "nn10")
+    norm, inputs = Normalization.from_dict(card["normalization"]), tuple(card["architecture"]["inputs"])
+    processed = root / "data" / "processed" / "type2"
+    shares = result["transfer_zero_output_share"]
+    assert set(shares) == {"type1", "type2"} and set(shares["type1"]) == {"type2"}
+    assert shares["type1"]["type2"] == judged.zero_output_share(net, processed, "test", inputs, norm)
+    with torch.no_grad():
+        net.out.bias.fill_(-1e3)
+    assert judged.zero_output_share(net, processed, "test", inputs, norm) == 1.0
+    def marked(r):
+        return markdown(r).count("% of windows)")
+
+    dead = copy.deepcopy(result)
+    for share in (1.0, 0.5):
+        dead["transfer_zero_output_share"]["type1"]["type2"] = share
+        expected = sum(v >= 0.99 for row in dead["transfer_zero_output_share"].values() for v in row.values())
+        assert marked(dead) == expected
+    assert marked(dict(dead, transfer_zero_output_share={"type1": {"type2": 1.0}, "type2": {"type1": 0.0}})) == 1

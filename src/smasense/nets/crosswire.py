@@ -230,6 +230,9 @@ def _few_shot(cfg_dict: dict, source_dir: str, processed_wire: str, out_dir: str
             "train_windows": len(train_ds)}
 
 
+DEAD_SHARE = 0.99   # a transfer whose output is exactly 0 on this share of the windows or more is marked dead
+
+
 def transfer_findings(result: dict) -> dict:
     """Per transfer (row wire's model on column wire): which of the column wire's baselines it loses to.
     A finding about the wires, not a failed fit: the model was never trained on the column's wire."""
@@ -339,11 +342,16 @@ def markdown(result: dict) -> str:
              ("constant",): " (**> constant**)"}
     lines += ["", "## Transfer matrix: test RMSE [mm] of the model trained on the row's wire, unchanged, on the "
               "column's wire", "", "Findings, not failed fits: *(> linear)* / *(> constant)* mark a transfer that "
-              "does no better than the column wire's own linear fit / training-mean constant.", "",
+              "does no better than the column wire's own linear fit / training-mean constant; *outputs 0*: the "
+              "model's ReLU output is dead on the column wire's inputs (its RMSE is then the RMS of that wire's "
+              "targets).", "",
               "| trained on \\ tested on | " + " | ".join(wires) + " |", "|---|" + "---:|" * len(wires)]
     for i in wires:
+        dead = result.get("transfer_zero_output_share", {}).get(i, {})
         cells = [f"{result['transfer_rmse_mm'][i][j]:.4f}"
-                 + marks[tuple(result["transfer_findings"].get(i, {}).get(j, ()))] for j in wires]
+                 + marks[tuple(result["transfer_findings"].get(i, {}).get(j, ()))]
+                 + (f" (outputs 0 on {100 * dead[j]:.0f} % of windows)" if dead.get(j, 0.0) >= DEAD_SHARE else "")
+                 for j in wires]
         lines.append(f"| {i} | " + " | ".join(cells) + " |")
     for k in bl.BASELINES:
         lines.append(f"| *{k} baseline of the column's wire* | "
@@ -435,6 +443,8 @@ def run_stage(cfg: DictConfig) -> dict:
         norm = Normalization.from_dict(card["normalization"])
         inputs = tuple(card["architecture"]["inputs"])
         result["transfer_rmse_mm"][i] = {j: judged.model_rmse_mm(net, processed / j, "test", inputs, norm) for j in wires}
+        result.setdefault("transfer_zero_output_share", {})[i] = {
+            j: judged.zero_output_share(net, processed / j, "test", inputs, norm) for j in wires if j != i}
     result["transfer_findings"] = transfer_findings(result)
     result["transfer_input_offset_sigma"] = {  # why an unchanged model collapses: its inputs leave its range
         i: {j: input_offset_sigma(Normalization.from_dict(card["normalization"]), processed / j) for j in wires}

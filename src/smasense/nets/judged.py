@@ -32,6 +32,13 @@ def model_rmse_mm(net, processed_wire, split: str, inputs: tuple[str, ...], norm
     return rmse(predict(net, ds), ds_targets(ds))
 
 
+def zero_output_share(net, processed_wire, split: str, inputs: tuple[str, ...], norm) -> float:
+    """The share of a split's windows on which the network outputs exactly 0: near 1, its ReLU output is dead
+    on these inputs (a model used unchanged on another wire: its RMSE is then the RMS of that wire's targets)."""
+    ds = WindowDataset.from_processed(processed_wire, split, inputs, normalization=norm)
+    return float(np.mean(np.asarray(predict(net, ds)) == 0.0))
+
+
 def reevaluated_rmse_mm(what: str, net, processed_wire, split: str, inputs: tuple[str, ...], norm,
                         claimed_mm: float | None) -> float:
     """The network's RMSE on ``split``, measured now; a :class:`CardMismatchError` where ``claimed_mm`` (what
