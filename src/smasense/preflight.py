@@ -1,7 +1,7 @@
 """``python -m smasense.preflight``: what ``make run`` says before ``dvc repro`` starts, once.
 
 - params.yaml differs from conf/pipeline.yaml (:func:`smasense.config.main`);
-- without ``arm-none-eabi-gcc`` (or unicorn) the export stage cannot emulate the Cortex-M7, so Table 1's embedded
+- without ``arm-none-eabi-gcc`` or unicorn the export stage cannot emulate the Cortex-M7, so Table 1's embedded
   column holds MAC-based estimates (marked ``*`` there): say so now, with the command that adds the toolchain,
   rather than let a long run end with estimates nobody asked for. With ``export.mcu.enabled: true`` the export
   stage would fail on it, so the run stops here instead.
@@ -28,10 +28,11 @@ def toolchain_notice(params_file: Path) -> tuple[int, str | None]:
     if enabled is True:
         return 2, (f"error: export.mcu.enabled is true but {cortex_m7.missing_toolchain_message()}.\n"
                    f"  Add it with:  {cortex_m7.TOOLCHAIN_INSTALL}")
-    return 0, ("note: arm-none-eabi-gcc (or unicorn) is missing, so this run cannot emulate the Cortex-M7: Table 1's "
-               "embedded column will hold MAC-based ESTIMATES (marked *), not emulated measurements, and "
+    missing = cortex_m7.missing_parts()
+    return 0, (f"note: {' and '.join(what for what, _ in missing)} missing, so this run cannot emulate the Cortex-M7: "
+               "Table 1's embedded column will hold MAC-based ESTIMATES (marked *), not emulated measurements, and "
                "reports/mcu_profile.json says why.\n"
-               f"  To measure them, add the toolchain first:  {cortex_m7.TOOLCHAIN_INSTALL}")
+               + "".join(f"  To measure them, add {what} first:  {command}\n" for what, command in missing).rstrip("\n"))
 
 
 def main() -> int:

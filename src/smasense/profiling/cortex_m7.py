@@ -44,21 +44,31 @@ SECTIONS {{
 """
 
 
-def toolchain_available() -> bool:
+def missing_parts() -> list[tuple[str, str]]:
+    """What the Cortex-M7 profile lacks here, each with the one command that adds it: ``(what, command)``."""
+    missing = []
+    if shutil.which(ARM_GCC) is None:
+        missing.append((f"{ARM_GCC} (with newlib)", TOOLCHAIN_INSTALL))
     try:
         import unicorn  # noqa: F401
     except ImportError:
-        return False
-    return shutil.which(ARM_GCC) is not None
+        missing.append(("the unicorn package (a pinned dependency)", UNICORN_INSTALL))
+    return missing
+
+
+def toolchain_available() -> bool:
+    return not missing_parts()
 
 
 # The one command that adds the bare-metal toolchain with newlib (Debian/Ubuntu); unicorn is a pinned dependency.
 TOOLCHAIN_INSTALL = "sudo apt-get install -y gcc-arm-none-eabi libnewlib-arm-none-eabi"
+UNICORN_INSTALL = ".venv/bin/python -m pip install -e ."   # installs the pinned unicorn with the project
 
 
 def missing_toolchain_message() -> str:
-    return (f"Cortex-M7 profiling needs arm-none-eabi-gcc and newlib ({TOOLCHAIN_INSTALL}) and the unicorn "
-            "package; .ci/run installs them")
+    missing = missing_parts() or [(f"{ARM_GCC} (with newlib)", TOOLCHAIN_INSTALL)]
+    return ("Cortex-M7 profiling needs " + " and ".join(f"{what} ({command})" for what, command in missing)
+            + "; .ci/run installs them")
 
 
 def build_elf(sources: list[Path], include: Path, out: Path, entry_symbols: list[str]) -> dict:
