@@ -94,7 +94,9 @@ def test_outputs_agree_with_each_other(pipeline):
         verdict = models["pi_feedforward"]["verdict"]
         assert verdict["passed"] or verdict.get("baseline_in_use") == "linear", (wire, verdict)
         if verdict.get("baseline_in_use") == "linear":  # auto: the line only where the cubic did not pass
-            assert models["pi_feedforward"]["seed_cubic"]["verdict"]["passed"] is False, (wire, models)
+            ff = models["pi_feedforward"]
+            assert ("seed_cubic" in ff and ff["seed_cubic"]["verdict"]["passed"] is False) or \
+                "cannot be scored" in ff["model"], (wire, ff)   # smoke: too few samples in the band to score it
     gap = closed["tracking_gap"]  # its reference is the closed loop's own seed-gain laser run, rerun
     assert gap["variants"]["reference"]["rmse_mm"] == pytest.approx(
         closed["rmse_mm"][f"{gap['wire']}.{gap['scenario']}.{gap['controller']}.laser"], rel=1e-9)
