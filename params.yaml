@@ -1382,6 +1382,7 @@ simulate:
   - 100
   - 150
   - 200
+  n_jobs: 2
 ingest:
   wires: null
   sample_rate_Hz: 1000

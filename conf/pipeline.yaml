@@ -68,6 +68,7 @@ simulate:
     test_s: ${profile.simulate.test_s}
   figures: true                         # loops, time series and isobaric figures (to reports/figures/simulate)
   isobaric_stresses_MPa: [50, 100, 150, 200]
+  n_jobs: 2                             # runs in parallel, one core each (the same files: each run its own seeded streams)
 
 # ingest: raw rig logs (simulated or real) to validated physical units
 ingest:

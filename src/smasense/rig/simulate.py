@@ -18,13 +18,13 @@ from typing import Callable
 import numpy as np
 from hydra.utils import instantiate
 from omegaconf import DictConfig
-from tqdm.auto import tqdm
 
 from smasense import __version__
 from smasense.config import stage_params
 from smasense.logs.schema import SPLITS
 from smasense.logs.writer import write_run
 from smasense.util.io import atomic_write_bytes
+from smasense.util.parallel import map_jobs
 from smasense.rig.calibration import isobaric_comparison, outer_loop, rd_hysteresis_widths
 from smasense.rig.model import RigTrace, SimulatedRig
 from smasense.rig.params import ConfigError, RigParams, WireParams, check_wire_on_rig, rig_from_config, wire_from_config
@@ -112,53 +112,68 @@ def simulate_run(wire: WireParams, rig: RigParams, excitation: Callable, spec: R
     return SimulatedRig(wire, rig, seed=noise_seq).run(current), current
 
 
+def simulate_and_write(cfg: DictConfig, spec: RunSpec, raw_dir: Path, figure_dir: Path) -> dict:
+    """One run simulated and written as a raw log, with its statistics (and, for a training run, the outer
+    loop's widths and the figures): a parallel job, independent of every other run (its own seeded streams)."""
+    from smasense.rig import figures
+
+    rig = rig_from_config(cfg.rig)
+    wire = wire_from_config(cfg.wires[spec.wire], ambient_C=rig.ambient_C)
+    seed = int(cfg.simulate.seed)
+    t0 = time.perf_counter()
+    trace, _ = simulate_run(wire, rig, instantiate(cfg.excitation), spec, seed)
+    done = {"sim_seconds": time.perf_counter() - t0, "samples": len(trace), "outer_loop": None, "figures": []}
+    card = run_card(wire, rig, spec, cfg.excitation, seed)
+    write_run(raw_dir / spec.wire, spec.run_id, trace.v_adc, trace.i_adc, trace.laser_adc, card)
+    done["stats"] = {
+        "samples": len(trace),
+        "displacement_max_mm": float(trace.d_true_mm.max()),
+        "temperature_max_C": float(trace.T_C.max()),
+        "resistance_min_ohm": float(trace.R_true_ohm.min()),
+        "resistance_max_ohm": float(trace.R_true_ohm.max()),
+        "adc_saturated_samples": int(np.sum((trace.v_adc == rig.adc_full_scale_counts)
+                                            | (trace.i_adc == rig.adc_full_scale_counts)
+                                            | (trace.laser_adc == rig.adc_full_scale_counts))),
+    }
+    if spec.split == "train":  # the R-D loop's width is a metric, with or without the figures
+        loop = outer_loop(wire, rig)
+        done["outer_loop"] = rd_hysteresis_widths(loop)
+        if cfg.simulate.figures:
+            done["figures"] = [figures.loops(trace, card, figure_dir / f"{spec.wire}_loops.png", wire.name),
+                               figures.time_series(trace, card, figure_dir / f"{spec.wire}_timeseries.png", wire.name),
+                               figures.characteristic_loops(loop, wire, rig, figure_dir / f"{spec.wire}_fig1_loops.png")]
+    return done
+
+
 def run_stage(cfg: DictConfig) -> dict:
     """Simulate, write raw logs, figures and ``reports/simulate.json``; log everything to MLflow."""
     from smasense.rig import figures
     from smasense.tracking.mlflow_utils import stage_run
 
-    rig, wires, specs = validate(cfg)
-    excitation = instantiate(cfg.excitation)
+    rig, _, specs = validate(cfg)
+    instantiate(cfg.excitation)  # a bad excitation config fails here, before any work
     raw_dir = Path(cfg.paths.raw)
     reports_dir = Path(cfg.paths.reports)
     figure_dir = reports_dir / "figures" / "simulate"
-    seed = int(cfg.simulate.seed)
     summary: dict = {"profile": cfg.profile.name, "wires": {}}
     with stage_run(cfg.tracking, run_name=f"simulate-{cfg.profile.name}", params=stage_params(cfg),
                    tags={"stage": "simulate", "profile": cfg.profile.name,
                          "wire": ",".join(cfg.simulate.wires)}) as mlf:
-        sim_seconds = 0.0
-        total_samples = 0
-        for spec in tqdm(specs, desc="simulate", unit="run"):
-            wire = wires[spec.wire]
-            t0 = time.perf_counter()
-            trace, _ = simulate_run(wire, rig, excitation, spec, seed)
-            sim_seconds += time.perf_counter() - t0
-            total_samples += len(trace)
-            card = run_card(wire, rig, spec, cfg.excitation, seed)
-            write_run(raw_dir / spec.wire, spec.run_id, trace.v_adc, trace.i_adc, trace.laser_adc, card)
-            stats = {
-                "samples": len(trace),
-                "displacement_max_mm": float(trace.d_true_mm.max()),
-                "temperature_max_C": float(trace.T_C.max()),
-                "resistance_min_ohm": float(trace.R_true_ohm.min()),
-                "resistance_max_ohm": float(trace.R_true_ohm.max()),
-                "adc_saturated_samples": int(np.sum((trace.v_adc == rig.adc_full_scale_counts)
-                                                    | (trace.i_adc == rig.adc_full_scale_counts)
-                                                    | (trace.laser_adc == rig.adc_full_scale_counts))),
-            }
-            summary["wires"].setdefault(spec.wire, {})[spec.split] = stats
+        # the runs are independent (each its own seeded streams): side by side on the cores, the same files;
+        # their statistics are gathered and logged here, in the order of the runs
+        done = map_jobs(simulate_and_write, [(cfg, spec, raw_dir, figure_dir) for spec in specs],
+                        int(cfg.simulate.n_jobs), progress="simulate")
+        sim_seconds = sum(d["sim_seconds"] for d in done)
+        total_samples = sum(d["samples"] for d in done)
+        for spec, d in zip(specs, done):
+            summary["wires"].setdefault(spec.wire, {})[spec.split] = d["stats"]
             if mlf:
-                mlf.log_metrics({f"{spec.run_id}.{k}": float(v) for k, v in stats.items()})
-            if spec.split == "train":  # the R-D loop's width is a metric, with or without the figures
-                loop = outer_loop(wire, rig)
-                summary["wires"][spec.wire]["outer_loop"] = rd_hysteresis_widths(loop)
-            if cfg.simulate.figures and spec.split == "train":
-                for path in (figures.loops(trace, card, figure_dir / f"{spec.wire}_loops.png", wire.name),
-                             figures.time_series(trace, card, figure_dir / f"{spec.wire}_timeseries.png", wire.name),
-                             figures.characteristic_loops(loop, wire, rig, figure_dir / f"{spec.wire}_fig1_loops.png")):
-                    if mlf:
-                        mlf.log_artifact(str(path), artifact_path="figures")
+                mlf.log_metrics({f"{spec.run_id}.{k}": float(v) for k, v in d["stats"].items()})
+            if d["outer_loop"] is not None:
+                summary["wires"][spec.wire]["outer_loop"] = d["outer_loop"]
+            for path in d["figures"]:
+                if mlf:
+                    mlf.log_artifact(str(path), artifact_path="figures")
         summary["throughput_samples_per_s"] = total_samples / max(sim_seconds, 1e-9)
         summary["realtime_factor"] = summary["throughput_samples_per_s"] / rig.sample_rate_Hz
         specimen = wire_from_config(cfg.specimen, ambient_C=rig.ambient_C)
