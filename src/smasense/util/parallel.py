@@ -7,13 +7,20 @@ workers on ``n_jobs`` cores do not oversubscribe them (torch would otherwise sta
 
 from __future__ import annotations
 
+import os
+import sys
 from typing import Any, Callable, Iterable
 
 
 def _single_threaded(fn: Callable, args: tuple) -> Any:
-    import torch
-
-    torch.set_num_threads(1)
+    """``fn(*args)`` with one intra-op thread. torch is not imported for a job that does not use it (a worker's
+    first ``import torch`` costs about 2 s: the simulate stage's jobs never need it); one the job imports
+    itself starts with one thread (``OMP_NUM_THREADS``, which torch reads when it loads)."""
+    torch = sys.modules.get("torch")
+    if torch is not None:
+        torch.set_num_threads(1)
+    else:
+        os.environ["OMP_NUM_THREADS"] = "1"
     return fn(*args)
 
 
