@@ -117,13 +117,12 @@ def run_pi_compiled(rig, controller, target_mm: np.ndarray, feedback: str, estim
     out = np.empty((n, 7))
     dist = disturbance if disturbance is not None else (-1, 0, 0.0)
     step_address = ctypes.cast(estimator.raw_step, ctypes.c_void_p).value
-    integral = _loop(step_address, rig.state, rig.x, rig.z, rig.w, rig.params, noise, np.ascontiguousarray(target_mm, float),
-                    n_warm, float(warmup_current_mA), np.asarray(cal, float),
-                    np.asarray(controller._ff, float), gains, monitor is not None,
-                    FALLBACKS.index(monitor.fallback) if monitor is not None else 0, mon_params, mon_state, fallback_ff,
-                    bounds,
-                    feedback == "laser", estimator.state_address,
-                    estimator.ready_address, int(dist[0]), int(dist[1]), float(dist[2]), out)
+    integral = _loop(step_address, rig.state, rig.x, rig.z, rig.w, rig.params, noise,
+                     np.ascontiguousarray(target_mm, float), n_warm, float(warmup_current_mA), np.asarray(cal, float),
+                     np.asarray(controller._ff, float), gains, monitor is not None,
+                     FALLBACKS.index(monitor.fallback) if monitor is not None else 0, mon_params, mon_state,
+                     fallback_ff, bounds, feedback == "laser", estimator.state_address,
+                     estimator.ready_address, int(dist[0]), int(dist[1]), float(dist[2]), out)
     controller.integral = integral
     flags = int(monitor.state[S_FLAGS]) if monitor is not None else 0
     if monitor is not None:

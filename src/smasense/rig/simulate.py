@@ -139,9 +139,10 @@ def simulate_and_write(cfg: DictConfig, spec: RunSpec, raw_dir: Path, figure_dir
         loop = outer_loop(wire, rig)
         done["outer_loop"] = rd_hysteresis_widths(loop)
         if cfg.simulate.figures:
-            done["figures"] = [figures.loops(trace, card, figure_dir / f"{spec.wire}_loops.png", wire.name),
-                               figures.time_series(trace, card, figure_dir / f"{spec.wire}_timeseries.png", wire.name),
-                               figures.characteristic_loops(loop, wire, rig, figure_dir / f"{spec.wire}_fig1_loops.png")]
+            png = {kind: figure_dir / f"{spec.wire}_{kind}.png" for kind in ("loops", "timeseries", "fig1_loops")}
+            done["figures"] = [figures.loops(trace, card, png["loops"], wire.name),
+                               figures.time_series(trace, card, png["timeseries"], wire.name),
+                               figures.characteristic_loops(loop, wire, rig, png["fig1_loops"])]
     return done
 
 
