@@ -25,6 +25,8 @@ hydra:
   callbacks:
     mlflow_sweep:
       _target_: smasense.tracking.hydra_callbacks.MlflowSweepCallback
+  sweeper:   # the basic sweeper, composing only each batch's first job up front (~0.6 s a job saved)
+    _target_: hydra_plugins.smasense_sweeper.sweeper.FirstJobCheckedSweeper
   run:
     dir: outputs/train/${wire.name}-${model.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:

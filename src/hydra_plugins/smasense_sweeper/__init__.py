@@ -1,0 +1,1 @@
+"""smasense's Hydra plugins (Hydra finds plugins only in the hydra_plugins namespace package)."""
