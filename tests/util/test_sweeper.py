@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from hydra_plugins.smasense_sweeper.sweeper import FirstJobCheckedSweeper
-
 from smasense.paths import repo_root
 
 
@@ -21,6 +19,10 @@ class _Context:
 
 
 def test_only_the_first_job_of_a_batch_is_composed_before_the_launch():
+    # imported here: Hydra's plugin scan (any multirun earlier in this process) re-executes plugin modules and
+    # hydra's BasicSweeper in place; a class imported before it would subclass the replaced BasicSweeper
+    from hydra_plugins.smasense_sweeper.sweeper import FirstJobCheckedSweeper
+
     sweeper = FirstJobCheckedSweeper(max_batch_size=None, params=None)
     loader = _RecordingLoader()
     sweeper.hydra_context, sweeper.config = _Context(loader), object()
