@@ -9,12 +9,15 @@ dispatches to it, and ``tests/control`` checks that both give bit-identical trac
 from __future__ import annotations
 
 import ctypes
+import hashlib
+from pathlib import Path
 
 import numpy as np
 from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
+from smasense.control import monitor as _monitor
 from smasense.control.monitor import (FALLBACK_NONE, FALLBACK_SECOND, FALLBACKS, S_FLAGS, linear_estimate,
                                       monitor_tick)
 from smasense.rig import physics as ph
@@ -101,6 +104,17 @@ def _loop(step_address, state, x, z, w, p, noise, target, n_warm, warm_current, 
         out[j, 5] = row[0, ph.O_T_C]
         out[j, 6] = 0.0 if trusted else 1.0
     return integral
+
+
+def _dependency_digest() -> str:
+    """sha256 of the sources whose kernels ``_loop`` compiles into itself (the rig's physics, the monitor)."""
+    return hashlib.sha256(b"".join(Path(m.__file__).read_bytes() for m in (ph, _monitor))).hexdigest()
+
+
+# numba keys a cached function's index on its own file only (mtime and size of this file): a change to
+# physics.py or monitor.py would leave the cached loop with the old kernels compiled in. The index's stamp here
+# also holds their digest, so such a change makes numba compile the loop again.
+_loop._cache._cache_file._source_stamp = (_loop._cache._cache_file._source_stamp, _dependency_digest())
 
 
 def run_pi_compiled(rig, controller, target_mm: np.ndarray, feedback: str, estimator, monitor, cal: tuple,
