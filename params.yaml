@@ -1381,6 +1381,7 @@ simulate:
   - 100
   - 150
   - 200
+  n_jobs: 2
 ingest:
   wires: null
   sample_rate_Hz: 1000
