@@ -94,6 +94,7 @@ stages:
     cmd: python pipelines/train.py -m "model=glob(nn*)" wire=type1 paths.params_file=params.yaml
     deps:
       - pipelines/train.py
+      - src/hydra_plugins   # the sweeper (conf/train.yaml hydra.sweeper)
       - src/smasense/__init__.py
       - src/smasense/cli.py
       - src/smasense/config.py

@@ -306,7 +306,7 @@ def self_sensing_job_sees_the_estimator(cfg, reported: dict, monkeypatch) -> Non
     from pathlib import Path
 
     from smasense.control import stage
-    from smasense.profiling.latency import JitExcludingTimer
+    from smasense.util.timing import JitExcludingTimer
     from smasense.rig.params import rig_from_config
 
     timers = []

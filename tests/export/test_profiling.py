@@ -10,7 +10,7 @@ import pytest
 from smasense.export.c_build import compile_shared
 from smasense.export.c_codegen import RATIONAL_SIGMOID_CLAMP, SIGMOIDS, _prelude
 from smasense.nets.table1 import embedded_column, markdown
-from smasense.profiling.latency import JitExcludingTimer
+from smasense.util.timing import JitExcludingTimer
 from smasense.profiling.m7_cycles import (HIGH, LOW, TraceError, cycle_bracket, decode, disassembly, estimate_cycles,
                                          trace_cycle_bracket)
 

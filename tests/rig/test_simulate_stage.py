@@ -55,9 +55,20 @@ def test_stage_writes_raw_logs_reports_and_mlflow_run(tmp_path, monkeypatch):
 
     monkeypatch.setattr(simulate, "simulate_run", timed_simulate_run)
 
+    class SlowFirstCompile(simulate.JitExcludingTimer):
+        """As if each run had spent 5 s more compiling: the real-time factor must not see them."""
+
+        def stop(self):
+            super().stop()
+            self.wall_s, self.jit_s = self.wall_s + 5.0, self.jit_s + 5.0
+            return self
+
+    monkeypatch.setattr(simulate, "JitExcludingTimer", SlowFirstCompile)
+
     # 30 s of training log: long enough that the wire moves and its statistics say something
     stage_t0 = time.perf_counter()
-    summary = run_stage(_cfg(tmp_path, "simulate.wires=[type1,type3]", "simulate.splits.train_s=30"))
+    summary = run_stage(_cfg(tmp_path, "simulate.wires=[type1,type3]", "simulate.splits.train_s=30",
+                             "simulate.n_jobs=1"))   # in this process: the wrappers above see every run
     stage_s = time.perf_counter() - stage_t0
     report = json.loads((tmp_path / "reports" / "simulate.json").read_text())
     assert report == json.loads(json.dumps(summary))  # the file holds what the stage returned ...
@@ -94,8 +105,10 @@ def test_stage_writes_raw_logs_reports_and_mlflow_run(tmp_path, monkeypatch):
     # the factor is the seconds of log written (the CSVs' rows at 1 kHz) over the seconds spent simulating them
     written = sum(len(pd.read_csv(p)) for p in (tmp_path / "data" / "raw").rglob("*.csv"))
     assert written == 2 * (30 + 2 + 2) * 1000 and len(simulated_s) == 6
-    assert report["throughput_samples_per_s"] == pytest.approx(written / sum(simulated_s), rel=0.02)
-    assert report["realtime_factor"] == pytest.approx(written / 1000.0 / sum(simulated_s), rel=0.02)
+    jit_s = report["jit_compile_s"] - 6 * 5.0   # the real JIT time, reported apart (without the 5 s added above)
+    assert 0.0 <= jit_s < sum(simulated_s)
+    assert report["throughput_samples_per_s"] == pytest.approx(written / (sum(simulated_s) - jit_s), rel=0.02)
+    assert report["realtime_factor"] == pytest.approx(written / 1000.0 / (sum(simulated_s) - jit_s), rel=0.02)
     assert report["realtime_factor"] > written / 1000.0 / stage_s  # the stage does more than simulate
     figures = {p.name for p in (tmp_path / "reports" / "figures" / "simulate").glob("*.png")}
     assert {"type1_loops.png", "type1_timeseries.png", "type3_loops.png", "isobaric.png"} <= figures

@@ -31,7 +31,7 @@ from smasense.errors import ConfigError, SmasenseError
 from smasense.export.c_build import HostModel, compile_shared
 from smasense.features.preprocess import load_spec
 from smasense.nets.baselines import judge_split
-from smasense.profiling.latency import JitExcludingTimer
+from smasense.util.timing import JitExcludingTimer
 from smasense.util.io import atomic_write_bytes
 from smasense.util.parallel import map_jobs
 from smasense.rig import physics as ph

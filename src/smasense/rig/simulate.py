@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import logging
-import time
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +23,7 @@ from smasense.config import stage_params
 from smasense.logs.schema import SPLITS
 from smasense.logs.writer import write_run
 from smasense.util.io import atomic_write_bytes
+from smasense.util.timing import JitExcludingTimer
 from smasense.util.parallel import map_jobs
 from smasense.rig.calibration import isobaric_comparison, outer_loop, rd_hysteresis_widths
 from smasense.rig.model import RigTrace, SimulatedRig
@@ -120,9 +120,12 @@ def simulate_and_write(cfg: DictConfig, spec: RunSpec, raw_dir: Path, figure_dir
     rig = rig_from_config(cfg.rig)
     wire = wire_from_config(cfg.wires[spec.wire], ambient_C=rig.ambient_C)
     seed = int(cfg.simulate.seed)
-    t0 = time.perf_counter()
-    trace, _ = simulate_run(wire, rig, instantiate(cfg.excitation), spec, seed)
-    done = {"sim_seconds": time.perf_counter() - t0, "samples": len(trace), "outer_loop": None, "figures": []}
+    excitation = instantiate(cfg.excitation)
+    timer = JitExcludingTimer().start()   # a worker's first run loads (or compiles) the kernel: not simulation
+    trace, _ = simulate_run(wire, rig, excitation, spec, seed)
+    timer.stop()
+    done = {"sim_seconds": timer.run_s, "jit_s": timer.jit_s, "samples": len(trace), "outer_loop": None,
+            "figures": []}
     card = run_card(wire, rig, spec, cfg.excitation, seed)
     write_run(raw_dir / spec.wire, spec.run_id, trace.v_adc, trace.i_adc, trace.laser_adc, card)
     done["stats"] = {
@@ -175,8 +178,9 @@ def run_stage(cfg: DictConfig) -> dict:
             for path in d["figures"]:
                 if mlf:
                     mlf.log_artifact(str(path), artifact_path="figures")
-        summary["throughput_samples_per_s"] = total_samples / max(sim_seconds, 1e-9)
+        summary["throughput_samples_per_s"] = total_samples / max(sim_seconds, 1e-9)   # without the JIT, ...
         summary["realtime_factor"] = summary["throughput_samples_per_s"] / rig.sample_rate_Hz
+        summary["jit_compile_s"] = sum(d["jit_s"] for d in done)   # ... which is reported apart
         specimen = wire_from_config(cfg.specimen, ambient_C=rig.ambient_C)
         curves, errors = isobaric_comparison(specimen, rig, list(cfg.simulate.isobaric_stresses_MPa),
                                              Path(cfg.paths.reference) / "flexinol_isobaric")
