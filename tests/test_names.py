@@ -132,3 +132,21 @@ def test_a_sweep_that_matches_models_goes_on():
 
     check_group_sweeps(["-m", "model=glob(nn0*)", "wire=type1"])
     check_group_sweeps(["model=nn10", "wire=type1"])  # no multirun: nothing to check
+
+
+def test_a_sweep_naming_an_unknown_model_anywhere_in_its_list_stops_before_any_job(monkeypatch):
+    """The sweeper composes only its first job up front: `-m model=nn01,nn02,nn99` must stop before nn01 and
+    nn02 train, naming nn99 and the models there are (review rev11c M1)."""
+    import pytest
+
+    from smasense import cli
+
+    errors = []
+    monkeypatch.setattr(cli.log, "error", lambda fmt, *args: errors.append(fmt % args))
+    for argv in (["-m", "model=nn01,nn02,nn99", "wire=type1"], ["-m", "model=nn99", "wire=type1"]):
+        with pytest.raises(SystemExit) as stop:
+            cli.check_group_sweeps(argv)
+        assert stop.value.code == 2
+    assert all(e.startswith("configuration error: nn99 is no model; the options (conf/model/): nn01, nn02")
+               for e in errors) and len(errors) == 2
+    cli.check_group_sweeps(["-m", "model=nn01,nn10", "wire=type1,type2"])   # every name there: goes on

@@ -136,3 +136,12 @@ def test_the_report_stage_stops_clearly_without_the_reported_model(tmp_path):
                                     f"paths.root={tmp_path}"])
     with pytest.raises(SmasenseError, match=r"nn10/model_card.json: missing: the reported model"):
         run_stage(cfg)
+
+
+def test_a_failed_fit_is_never_a_plain_number_in_the_results_block():
+    from smasense.report import _val_mm
+
+    rows = {"nn05": {"val_rmse_mm": 0.0683, "verdict": {"passed": False}},
+            "nn10": {"val_rmse_mm": 0.0274, "verdict": {"passed": True}}}
+    assert _val_mm(rows, "nn05") == "0.0683 (a failed fit: not below the R and P line)"
+    assert _val_mm(rows, "nn10") == "0.0274"

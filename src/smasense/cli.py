@@ -22,11 +22,13 @@ def _command_line_overrides() -> list[str]:
 
 
 def check_group_sweeps(argv: list[str]) -> None:
-    """A multirun's glob over a config group (``-m 'model=glob(nn*)'``) that matches none of the group's options
-    would launch no job and exit 0: stop with status 2 and a line naming the pattern and the options there are.
-    Call it before ``hydra.main`` (``argv``: the command line's arguments)."""
+    """Every option a multirun asks of a config group (``-m model=nn01,nn99`` or ``'model=glob(nn*)'``) exists,
+    before any job starts: a name that is not there would stop the sweep only when its job is composed, after
+    the jobs before it have trained (the sweeper composes the first job only, hydra_plugins.smasense_sweeper), and
+    a glob matching nothing would launch no job and exit 0. Stop with status 2 and a line naming the override and
+    the options there are. Call it before ``hydra.main`` (``argv``: the command line's arguments)."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
-    from hydra.core.override_parser.types import Glob
+    from hydra.core.override_parser.types import ChoiceSweep, Glob
 
     from smasense.paths import conf_dir
 
@@ -34,12 +36,19 @@ def check_group_sweeps(argv: list[str]) -> None:
         return
     overrides = [a for a in argv if "=" in a and not a.startswith("-")]
     for override in OverridesParser.create().parse_overrides(overrides):
-        glob, group = override.value(), conf_dir() / override.key_or_group
-        if not isinstance(glob, Glob) or not group.is_dir():
+        value, group = override.value(), conf_dir() / override.key_or_group
+        if not group.is_dir():
             continue
         options = sorted(p.stem for p in group.glob("*.yaml"))
-        if not glob.filter(options):
-            log.error("configuration error: %s matches no %s; the options (conf/%s/): %s", override.input_line,
+        if isinstance(value, Glob):
+            unknown = [] if value.filter(options) else [override.input_line]
+            what = "matches no"
+        else:
+            names = value.list if isinstance(value, ChoiceSweep) else [value]
+            unknown = [str(n) for n in names if isinstance(n, str) and n not in options]
+            what = "is no"
+        if unknown:
+            log.error("configuration error: %s %s %s; the options (conf/%s/): %s", ", ".join(unknown), what,
                       override.key_or_group, override.key_or_group, ", ".join(options))
             sys.exit(2)
 

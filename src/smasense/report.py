@@ -56,7 +56,11 @@ def _model_rows(table1: dict) -> tuple[dict, list[str]]:
 
 
 def _val_mm(rows: dict, name: str) -> str:
-    return f"{rows[name]['val_rmse_mm']:.4f}" if name in rows else NOT_HERE
+    """A Table 1 row's validation RMSE [mm], marked where its verdict is a failed fit (never a plain number)."""
+    if name not in rows:
+        return NOT_HERE
+    failed = not rows[name].get("verdict", {}).get("passed", True)
+    return f"{rows[name]['val_rmse_mm']:.4f}" + (" (a failed fit: not below the R and P line)" if failed else "")
 
 
 def results_table(reports: Path, tolerance_mm: dict) -> str:
@@ -93,7 +97,7 @@ def results_table(reports: Path, tolerance_mm: dict) -> str:
         "| what | measured here | paper / target |", "|---|---|---|",
         f"| NN10 validation RMSE, {wire} | {nn10_cell} | {paper_nn10} |",
         f"| R and P against R alone (NN6–10 vs NN1–5) | better in {better} of {len(pairs)} pairs (NN10 "
-        f"{_val_mm(rows, 'nn10')} vs NN5 {_val_mm(rows, 'nn05')} mm) | better in all five |",
+        f"{_val_mm(rows, 'nn10')} mm vs NN5 {_val_mm(rows, 'nn05')} mm) | better in all five |",
         f"| recurrent against simple H1 (NN10 vs NN8) | {gain} | {targets.PAPER_RECURRENT_GAIN_PCT:.0f} "
         "% lower |",
         f"| NN10 on {' / '.join(wires)} (val) | {' / '.join(format(per_wire[w]['val_rmse_mm'], '.4f') for w in wires)}"

@@ -616,3 +616,25 @@ def test_a_calibrated_export_that_fails_its_baselines_stops_before_it_is_written
                             "baselines.required=[]"))
     assert result["verdict"]["passed"] is False and set(result["baselines_rmse_mm"]) == {"training_mean", "linear"}
     assert (out / "calibrated.json").exists()
+
+
+def test_the_stage_stops_after_its_reports_where_a_required_export_fails_and_writes_no_export(calibrated, tmp_path):
+    """With a bar no model clears and calibrated_export required, the whole stage writes its reports (each
+    failed export marked, not exported), writes no calibrated export, and then stops with the verdicts."""
+    import shutil
+
+    from smasense.nets.baselines import FailedFitError
+    from smasense.nets.calibrate import run_stage
+
+    _, root, common = calibrated
+    models = tmp_path / "models"
+    shutil.copytree(root / "models", models)
+    shutil.rmtree(models / "calibrate" / "exports")
+    moved = [*common, f"paths.models={models}", f"paths.reports={tmp_path / 'reports'}", "calibrate.reuse_shared=true"]
+    with pytest.raises(FailedFitError, match=r"calibrated export of type1 \(20 s few-shot\).*see .*calibrate.md"):
+        run_stage(_cfg(moved, "baselines.min_improvement=0.99", "baselines.required=[calibrated_export]"))
+    md = (tmp_path / "reports" / "calibrate.md").read_text()
+    assert "WARNING: failed fits" in md and md.count("not exported") == 2
+    assert not (models / "calibrate" / "exports").exists() or not any((models / "calibrate" / "exports").rglob("*.c"))
+    report = json.loads((tmp_path / "reports" / "calibrate.json").read_text())
+    assert all("not_exported" in e and e["verdict"]["passed"] is False for e in report["exports"].values())

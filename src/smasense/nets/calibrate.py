@@ -427,7 +427,8 @@ def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_
     its calibrated export to ``models/calibrate/exports/<wire>/`` (``shared_onnx``: the shared model's ONNX
     file, exported once for every wire; None: exported here). A few-shot calibration is judged beside the
     baselines fitted on the same seconds; where it fails and ``calibrated_export`` is in ``baselines.required``,
-    a :class:`FailedFitError` before the export (``stop_on_failed_fit``; the stage stops after its reports)."""
+    nothing is exported: a :class:`FailedFitError` (``stop_on_failed_fit``), or (the stage, which stops after its
+    reports) the scores with ``not_exported``. Not required, it is exported with a warning."""
     from smasense.export.calibrated import export_calibrated
     from smasense.export.stage import test_windows
     from smasense.features.windows import WindowSpec
@@ -464,9 +465,15 @@ def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_
     if seconds > 0:  # zero-shot has no laser data to fit a baseline on: its figure stands alone
         base = baseline_rmse_mm(rec, test)
         judged = {"baselines_rmse_mm": base, "verdict": few_shot_verdict(rmse_mm, base, cfg.baselines)}
-        if stop_on_failed_fit and not judged["verdict"]["passed"] \
-                and EXPORT_BASELINE_NAME in set(cfg.baselines.required):   # before anything is exported
-            raise FailedFitError(export_failed_fit_message(wire, seconds, rmse_mm, base, cfg.baselines))
+        if not judged["verdict"]["passed"]:
+            message = export_failed_fit_message(wire, seconds, rmse_mm, base, cfg.baselines)
+            if EXPORT_BASELINE_NAME in set(cfg.baselines.required):   # nothing is exported: stop, or say so
+                if stop_on_failed_fit:
+                    raise FailedFitError(message)
+                log.warning("%s: not exported", message)
+                return {"test_rmse_mm": rmse_mm, "test_rmse_pct_of_stroke":
+                        100 * rmse_mm / float(np.max(test.d_mm[test.ends])), "not_exported": message, **judged}
+            log.warning("%s (exported: %s is not in baselines.required)", message, EXPORT_BASELINE_NAME)
     window = WindowSpec(shared_card["window"]["n_samples"], shared_card["window"]["lag_samples"])
     out_dir = Path(cfg.paths.models) / "calibrate" / "exports" / wire
     result = export_calibrated(net, shared_card, wire, constants, calib,
@@ -587,7 +594,7 @@ def _wire_job(cfg: DictConfig, wire: str, card: WireCard, reference: str, shared
                             stop_on_failed_fit=False)   # the stage stops after its reports
     keep = ("test_rmse_mm", "test_rmse_pct_of_stroke", "checks", "c_stream_vs_python_max_abs_mm",
             "c_net_vs_onnxruntime_max_abs_mm", "c_wire_set_vs_onnxruntime_max_abs_mm", "onnx_vs_torch_max_abs_mm",
-            "baselines_rmse_mm", "verdict")
+            "baselines_rmse_mm", "verdict", "not_exported")
     return curve, {k: export[k] for k in keep if k in export}
 
 
@@ -637,7 +644,9 @@ def run_stage(cfg: DictConfig) -> dict:
     timer = time.perf_counter()
     result["normalization_ablation_pct_of_stroke"] = normalization_ablation(cfg, wires, cards)
     result["exports"] = {w: export for w, (_, export) in zip(wires, jobs)}
-    result["embedded_cost"] = calibrate_report.embedded_cost(cfg, net, shared_card, wires[0])
+    exported = [w for w in wires if "not_exported" not in result["exports"][w]]
+    result["embedded_cost"] = (calibrate_report.embedded_cost(cfg, net, shared_card, exported[0]) if exported
+                               else {"available": False, "reason": "no wire exported (every export a failed fit)"})
     reports = Path(cfg.paths.reports)
     result["figures"] = calibrate_report.figures(cfg, result, cards, reports / "figures" / "calibrate")
     stage_s["ablation, embedded cost, figures"] = time.perf_counter() - timer

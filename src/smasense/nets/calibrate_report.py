@@ -380,6 +380,10 @@ def markdown(result: dict) -> str:
     for w, e in result["exports"].items():
         judged = (f"{e['verdict']['vs_linear']:.2f} {bl.warn_mark(e['verdict']['passed'])}" if "verdict" in e
                   else "- (zero-shot: no laser data)")
+        if "not_exported" in e:   # a failed fit where calibrated_export is required: nothing was written
+            lines.append(f"| {w} | {e['test_rmse_mm']:.4f} | {e['test_rmse_pct_of_stroke']:.2f} | {judged} | "
+                         "not exported | | | | - |")
+            continue
         lines.append(f"| {w} | {e['test_rmse_mm']:.4f} | {e['test_rmse_pct_of_stroke']:.2f} | {judged} | "
                      f"{e['onnx_vs_torch_max_abs_mm']:.1e} | "
                      f"{e['c_net_vs_onnxruntime_max_abs_mm']:.1e} | {e['c_wire_set_vs_onnxruntime_max_abs_mm']:.1e} | "
