@@ -150,3 +150,20 @@ def test_a_sweep_naming_an_unknown_model_anywhere_in_its_list_stops_before_any_j
     assert all(e.startswith("configuration error: nn99 is no model; the options (conf/model/): nn01, nn02")
                for e in errors) and len(errors) == 2
     cli.check_group_sweeps(["-m", "model=nn01,nn10", "wire=type1,type2"])   # every name there: goes on
+
+
+def test_a_misspelt_required_baseline_name_stops_the_stage_with_the_valid_names():
+    """baselines.required gates the failed-fit errors: a typo there would silently turn a gate off (rev11c L5)."""
+    import pytest
+
+    from smasense.config import check_names, compose_config
+    from smasense.errors import ConfigError
+
+    for stage in ("calibrate", "table1", "crosswire", "closedloop"):
+        check_names(compose_config(stage, ["profile=full"]))   # the pipeline's own names pass
+    with pytest.raises(ConfigError, match=r"baselines.required: unknown name\(s\) 'calibrated_exprot'.*"
+                                          r"valid choices: .*nn10_few_shot_scratch.*pi_feedforward_inverse.*"
+                                          r"calibrated_export"):
+        check_names(compose_config("calibrate", ["baselines.required=[nn10,calibrated_exprot]"]))
+    with pytest.raises(ConfigError, match="'nn1O'"):
+        check_names(compose_config("table1", ["baselines.required=[nn1O]"]))

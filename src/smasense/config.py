@@ -179,6 +179,31 @@ def check_names(cfg: DictConfig) -> None:
             where = f" (conf/pipeline.yaml: {source})" if isinstance(source, str) else ""
             raise ConfigError(f"{key}: unknown name(s) {', '.join(map(repr, unknown))}; valid choices: "
                               f"{', '.join(valid)}{where}")
+    check_required_names(cfg)
+
+
+FEW_SHOT_KINDS = ("fine_tuned", "scratch")   # crosswire's few-shot models (nets/crosswire.py)
+
+
+def required_choices(cfg: DictConfig) -> list[str]:
+    """The names ``baselines.required`` may hold: what the stages call the models whose failed fit can stop them
+    (Table 1 and crosswire: ``nn10``; crosswire's ``nn10_few_shot_<kind>``; calibrate's ``nn10_reference`` and
+    ``calibrated_export``; the closed loop's ``<controller>_inverse``). A misspelt name would silently turn its
+    gate off."""
+    models = [str(m) for m in (cfg.get("models") or {})]
+    return [*models, *(f"{m}_few_shot_{k}" for m in models for k in FEW_SHOT_KINDS),
+            *(f"{m}_reference" for m in models), *(f"{c}_inverse" for c in (cfg.get("controllers") or {})),
+            "calibrated_export"]
+
+
+def check_required_names(cfg: DictConfig) -> None:
+    if not _reads(cfg, "baselines.required") or OmegaConf.select(cfg, "baselines.required", default=None) is None:
+        return
+    valid = required_choices(cfg)
+    unknown = [str(n) for n in cfg.baselines.required if str(n) not in valid]
+    if unknown:
+        raise ConfigError(f"baselines.required: unknown name(s) {', '.join(map(repr, unknown))}; valid choices: "
+                          f"{', '.join(valid)}")
 
 
 def _under_null(cfg: DictConfig, key: str) -> bool:
