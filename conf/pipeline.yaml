@@ -119,7 +119,8 @@ baselines:
   # 0.2: a network of hundreds of parameters that is within 20 % of a 21-coefficient linear fit has learned
   # nothing worth its cost; the margin also covers the split-to-split spread of the RMSE estimates.
   min_improvement: 0.2
-  judge_split: val            # the split models are selected on; test stays untouched by every decision
+  judge_split: val            # the split models are selected on; test stays untouched by every choice
+  # (calibrate's learning curves are judged on test, where they are scored: their fits choose on neither)
   # the models used downstream (registered, run by the closed loop): a failed fit stops the stage. Every sweep model
   # is exported and profiled for Table 1's cost columns, failed fits too (table1.md marks them); none is used after
   required: ${profile.baselines.required}

@@ -193,6 +193,7 @@ def test_calibrate_stage_and_calibrated_export(calibrated):
         assert "passed" in result["exports"][w]["verdict"] and "passed" in r["reference_verdict"]
     marks = sum(not v["passed"] for r in result["wires"].values() for row in r["curve"] for v in row["verdicts"].values())
     marks += sum(not e["verdict"]["passed"] for e in result["exports"].values())
+    marks += sum(not r["reference_verdict"]["passed"] for r in result["wires"].values())
     table_lines = [line for line in md.splitlines() if line.startswith("|")]
     assert sum(line.count("**FAILED FIT**") for line in table_lines) == marks
     assert ("WARNING: failed fits" in md) == bool(result["failed_fits"])

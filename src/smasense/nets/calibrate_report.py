@@ -338,7 +338,10 @@ def markdown(result: dict) -> str:
              "*random*: the first seconds of the random characterization log; baselines fitted on the same seconds "
              "(linear: least squares on the window's normalized R and P; mean: the training mean), scored on the "
              "same test windows: a model not at least "
-             f"{100 * _min_improvement(result):g} % below the better of them is marked **FAILED FIT**.", ""]
+             f"{100 * _min_improvement(result):g} % below the better of them is marked **FAILED FIT** (judged on "
+             "test, where the curves are scored, not on `baselines.judge_split`: the few-shot fits choose nothing "
+             "on val or test, and the scratch model early-stops on val). The random-log figures are judged beside "
+             "the baselines fitted on the same seconds of the random log (in calibrate.json).", ""]
     secs = result["curve_seconds"]
     lines += ["| wire | role | stroke [mm] | per-wire NN10 | zero-shot | zero-shot [% stroke] | "
               + " | ".join(f"{s:g} s calib. / {result['compared_method']} / random / linear / mean" for s in secs) + " |",
@@ -363,6 +366,16 @@ def markdown(result: dict) -> str:
                          f"{v['scratch_rmse_mm']:.4f} | {r['reference_rmse_mm']:.4f} | "
                          f"{v['few_shot_ratio_to_scratch']:.2f} | {v['scratch_ratio_to_reference']:.2f} | "
                          f"{v['scratch_ratio_to_linear']:.2f}{' **FAILED FIT**' if v['verdict'] and not v['verdict']['passed'] else ''} |")
+    refs = {w: r["reference_verdict"] for w, r in result["wires"].items() if "reference_verdict" in r}
+    if refs:
+        split = next(iter(refs.values()))["judged_on"]
+        lines += ["", "### The per-wire references beside their baselines", "",
+                  f"Each wire's per-wire {result['model'].upper()} on its full data (the targets' denominator), beside "
+                  f"the baselines fitted on its training split, on {split}.", "",
+                  f"| wire | {split} RMSE [mm] | constant [mm] | linear [mm] | model / linear |", "|---|---:|---:|---:|---:|"]
+        for w, v in refs.items():
+            lines.append(f"| {w} | {v['judged_rmse_mm']:.4f} | {v['baselines_rmse_mm']['constant']:.4f} | "
+                         f"{v['baselines_rmse_mm']['linear']:.4f} | {v['vs_linear']:.2f} {bl.warn_mark(v['passed'])} |")
     lines += ["", "## What each normalization buys", "",
               "Leave-one-wire-out RMSE [% of stroke] of a 5-nearest-neighbour regression on the current sample's "
               "inputs, fitted on the other wires (no network): the smaller, the better the wires' maps coincide.", "",
