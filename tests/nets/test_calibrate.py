@@ -639,3 +639,28 @@ def test_the_stage_stops_after_its_reports_where_a_required_export_fails_and_wri
     assert not (models / "calibrate" / "exports").exists() or not any((models / "calibrate" / "exports").rglob("*.c"))
     report = json.loads((tmp_path / "reports" / "calibrate.json").read_text())
     assert all("not_exported" in e and e["verdict"]["passed"] is False for e in report["exports"].values())
+
+
+def test_few_shot_beats_the_line_only_by_the_failed_fit_bar_not_by_any_margin():
+    """0.9 of the line on the same seconds is below it but not clearly: the target says NO, as the verdict does
+    (review rev11c L2: it said yes at < 1 beside a FAILED FIT)."""
+    from omegaconf import OmegaConf
+
+    from smasense.nets.calibrate_report import add_verdicts, target_lines, targets
+
+    t = OmegaConf.create({"few_shot_seconds": 60, "few_shot_max_ratio": 1.5, "zero_shot_max_pct_of_stroke": 3.0,
+                          "cost_max_ratio": 1.2})
+
+    def result(few_mm):
+        row = {**_curve_row(60.0, few_mm), "random_log_baselines_rmse_mm": {"linear": 1.0, "training_mean": 2.0}}
+        return {"curve_seconds": [60.0], "export_seconds": 60.0, "compared_method": "gradient constants",
+                "wires": {"a": {"role": "training", "held_out": False, "reference_rmse_mm": 0.5,
+                                "zero_shot_rmse_mm": 0.9, "zero_shot_pct_of_stroke": 1.0, "curve": [row]}}}
+
+    for few_mm, beats in ((0.9, False), (0.7, True)):
+        r = result(few_mm)
+        add_verdicts(r, OmegaConf.create({"min_improvement": 0.2}))
+        r["targets"] = targets(r, t)
+        assert r["targets"]["few_shot_beats_linear"] is beats
+        text = "\n".join(target_lines({**r, "embedded_cost": {"available": False, "reason": "none"}}))
+        assert ("at most 0.8 of it, the failed-fit bar): " + ("yes" if beats else "NO, not on every wire")) in text

@@ -115,3 +115,13 @@ def test_a_stage_run_names_the_data_of_the_models_it_fits_without_runs_of_their_
            for d in inputs}
     assert got == {("type2-few-shot-60s-spread-train", "cd" * 16, "training"),
                    ("type2-few-shot-60s-spread-val", "ef" * 16, "validation")}
+    # a part of the training split (a few-shot slice) is its own dataset: the file's hash with the part's name
+    import hashlib
+
+    with stage_run({"enabled": True, "tracking_uri": uri, "experiment": "crosswire"}, run_name="crosswire") as mlf:
+        log_processed_datasets(mlf, wire, "type2-few-shot-60s-spread", training_part="spread from 0 s")
+        run_id = mlflow.active_run().info.run_id
+    digests = {d.dataset.name: d.dataset.digest for d in MlflowClient(uri).get_run(run_id).inputs.dataset_inputs}
+    assert digests["type2-few-shot-60s-spread-train"] == hashlib.sha256(
+        ("cd" * 32 + "|spread from 0 s").encode()).hexdigest()[:32]
+    assert digests["type2-few-shot-60s-spread-val"] == "ef" * 16   # validation: the whole split

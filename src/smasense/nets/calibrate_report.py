@@ -255,7 +255,11 @@ def targets(result: dict, t: DictConfig) -> dict:
         "few_shot_met_by_role": few_by_role, "few_shot_met": all(few_by_role.values()),
         "compared_method_ratio_to_reference": compared,
         "few_shot_ratio_to_linear": linear, "scratch_same_seconds": scratch,
-        "few_shot_beats_linear": all(v < 1.0 for v in linear.values()),
+        # the verdict's bar, not < 1: "beats the line" means what a failed fit's verdict means
+        "few_shot_verdicts": {w: rows[w].get("verdicts", {}).get("calibration_excitation") for w in wires},
+        "few_shot_beats_linear": all((rows[w].get("verdicts", {}).get("calibration_excitation") or {}).get("passed",
+                                                                                                        False)
+                                     for w in wires),
         "few_shot_against_zero_shot": {w: few_shot_against_zero_shot(rows[w], r["zero_shot_rmse_mm"])
                                        for w, r in wires.items()},
         "zero_shot_held_out_pct_of_stroke": zero, "zero_shot_max_pct": zero_max,
@@ -284,9 +288,12 @@ def target_lines(result: dict) -> list[str]:
                      f"{'met' if met else 'NOT met'} ({_ratios(t['few_shot_ratio_to_reference'], wires)})")
         lines.append(f"  - the same with {result['compared_method']} on the same recording: "
                      f"{_ratios(t['compared_method_ratio_to_reference'], wires)}")
-        beats = all(t["few_shot_ratio_to_linear"][w] < 1.0 for w in wires)
-        lines.append(f"- few-shot ({secs:g} s) / linear least squares on the same data < 1: "
-                     f"{'yes' if beats else 'NO, not on every wire'} ({_ratios(t['few_shot_ratio_to_linear'], wires)})")
+        verdicts = t.get("few_shot_verdicts") or {}
+        beats = all((verdicts.get(w) or {}).get("passed", False) for w in wires)
+        bar = next((1.0 - v["min_improvement"] for v in verdicts.values() if v), float("nan"))
+        lines.append(f"- few-shot ({secs:g} s) clearly beats the linear least squares on the same data (at most "
+                     f"{bar:g} of it, the failed-fit bar): {'yes' if beats else 'NO, not on every wire'} "
+                     f"({_ratios(t['few_shot_ratio_to_linear'], wires)})")
         if g in t["zero_shot_met_by_role"]:
             lines.append(f"- zero-shot <= {t['zero_shot_max_pct']:g} % of stroke: "
                          f"{'met' if t['zero_shot_met_by_role'][g] else 'NOT met'} "

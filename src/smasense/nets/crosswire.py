@@ -476,8 +476,10 @@ def run_stage(cfg: DictConfig) -> dict:
                 mlf.log_metrics({f"few_shot.{w}.{kind}.{k}": r[kind][k] for kind in FEW_SHOT_KINDS
                                  for k in ("test_rmse_mm", "test_rmse_vs_full_data")})
                 # the few-shot fits have no run of their own: what they learned from, on the stage's run
-                log_processed_datasets(mlf, processed / w, f"{w}-few-shot-{result['few_shot']['seconds']:g}s-"
-                                                           f"{result['few_shot']['slice']}")
+                fs = result["few_shot"]
+                log_processed_datasets(mlf, processed / w, f"{w}-few-shot-{fs['seconds']:g}s-{fs['slice']}",
+                                       training_part=f"{fs['slice']} slice of {fs['seconds']:g} s from "
+                                                     f"{r['slice_start_s']:g} s")
             mlf.log_artifact(str(reports / "crosswire.md"))
             mlf.log_artifact(str(reports / "crosswire.json"))
     gated = [msg for what, msg in failed if what in set(b.required)]

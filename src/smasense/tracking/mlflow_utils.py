@@ -177,18 +177,28 @@ def log_datasets(client, run_id: str, files: Mapping[str, Path], sha256: Mapping
 
 
 def log_processed_datasets(mlf, processed_wire: Path, name_prefix: str,
-                           contexts: Mapping[str, str] = (("training", "train"), ("validation", "val"))) -> None:
+                           contexts: Mapping[str, str] = (("training", "train"), ("validation", "val")),
+                           training_part: str | None = None) -> None:
     """Inside :func:`stage_run`: log a processed wire's splits (``contexts``: MLflow context -> split) as
     datasets of the stage's run, for the models it fits without a run of their own (few-shot fits, the shared
-    model, the controllers' inverse models), with the hashes the preprocess stage recorded as digests."""
+    model, the controllers' inverse models), with the hashes the preprocess stage recorded as digests.
+    ``training_part`` names the part of the training split a model learned from (the few-shot fits' 60 s: its
+    slice and start): the training dataset's digest is then that of the file's hash with it, so two slices of
+    one file are two datasets."""
     if mlf is None:
         return
+    import hashlib
+
     import mlflow
 
     spec = json.loads((Path(processed_wire) / "spec.json").read_text())
-    log_datasets(mlflow.MlflowClient(), mlflow.active_run().info.run_id,
-                 files={c: Path(processed_wire) / f"{split}.parquet" for c, split in dict(contexts).items()},
-                 sha256=spec["sha256"], name_prefix=name_prefix)
+    files = {c: Path(processed_wire) / f"{split}.parquet" for c, split in dict(contexts).items()}
+    sha256 = dict(spec["sha256"])
+    if training_part is not None and "training" in files:
+        name = files["training"].name
+        sha256[name] = hashlib.sha256(f"{sha256[name]}|{training_part}".encode()).hexdigest()
+    log_datasets(mlflow.MlflowClient(), mlflow.active_run().info.run_id, files=files, sha256=sha256,
+                 name_prefix=name_prefix)
 
 
 def _log_inputs_once_more_on_a_race(client, run_id: str, inputs: list) -> None:
