@@ -183,6 +183,7 @@ def check_names(cfg: DictConfig) -> None:
 
 
 FEW_SHOT_KINDS = ("fine_tuned", "scratch")   # crosswire's few-shot models (nets/crosswire.py)
+CALIBRATED_EXPORT = "calibrated_export"      # calibrate's per-wire exports (nets/calibrate.py)
 
 
 def required_choices(cfg: DictConfig) -> list[str]:
@@ -193,7 +194,7 @@ def required_choices(cfg: DictConfig) -> list[str]:
     models = [str(m) for m in (cfg.get("models") or {})]
     return [*models, *(f"{m}_few_shot_{k}" for m in models for k in FEW_SHOT_KINDS),
             *(f"{m}_reference" for m in models), *(f"{c}_inverse" for c in (cfg.get("controllers") or {})),
-            "calibrated_export"]
+            CALIBRATED_EXPORT]
 
 
 def check_required_names(cfg: DictConfig) -> None:

@@ -26,8 +26,7 @@ def toolchain_notice(params_file: Path) -> tuple[int, str | None]:
     if enabled is False:
         return 0, None  # estimates asked for
     if enabled is True:
-        return 2, (f"error: export.mcu.enabled is true but {cortex_m7.missing_toolchain_message()}.\n"
-                   f"  Add it with:  {cortex_m7.TOOLCHAIN_INSTALL}")
+        return 2, f"error: export.mcu.enabled is true but {cortex_m7.missing_toolchain_message()}."
     missing = cortex_m7.missing_parts()
     return 0, (f"note: {' and '.join(what for what, _ in missing)} missing, so this run cannot emulate the Cortex-M7: "
                "Table 1's embedded column will hold MAC-based ESTIMATES (marked *), not emulated measurements, and "

@@ -36,7 +36,7 @@ import pyarrow as pa
 import torch
 from omegaconf import DictConfig, OmegaConf
 
-from smasense.config import compose_config, stage_params
+from smasense.config import CALIBRATED_EXPORT, compose_config, stage_params
 from smasense.errors import ConfigError, SmasenseError
 from smasense.features.normalization import Normalization
 from smasense.features.preprocess import FeatureSettings, load_spec, process_run
@@ -188,14 +188,26 @@ def baseline_rmse_mm(train: WireSplit, test: WireSplit) -> dict[str, float]:
             "linear": rmse(LinearBaseline.fit(x_tr, y_tr).predict(x_te), y_te)}
 
 
+def as_verdict_baselines(baselines_rmse_mm: dict[str, float]) -> dict[str, float]:
+    """:func:`baseline_rmse_mm`'s figures under the names smasense.nets.baselines judges by."""
+    return {"constant": baselines_rmse_mm["training_mean"], "linear": baselines_rmse_mm["linear"]}
+
+
 def few_shot_verdict(model_rmse_mm: float, baselines_rmse_mm: dict[str, float], b) -> dict:
     """A calibrated model beside the baselines fitted on its own seconds, both on the test split (the split the
     learning curves score: the few-shot fits never see it, and choose nothing on it)."""
     from smasense.nets import baselines as bl
 
-    return {**bl.verdict(model_rmse_mm, {"constant": baselines_rmse_mm["training_mean"],
-                                         "linear": baselines_rmse_mm["linear"]}, float(b.min_improvement)),
+    return {**bl.verdict(model_rmse_mm, as_verdict_baselines(baselines_rmse_mm), float(b.min_improvement)),
             "judged_on": "test"}
+
+
+def curve_failed_fit_message(what: str, model_rmse_mm: float, baselines_rmse_mm: dict[str, float], b) -> str:
+    """The failed-fit message of a calibrated model judged by :func:`few_shot_verdict`."""
+    from smasense.nets import baselines as bl
+
+    return bl.failed_fit_message(what, model_rmse_mm, as_verdict_baselines(baselines_rmse_mm),
+                                 float(b.min_improvement), "test")
 
 
 # --------------------------------------------------------------------------------------------- normalization
@@ -410,15 +422,11 @@ def test_logs(interim_wire: Path) -> list[tuple[np.ndarray, np.ndarray, np.ndarr
     return logs
 
 
-EXPORT_BASELINE_NAME = "calibrated_export"  # in baselines.required: a calibrated export that fails stops the stage
+EXPORT_BASELINE_NAME = CALIBRATED_EXPORT  # in baselines.required: a calibrated export that fails stops the stage
 
 
 def export_failed_fit_message(wire: str, seconds: float, rmse_mm: float, base: dict, b) -> str:
-    from smasense.nets import baselines as bl
-
-    return bl.failed_fit_message(f"calibrated export of {wire} ({seconds:g} s few-shot)", rmse_mm,
-                                 {"constant": base["training_mean"], "linear": base["linear"]},
-                                 float(b.min_improvement), "test")
+    return curve_failed_fit_message(f"calibrated export of {wire} ({seconds:g} s few-shot)", rmse_mm, base, b)
 
 
 def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_card: dict | None = None,
@@ -461,6 +469,7 @@ def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_
     test = load_wire_split(d, card, "test", str(c.normalization))
     constants = constants or test.constants[0]   # zero-shot: the cold-resistance reading of the run
     rmse_mm = score(net, calib, test, norm)
+    pct_of_stroke = 100 * rmse_mm / float(np.max(test.d_mm[test.ends]))
     judged = {}
     if seconds > 0:  # zero-shot has no laser data to fit a baseline on: its figure stands alone
         base = baseline_rmse_mm(rec, test)
@@ -471,8 +480,8 @@ def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_
                 if stop_on_failed_fit:
                     raise FailedFitError(message)
                 log.warning("%s: not exported", message)
-                return {"test_rmse_mm": rmse_mm, "test_rmse_pct_of_stroke":
-                        100 * rmse_mm / float(np.max(test.d_mm[test.ends])), "not_exported": message, **judged}
+                return {"test_rmse_mm": rmse_mm, "test_rmse_pct_of_stroke": pct_of_stroke, "not_exported": message,
+                        **judged}
             log.warning("%s (exported: %s is not in baselines.required)", message, EXPORT_BASELINE_NAME)
     window = WindowSpec(shared_card["window"]["n_samples"], shared_card["window"]["lag_samples"])
     out_dir = Path(cfg.paths.models) / "calibrate" / "exports" / wire
@@ -482,8 +491,7 @@ def calibrate_wire(cfg: DictConfig, wire: str, seconds: float, net=None, shared_
                                extra={"mode": mode, "seconds": seconds, "held_out": wire in held_out_wires(c),
                                       "role": wire_role(c, wire),
                                       "test_rmse_mm": rmse_mm,
-                                      "test_rmse_pct_of_stroke": 100 * rmse_mm / float(np.max(test.d_mm[test.ends])),
-                                      **judged},
+                                      "test_rmse_pct_of_stroke": pct_of_stroke, **judged},
                                shared_onnx=shared_onnx)
     log.info("%s: %s calibration, test RMSE %.4f mm; export in %s", wire, mode, rmse_mm, out_dir)
     return result

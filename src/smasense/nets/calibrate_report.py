@@ -159,7 +159,8 @@ def add_verdicts(result: dict, b) -> list[tuple[str, str]]:
     each row's ``verdicts``) and the calibrated exports' verdicts; ``(name, message)`` per failed fit, named
     ``calibrated_export`` for an export (in ``baselines.required``: it stops the stage), ``calibrate_curve``
     otherwise."""
-    from smasense.nets.calibrate import EXPORT_BASELINE_NAME, export_failed_fit_message, few_shot_verdict
+    from smasense.nets.calibrate import (EXPORT_BASELINE_NAME, curve_failed_fit_message, export_failed_fit_message,
+                                         few_shot_verdict)
 
     failed = []
     for w, r in result["wires"].items():
@@ -171,10 +172,9 @@ def add_verdicts(result: dict, b) -> list[tuple[str, str]]:
                 base = row[f"{base_key}_baselines_rmse_mm"]
                 v = row["verdicts"][key] = few_shot_verdict(row[f"{key}_rmse_mm"], base, b)
                 if not v["passed"]:
-                    failed.append(("calibrate_curve", bl.failed_fit_message(
+                    failed.append(("calibrate_curve", curve_failed_fit_message(
                         f"{label or result['compared_method']} on {w} ({row['seconds']:g} s)", row[f"{key}_rmse_mm"],
-                        {"constant": base["training_mean"], "linear": base["linear"]}, float(b.min_improvement),
-                        "test")))
+                        base, b)))
     for w, e in result.get("exports", {}).items():
         if "verdict" in e and not e["verdict"]["passed"]:
             failed.append((EXPORT_BASELINE_NAME, export_failed_fit_message(
@@ -242,6 +242,7 @@ def targets(result: dict, t: DictConfig) -> dict:
                           "scratch_ratio_to_linear": row["scratch_rmse_mm"]
                           / row["calibration_excitation_baselines_rmse_mm"]["linear"],
                           "verdict": row.get("verdicts", {}).get("scratch")}
+    few_verdicts = {w: rows[w].get("verdicts", {}).get("calibration_excitation") for w in wires}
     roles = wire_roles(result)
     groups = {g: [w for w in wires if roles[w] == g] for g in ROLES}
     few_max, zero_max = float(t.few_shot_max_ratio), float(t.zero_shot_max_pct_of_stroke)
@@ -256,10 +257,8 @@ def targets(result: dict, t: DictConfig) -> dict:
         "compared_method_ratio_to_reference": compared,
         "few_shot_ratio_to_linear": linear, "scratch_same_seconds": scratch,
         # the verdict's bar, not < 1: "beats the line" means what a failed fit's verdict means
-        "few_shot_verdicts": {w: rows[w].get("verdicts", {}).get("calibration_excitation") for w in wires},
-        "few_shot_beats_linear": all((rows[w].get("verdicts", {}).get("calibration_excitation") or {}).get("passed",
-                                                                                                        False)
-                                     for w in wires),
+        "few_shot_verdicts": few_verdicts,
+        "few_shot_beats_linear": all(v is not None and v["passed"] for v in few_verdicts.values()),
         "few_shot_against_zero_shot": {w: few_shot_against_zero_shot(rows[w], r["zero_shot_rmse_mm"])
                                        for w, r in wires.items()},
         "zero_shot_held_out_pct_of_stroke": zero, "zero_shot_max_pct": zero_max,

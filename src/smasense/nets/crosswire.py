@@ -39,7 +39,7 @@ import torch
 from joblib import Parallel, delayed
 from omegaconf import DictConfig, OmegaConf
 
-from smasense.config import compose_config, stage_params
+from smasense.config import FEW_SHOT_KINDS, compose_config, stage_params  # the models of a few-shot target
 from smasense.errors import SmasenseError
 from smasense.features.dataset import WindowDataset
 from smasense.features.normalization import Normalization
@@ -49,7 +49,7 @@ from smasense.nets import baselines as bl
 from smasense.nets import judged
 from smasense.nets.architectures import ArchSpec
 from smasense.nets.module import SelfSensingModule
-from smasense.nets.train import fit, load_net, train_one
+from smasense.nets.train import fit, load_net, rmse, train_one
 from smasense.targets import PAPER_NN10_RMSE_MM as PAPER_RMSE_MM
 
 log = logging.getLogger(__name__)
@@ -253,7 +253,6 @@ def input_offset_sigma(model_norm: Normalization, processed_wire: Path) -> dict[
             for n, m, s in zip(model_norm.names, model_norm.mean, model_norm.std)}
 
 
-FEW_SHOT_KINDS = ("fine_tuned", "scratch")  # the models of a few-shot target; its other keys are its baselines
 
 
 def saved_few_shot_net(model_dir: Path, source_card: dict):
@@ -442,9 +441,10 @@ def run_stage(cfg: DictConfig) -> dict:
     for i, (net, card) in nets.items():
         norm = Normalization.from_dict(card["normalization"])
         inputs = tuple(card["architecture"]["inputs"])
-        result["transfer_rmse_mm"][i] = {j: judged.model_rmse_mm(net, processed / j, "test", inputs, norm) for j in wires}
+        outputs = {j: judged.split_predictions(net, processed / j, "test", inputs, norm) for j in wires}
+        result["transfer_rmse_mm"][i] = {j: rmse(pred, true) for j, (pred, true) in outputs.items()}
         result.setdefault("transfer_zero_output_share", {})[i] = {
-            j: judged.zero_output_share(net, processed / j, "test", inputs, norm) for j in wires if j != i}
+            j: judged.zero_share(pred) for j, (pred, _) in outputs.items() if j != i}
     result["transfer_findings"] = transfer_findings(result)
     result["transfer_input_offset_sigma"] = {  # why an unchanged model collapses: its inputs leave its range
         i: {j: input_offset_sigma(Normalization.from_dict(card["normalization"]), processed / j) for j in wires}
@@ -472,11 +472,11 @@ def run_stage(cfg: DictConfig) -> dict:
                                  f"{i}.passed_baselines": float(m["verdict"]["passed"]),
                                  **{f"{i}.{k}_baseline.{s}_rmse_mm": v for k, by in m["baselines_rmse_mm"].items()
                                     for s, v in by.items()}})
-            for w, r in result["few_shot"]["targets"].items():
+            fs = result["few_shot"]
+            for w, r in fs["targets"].items():
                 mlf.log_metrics({f"few_shot.{w}.{kind}.{k}": r[kind][k] for kind in FEW_SHOT_KINDS
                                  for k in ("test_rmse_mm", "test_rmse_vs_full_data")})
                 # the few-shot fits have no run of their own: what they learned from, on the stage's run
-                fs = result["few_shot"]
                 log_processed_datasets(mlf, processed / w, f"{w}-few-shot-{fs['seconds']:g}s-{fs['slice']}",
                                        training_part=f"{fs['slice']} slice of {fs['seconds']:g} s from "
                                                      f"{r['slice_start_s']:g} s")

@@ -26,17 +26,27 @@ class CardMismatchError(SmasenseError):
     """A model's saved weights do not reproduce the figures its card reports."""
 
 
+def split_predictions(net, processed_wire, split: str, inputs: tuple[str, ...], norm) -> tuple[np.ndarray, np.ndarray]:
+    """A network's predictions [mm] on a split of a processed wire (inputs normalized by ``norm``) and the
+    targets they are scored against."""
+    ds = WindowDataset.from_processed(processed_wire, split, inputs, normalization=norm)
+    return np.asarray(predict(net, ds)), ds_targets(ds)
+
+
 def model_rmse_mm(net, processed_wire, split: str, inputs: tuple[str, ...], norm) -> float:
     """RMSE [mm] of a network on a split of a processed wire, its inputs normalized by ``norm``."""
-    ds = WindowDataset.from_processed(processed_wire, split, inputs, normalization=norm)
-    return rmse(predict(net, ds), ds_targets(ds))
+    return rmse(*split_predictions(net, processed_wire, split, inputs, norm))
+
+
+def zero_share(predictions: np.ndarray) -> float:
+    """The share of windows on which a network output exactly 0: near 1, its ReLU output is dead on these inputs
+    (a model used unchanged on another wire: its RMSE is then the RMS of that wire's targets)."""
+    return float(np.mean(np.asarray(predictions) == 0.0))
 
 
 def zero_output_share(net, processed_wire, split: str, inputs: tuple[str, ...], norm) -> float:
-    """The share of a split's windows on which the network outputs exactly 0: near 1, its ReLU output is dead
-    on these inputs (a model used unchanged on another wire: its RMSE is then the RMS of that wire's targets)."""
-    ds = WindowDataset.from_processed(processed_wire, split, inputs, normalization=norm)
-    return float(np.mean(np.asarray(predict(net, ds)) == 0.0))
+    """:func:`zero_share` of a network on a split of a processed wire."""
+    return zero_share(split_predictions(net, processed_wire, split, inputs, norm)[0])
 
 
 def reevaluated_rmse_mm(what: str, net, processed_wire, split: str, inputs: tuple[str, ...], norm,
