@@ -167,3 +167,19 @@ def test_a_misspelt_required_baseline_name_stops_the_stage_with_the_valid_names(
         check_names(compose_config("calibrate", ["baselines.required=[nn10,calibrated_exprot]"]))
     with pytest.raises(ConfigError, match="'nn1O'"):
         check_names(compose_config("table1", ["baselines.required=[nn1O]"]))
+
+
+@pytest.mark.parametrize("fault, said", [
+    (lambda cfg: cfg.train.no_such_setting, "Key 'no_such_setting' is not in struct (at 'train.no_such_setting')"),
+    (lambda cfg: OmegaConf.create({"gain": "${no.such.key}"}).gain, "Interpolation key 'no.such.key' not found"),
+    (lambda cfg: OmegaConf.create({"gain": "???"}).gain, "missing value for 'gain'"),
+])
+def test_an_omegaconf_error_in_a_stage_is_one_line_saying_what_it_is(caplog, fault, said):
+    """A stage that reads a key the config lacks, or an interpolation that points nowhere: exit status 2 and
+    omegaconf's own reason with its key (every such error was once reported as a 'missing key')."""
+    cfg = compose_config("report")
+    with caplog.at_level(logging.ERROR, logger="smasense"), pytest.raises(SystemExit) as exit_:
+        run_entry(fault, cfg)
+    assert exit_.value.code == 2
+    assert f"configuration error: {said}" in caplog.text and "Traceback" not in caplog.text
+    assert "missing key" not in caplog.text

@@ -53,6 +53,14 @@ def check_group_sweeps(argv: list[str]) -> None:
             sys.exit(2)
 
 
+def omegaconf_message(exc: Exception) -> str:
+    """omegaconf's own first line ("Key 'x' is not in struct", "Interpolation key 'y' not found", ...) with the
+    key it concerns: what went wrong, not a guess at it (every such error was once reported as a missing key)."""
+    first = (str(exc).splitlines() or [type(exc).__name__])[0].strip()
+    key = getattr(exc, "full_key", None)
+    return f"{first} (at '{key}')" if key and f"'{key}'" not in first else first
+
+
 def run_entry(stage: Callable[[DictConfig], object], cfg: DictConfig) -> None:
     """Run ``stage(cfg)``; a bad config or input exits with status 2 and one clear line.
 
@@ -73,6 +81,6 @@ def run_entry(stage: Callable[[DictConfig], object], cfg: DictConfig) -> None:
     except oc_errors.MissingMandatoryValue as exc:
         log.error("configuration error: missing value for '%s'", exc.full_key)
         sys.exit(2)
-    except (oc_errors.ConfigAttributeError, oc_errors.ConfigKeyError) as exc:
-        log.error("configuration error: missing key '%s'", exc.full_key)
+    except oc_errors.OmegaConfBaseException as exc:  # a key not in the config, a value of the wrong type, ...
+        log.error("configuration error: %s", omegaconf_message(exc))
         sys.exit(2)

@@ -111,10 +111,24 @@ def _dependency_digest() -> str:
     return hashlib.sha256(b"".join(Path(m.__file__).read_bytes() for m in (ph, _monitor))).hexdigest()
 
 
-# numba keys a cached function's index on its own file only (mtime and size of this file): a change to
-# physics.py or monitor.py would leave the cached loop with the old kernels compiled in. The index's stamp here
-# also holds their digest, so such a change makes numba compile the loop again.
-_loop._cache._cache_file._source_stamp = (_loop._cache._cache_file._source_stamp, _dependency_digest())
+def _key_cache_on_dependencies(dispatcher) -> bool:
+    """Make the on-disk cache of ``dispatcher`` go stale when physics.py or monitor.py changes; True where it could.
+
+    numba keys a cached function's index on its own file only (mtime and size of this file): a change to
+    physics.py or monitor.py would leave the cached loop with the old kernels compiled in. The index's stamp
+    (``_source_stamp``, numba internals of the pinned version) also gets their digest, so such a change makes
+    numba compile the loop again. Where a numba version lacks that attribute, the loop is not cached at all
+    (compiled once per process: slower to start, never stale) rather than cached on the wrong key."""
+    cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
+    if cache_file is None or not hasattr(cache_file, "_source_stamp"):
+        from numba.core.caching import NullCache
+        dispatcher._cache = NullCache()
+        return False
+    cache_file._source_stamp = (cache_file._source_stamp, _dependency_digest())
+    return True
+
+
+LOOP_CACHED = _key_cache_on_dependencies(_loop)
 
 
 def run_pi_compiled(rig, controller, target_mm: np.ndarray, feedback: str, estimator, monitor, cal: tuple,
