@@ -1398,6 +1398,7 @@ ingest:
     - 11.0
 preprocess:
   wires: null
+  n_jobs: 2
 train:
   seed: 0
   optimizer:

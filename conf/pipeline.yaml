@@ -83,6 +83,7 @@ ingest:
 # preprocess: filtered R, P and D, windows, splits, normalization (the values: features)
 preprocess:
   wires: null                 # null: every wire under data/interim/
+  n_jobs: 2                   # wires in parallel, one core each (the same files: each wire is independent)
 
 # train (the sweep stage): Adam and early stopping, for every network of Table 1
 train:

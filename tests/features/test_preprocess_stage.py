@@ -110,3 +110,29 @@ def test_unknown_input_is_rejected(smoke_data):
     root, _ = smoke_data
     with pytest.raises(SmasenseError, match="unknown input"):
         WindowDataset.from_processed(root / "data" / "processed" / "type1", "train", inputs=("T_C",))
+
+
+def test_wires_in_parallel_write_what_one_after_another_writes(smoke_data, tmp_path):
+    """preprocess.n_jobs: the wires processed side by side (the pipeline's default, 2) give the same processed
+    files, byte for byte, and the same report as one after another; each wire's report entry is its own."""
+    import json
+    import shutil
+
+    from smasense.config import compose_config
+    from smasense.features.preprocess import run_stage
+
+    root, common = smoke_data
+    reports = {}
+    for n_jobs in (1, 2):
+        out = tmp_path / f"jobs{n_jobs}"
+        shutil.copytree(root / "data" / "interim", out / "data" / "interim")
+        overrides = [o for o in common if not o.startswith("paths.root=")]
+        reports[n_jobs] = run_stage(compose_config("preprocess", [f"paths.root={out}", f"preprocess.n_jobs={n_jobs}",
+                                                                  *overrides]))
+    one, two = (tmp_path / f"jobs{n}" / "data" / "processed" for n in (1, 2))
+    files = sorted(p.relative_to(one) for p in one.rglob("*") if p.is_file())
+    assert files and files == sorted(p.relative_to(two) for p in two.rglob("*") if p.is_file())
+    assert all((one / f).read_bytes() == (two / f).read_bytes() for f in files)
+    assert reports[1] == reports[2] and sorted(reports[2]) == ["type1", "type2"]
+    assert reports[2]["type1"]["counts"] != reports[2]["type2"]["counts"]
+    assert json.loads((tmp_path / "jobs2" / "reports" / "preprocess.json").read_text()) == reports[2]

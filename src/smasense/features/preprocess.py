@@ -17,7 +17,6 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 from omegaconf import DictConfig, OmegaConf
-from tqdm.auto import tqdm
 
 from smasense.config import stage_params
 from smasense.errors import ConfigError, SmasenseError
@@ -116,7 +115,7 @@ def process_wire(interim_dir: Path, out_dir: Path, s: FeatureSettings) -> dict:
     runs: dict[str, list[tuple[str, dict]]] = {split: [] for split in SPLITS}
     hashes = {}
     files = sorted(interim_dir.glob("*.parquet"))
-    for path in tqdm(files, desc=f"preprocess {interim_dir.name}", unit="run", leave=False):
+    for path in files:
         table, card = read_interim(path)
         runs[card["split"]].append((card.get("run_id", path.stem), process_run(table, s)))
         hashes[path.name] = file_sha256(path)
@@ -152,9 +151,18 @@ def load_spec(processed_wire_dir: Path) -> dict:
     return json.loads(path.read_text())
 
 
-def run_stage(cfg: DictConfig) -> dict:
+def wire_job(interim_wire: Path, processed_wire: Path, settings: FeatureSettings, figure_dir: Path) -> tuple:
+    """A parallel job: one wire processed and its figures drawn (no MLflow: the main process logs); (spec,
+    figure paths). Wires are independent: each reads its own interim runs and writes its own processed folder."""
     from smasense.features import figures
+
+    spec = process_wire(interim_wire, processed_wire, settings)
+    return spec, figures.preprocess_figures(interim_wire, processed_wire, settings, figure_dir, interim_wire.name)
+
+
+def run_stage(cfg: DictConfig) -> dict:
     from smasense.tracking.mlflow_utils import stage_run
+    from smasense.util.parallel import map_jobs
 
     settings = FeatureSettings.from_config(cfg.features)
     interim, processed = Path(cfg.paths.interim), Path(cfg.paths.processed)
@@ -166,11 +174,11 @@ def run_stage(cfg: DictConfig) -> dict:
     figure_dir = Path(cfg.paths.reports) / "figures" / "preprocess"
     with stage_run(cfg.tracking, run_name="preprocess", params=stage_params(cfg),
                    tags={"stage": "preprocess", "wire": ",".join(wires)}) as mlf:
-        for wire in tqdm(wires, desc="preprocess", unit="wire"):
-            spec = process_wire(interim / wire, processed / wire, settings)
+        done = map_jobs(wire_job, [(interim / w, processed / w, settings, figure_dir) for w in wires],
+                        int(cfg.preprocess.n_jobs), progress="preprocess")
+        for wire, (spec, paths) in zip(wires, done):
             report[wire] = {"counts": spec["counts"], "normalization": spec["normalization"],
                             "target_max_mm": spec["target_max_mm"]}
-            paths = figures.preprocess_figures(interim / wire, processed / wire, settings, figure_dir, wire)
             if mlf:
                 for split, c in spec["counts"].items():
                     mlf.log_metrics({f"{wire}.{split}.windows": c["windows"], f"{wire}.{split}.samples": c["samples"],
