@@ -21,9 +21,10 @@ profile:
     test_s: 300
   train:
     windows_per_epoch: 100000
-    max_epochs: 400
-    patience: 12
+    max_epochs: 1000
+    patience: 40
     latency_calls: 2000
+    lbfgs_inits: 5
   baselines:
     required:
     - nn10
@@ -1408,18 +1409,21 @@ train:
     stride: 24
     iterations_per_epoch: 25
     history_size: 50
+    inits_by_kind:
+      lbfgs: 5
+      adam: 1
   lr: 0.002
   betas:
   - 0.9
   - 0.999
   batch_size: 1024
   lr_schedule:
-    kind: plateau
+    kind: constant
     factor: 0.5
     patience: 5
   windows_per_epoch: 100000
-  max_epochs: 400
-  patience: 12
+  max_epochs: 1000
+  patience: 40
   min_improvement: 0.001
   val_stride: 10
   eval_batch_size: 8192
@@ -1681,6 +1685,10 @@ calibrate:
   n_jobs: 2
   score_stride: 10
   shared_train:
+    lr_schedule:
+      kind: plateau
+      factor: 0.5
+      patience: 5
     windows_per_epoch: 100000
     max_epochs: 300
     patience: 12
@@ -1699,6 +1707,7 @@ calibrate:
       kind: constant
     min_improvement: 0.0
     max_epochs: 40
+    patience: 12
   export_seconds: 60
   min_seconds: 10
   min_strain_range_pct: 1.0

@@ -96,13 +96,23 @@ train:
     stride: 24                # lbfgs: every 24th training window (50 k at profile full), full batch
     iterations_per_epoch: 25  # lbfgs: iterations between two validations (an "epoch" for early stopping)
     history_size: 50          # lbfgs: curvature pairs kept
+    # starts per network, by optimizer (the lowest validation loss kept; nets/train.py initializations): full-batch
+    # L-BFGS goes where its start leads: type 1, 5 seeds each, NN06 0.039-0.062 mm and NN08 0.040-0.069 mm (val),
+    # about one start in five stuck near the linear baseline; which one depends on the CPU's floating-point
+    # rounding (NN08's seed 0 failed on one machine, not on another). Adam: its minibatch draws; one start.
+    inits_by_kind: {lbfgs: '${profile.train.lbfgs_inits}', adam: 1}
   lr: 2.0e-3                  # seed: Adam, alpha 0.001 at batch 256; x sqrt(4) for the 4x batch (bench_training.py)
   betas: [0.9, 0.999]         # seed: beta1 0.9, beta2 0.999
   batch_size: 1024            # 4x the former 256: a step costs little more, the epoch 3-4x less
-  lr_schedule:                # the rate x factor after `patience` epochs without a lower validation loss
-    kind: plateau             # or constant
+  # constant (or plateau: the rate x factor after `patience` epochs without a lower validation loss). Constant, with
+  # the profile's early-stopping patience 40: the validation loss of NN10 swings +-15 % from epoch to epoch, so the
+  # plateau rule halved the rate too early and patience 12 stopped mid-plateau while the training loss still fell
+  # (type 1, val / test mm: plateau + patience 12 0.0274 / 0.048, 24 CPU s; constant + 12 0.0214 / 0.038, 40 s;
+  # constant + 40 0.0173 / 0.037 and 0.0171 / 0.033 on seeds 0 and 1, 69-87 s; NN05 0.0683 -> 0.0453 mm)
+  lr_schedule:
+    kind: constant
     factor: 0.5
-    patience: 5               # < the early-stopping patience: the rate is halved before training gives up
+    patience: 5               # plateau only: < the early-stopping patience, the rate halved before training gives up
   windows_per_epoch: ${profile.train.windows_per_epoch}   # a fresh random draw of training windows per epoch
   max_epochs: ${profile.train.max_epochs}
   patience: ${profile.train.patience}                     # early stopping on the validation loss
@@ -299,6 +309,8 @@ calibrate:
   n_jobs: 2                             # per-wire trainings and learning curves in parallel, one core each
   score_stride: 10                      # learning curves score every 10th test window
   shared_train:                         # over the pooled wires; the rest as `train`
+    # the pooled model keeps the schedule its settings were chosen with (patience 12 below, the validation wires)
+    lr_schedule: {kind: plateau, factor: 0.5, patience: 5}
     windows_per_epoch: ${profile.calibrate.windows_per_epoch}
     max_epochs: ${profile.calibrate.max_epochs}
     patience: ${profile.calibrate.patience}
@@ -311,6 +323,7 @@ calibrate:
     lr_schedule: {kind: constant}
     min_improvement: 0.0
     max_epochs: ${profile.calibrate.scratch_max_epochs}
+    patience: 12                        # its own, with its 40-epoch guard (train's 40 would always reach the guard)
   export_seconds: 60                    # the calibrated export of every wire
   min_seconds: 10                       # less laser data is refused: one heating and one cooling take ~5 s
   min_strain_range_pct: 1.0             # a recording that moves the wire less never left the cold state

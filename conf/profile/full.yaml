@@ -10,9 +10,10 @@ simulate:
   test_s: 300
 train:
   windows_per_epoch: 100000
-  max_epochs: 400          # a guard, not the stop: every network stops early long before (table1 says how)
-  patience: 12             # epochs of 98 steps at batch 1024 (the former 6 epochs at batch 256 were 2340 steps)
+  max_epochs: 1000         # a guard, not the stop: every network stops early before it (table1 says how)
+  patience: 40             # epochs of 98 steps at batch 1024 at a constant rate (train.lr_schedule: why 40, not 12)
   latency_calls: 2000
+  lbfgs_inits: 5           # starts per L-BFGS network (train.optimizer.inits_by_kind: why)
 baselines:
   # the models the pipeline exports and uses downstream (baselines in conf/pipeline.yaml; the controllers' inverse
   # models: control/inverse_scores.py). sliding_mode_nn_inverse: on D, the dead-band direction tag and the velocity

@@ -11,6 +11,7 @@ train:
   max_epochs: 2
   patience: 1
   latency_calls: 50
+  lbfgs_inits: 2           # two starts: the choice between them still runs, in seconds
 baselines:
   required: []   # seconds of training cannot beat the baselines: failed fits are reported, not fatal
 calibrate:

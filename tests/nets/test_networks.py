@@ -178,6 +178,50 @@ def test_training_is_deterministic(tmp_path, optimizer):
     assert any(not torch.equal(v, other.state_dict()[k]) for k, v in first.state_dict().items())
 
 
+def test_several_starts_keep_the_lowest_validation_loss_and_one_start_is_fit(tmp_path):
+    """fit_from_inits: with 3 starts (seeds seed, seed+1, seed+2) each start is the fit from that seed alone, the
+    one kept has the lowest validation loss of the three (its weights in best.ckpt), the seconds add up; with one
+    start it is fit after torch.manual_seed(seed), bit for bit."""
+    from smasense.nets.module import SelfSensingModule
+    from smasense.nets.train import fit_from_inits
+
+    t = train_config(optimizer={**LBFGS, "inits_by_kind": {"lbfgs": 3}}, max_epochs=6, patience=2)
+
+    def new_module():
+        return SelfSensingModule(arch("nn06"), lr=float(t.lr), betas=tuple(t.betas), output_bias_mm=2.0)
+
+    module, result = fit_from_inits(new_module, synthetic_windows(), synthetic_windows(seed=1), t, tmp_path / "best")
+    alone = [fitted(OmegaConf.merge(t, {"seed": int(t.seed) + k}), tmp_path / f"s{k}", "nn06") for k in range(3)]
+    losses = [min(h["val_loss"] for h in r.history) for _, r in alone]
+    assert len(set(losses)) == 3  # the starts differ: the choice is a real one
+    assert [i["seed"] for i in result.inits] == [int(t.seed) + k for k in range(3)]
+    assert [i["val_rmse_mm"] ** 2 for i in result.inits] == pytest.approx(losses, rel=1e-12)
+    assert result.chosen_init == int(np.argmin(losses))
+    best_module = alone[result.chosen_init][0]
+    for k, v in best_module.state_dict().items():
+        assert torch.equal(v, module.state_dict()[k]), k
+        assert torch.equal(v, torch.load(tmp_path / "best" / "best.ckpt", weights_only=True)["state_dict"][k])
+    assert result.optimizer_steps == sum(r.optimizer_steps for _, r in alone)  # the cost of all starts
+    assert result.seconds > max(r.seconds for _, r in alone)
+
+    one = OmegaConf.merge(t, {"optimizer": {"inits_by_kind": {"lbfgs": 1}}})
+    single, r1 = fit_from_inits(new_module, synthetic_windows(), synthetic_windows(seed=1), one, tmp_path / "one")
+    plain, r0 = fitted(one, tmp_path / "plain", "nn06")
+    assert r1.history == r0.history and len(r1.inits) == 1
+    assert all(torch.equal(v, plain.state_dict()[k]) for k, v in single.state_dict().items())
+
+
+def test_the_sweep_fits_lbfgs_networks_from_several_starts_and_adam_ones_from_one():
+    from smasense.config import compose_config
+    from smasense.nets.train import initializations
+
+    t = compose_config("train", ["profile=full", "tracking.enabled=false"]).train
+    assert initializations(t, "simple") >= 3 and initializations(t, "recurrent") == 1
+    assert initializations(t, "flat") == 1
+    with pytest.raises(ConfigError, match="at least 1 initialization"):
+        initializations(OmegaConf.merge(t, {"optimizer": {"inits_by_kind": {"lbfgs": 0}}}), "simple")
+
+
 def test_fit_says_how_it_stopped_and_keeps_the_best_epoch(tmp_path):
     from smasense.nets.train import EARLY_STOPPING, EPOCH_CAP
 
@@ -233,7 +277,7 @@ def test_the_stages_train_with_the_settings_the_benchmark_chose(smoke_models):
     from smasense.config import compose_config
 
     root, _ = smoke_models
-    chosen = OmegaConf.to_container(compose_config("train").train, resolve=True)
+    chosen = OmegaConf.to_container(compose_config("train", ["profile=smoke"]).train, resolve=True)  # as trained
     for name, h1_kind in (("nn01", "simple"), ("nn10", "recurrent")):
         card = json.loads((root / "models" / "type1" / name / "model_card.json").read_text())
         for key in ("optimizer", "batch_size", "lr", "lr_schedule", "seed"):
@@ -243,5 +287,16 @@ def test_the_stages_train_with_the_settings_the_benchmark_chose(smoke_models):
         m = card["metrics"]
         per_epoch = chosen["optimizer"]["iterations_per_epoch"] if kind == "lbfgs" else \
             card["training"]["windows_per_epoch"] // chosen["batch_size"]
-        assert m["optimizer_steps"] == m["epochs"] * per_epoch
+        assert m["optimizer_steps"] == sum(i["epochs"] for i in card["inits"]) * per_epoch  # every start's
+        assert m["epochs"] == card["inits"][int(m["init_seed_offset"])]["epochs"]  # the start kept
+        assert len(card["inits"]) == (2 if kind == "lbfgs" else 1)  # profile smoke's lbfgs_inits
         assert card["stopped_by"] in ("early stopping", "epoch cap")
+
+
+def test_table1_says_which_start_was_kept_and_the_spread_of_all():
+    from smasense.nets.table1 import _stop_cell
+
+    row = {"epochs": 58.0, "stopped_by": "early stopping", "chosen_init": 2,
+           "inits": [{"val_rmse_mm": v} for v in (0.0685, 0.0465, 0.0395)]}
+    assert _stop_cell(row) == "58 (early stopping); start 3 of 3, val 0.0395-0.0685"
+    assert _stop_cell({**row, "inits": row["inits"][:1], "chosen_init": 0}) == "58 (early stopping)"

@@ -64,6 +64,7 @@ def collect_rows(models_dir: Path, wire: str, mcu_profile: dict | None = None) -
             "train_rmse_mm": m["train_rmse_mm"], "val_rmse_mm": m["val_rmse_mm"],
             "test_rmse_mm": m.get("test_rmse_mm"), "val_rmse_pct_of_max": m["val_rmse_pct_of_max"],
             "epochs": m["epochs"], "stopped_by": card.get("stopped_by"), "train_seconds": m["train_seconds"],
+            "inits": card.get("inits") or [], "chosen_init": int(m.get("init_seed_offset", 0)),
             "paper_row": paper.get("table_row"), "paper_train_rmse_mm": paper.get("train_rmse_mm"),
             "paper_val_rmse_mm": paper.get("val_rmse_mm"), "paper_execution_ms": paper.get("execution_time_ms"),
         })
@@ -134,6 +135,17 @@ def _pair(row: dict, baseline: str) -> str:
     return "-" if b is None else f"{b['train']:.4f} / {b['val']:.4f}"
 
 
+def _stop_cell(r: dict) -> str:
+    """Epochs and how the kept fit stopped; for a network fitted from several starts, which one was kept and the
+    validation RMSE range over all of them (the spread a single start would leave to chance)."""
+    cell = f"{r['epochs']:.0f} ({r['stopped_by'] or '?'})"
+    inits = r.get("inits") or []
+    if len(inits) > 1:
+        vals = [i["val_rmse_mm"] for i in inits]
+        cell += f"; start {r['chosen_init'] + 1} of {len(inits)}, val {min(vals):.4f}-{max(vals):.4f}"
+    return cell
+
+
 def _fmt(x, spec):
     return "-" if x is None else format(x, spec)
 
@@ -160,7 +172,9 @@ def markdown(rows: list[dict], wire: str, check_rows: list[dict], profile: str, 
              f"{100 * rows[0]['verdict']['min_improvement']:g} % below the best baseline "
              "(`baselines.min_improvement`). An R-only model is also shown beside the line on R alone (*R-only "
              "line*): one that beats that line but not the R and P line has learned R well, but R alone does not "
-             "carry the displacement.", "",
+             "carry the displacement. A network trained by full-batch L-BFGS (simple H1) is fitted from several starts "
+             "(`train.optimizer.inits_by_kind`) and the one with the lowest validation loss kept: *epochs* says which, "
+             "and the validation RMSE over all its starts.", "",
              "| NN | inputs | H1 sigmoid | H2 ReLU | params | MACs | torch [µs] | onnxruntime [µs] | embedded [ms] (est.) | "
              "train RMSE [mm] | val RMSE [mm] | val [% max] | epochs (stopped by) | constant train / val [mm] | "
              f"linear (R, P) train / val [mm] | R-only line train / val [mm] | model / linear ({split}) | "
@@ -172,7 +186,7 @@ def markdown(rows: list[dict], wire: str, check_rows: list[dict], profile: str, 
             f"| {r['name'].upper()} | {', '.join(i.split('_')[0] for i in r['inputs'])} | {r['h1']} | {r['h2']} | "
             f"{r['parameters']} | {r['macs']} | {r['torch_latency_us']:.1f} | {r['onnxruntime_latency_us']:.1f} | "
             f"{_embedded_cell(r)} | {r['train_rmse_mm']:.4f} | "
-            f"{r['val_rmse_mm']:.4f} | {r['val_rmse_pct_of_max']:.2f} | {r['epochs']:.0f} ({r['stopped_by'] or '?'}) | "
+            f"{r['val_rmse_mm']:.4f} | {r['val_rmse_pct_of_max']:.2f} | {_stop_cell(r)} | "
             f"{_pair(r, 'constant')} | {_pair(r, 'linear')} | {_pair(r, 'linear_own_inputs')} | "
             f"{r['verdict']['vs_linear']:.2f} {bl.warn_mark(r['verdict']['passed'])} | {paper} | "
             f"{_fmt(r['paper_execution_ms'], '.2f')} |")

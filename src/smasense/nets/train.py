@@ -19,12 +19,14 @@ the same architectures reach about 0.04 mm with L-BFGS, close to the best any fu
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import logging
 import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import torch
@@ -87,6 +89,8 @@ class FitResult:
     samples_per_s: float       # training windows (forward and backward) per second of the fit (validation included)
     optimizer: str             # train.optimizer's kind for this network (adam or lbfgs)
     history: list[dict] = field(repr=False)   # per epoch: train_loss, val_loss, lr
+    inits: tuple = ()          # fit_from_inits: every start's seed, best validation RMSE, epochs, stop
+    chosen_init: int = 0       # the start kept (index into inits)
 
 
 def check_training_config(t: DictConfig, n_train_windows: int) -> None:
@@ -255,11 +259,52 @@ def fit(module: SelfSensingModule, train_ds: WindowDataset, val_ds: WindowDatase
                      optimizer_kind(t, module.net.spec.h1_kind), history)
 
 
+def initializations(t: DictConfig, h1_kind: str) -> int:
+    """How many initial weights a network is fitted from: ``train.optimizer.inits_by_kind`` for its optimizer
+    (default 1). Full-batch L-BFGS has no randomness but its start, and lands in the basin the start leads to:
+    NN08 on type 1 from 5 seeds reached 0.040-0.069 mm (val), the worst at the linear baseline; so it is fitted
+    from several and the lowest validation loss kept (the test split chooses nothing)."""
+    o = t.get("optimizer") or {}
+    n = int((o.get("inits_by_kind") or {}).get(optimizer_kind(t, h1_kind), 1))
+    if n < 1:
+        raise ConfigError(f"train.optimizer.inits_by_kind: at least 1 initialization, got {n} for "
+                          f"{optimizer_kind(t, h1_kind)}")
+    return n
+
+
+def fit_from_inits(new_module: Callable[[], SelfSensingModule], train_ds: WindowDataset, val_ds: WindowDataset,
+                   t: DictConfig, out_dir: Path) -> tuple[SelfSensingModule, FitResult]:
+    """:func:`fit` from ``initializations`` starts: start k draws its weights after ``torch.manual_seed(t.seed +
+    k)`` (``new_module`` builds the module then); the fit with the lowest validation loss is kept (its weights in
+    ``out_dir/best.ckpt``). One start is exactly :func:`fit` after ``torch.manual_seed(t.seed)``. The result's
+    ``inits`` lists every start (seed, best validation RMSE, epochs, how it stopped); its seconds are all of
+    them: what the model cost."""
+    runs = []
+    n = 1
+    k = 0
+    while k < n:
+        torch.manual_seed(int(t.seed) + k)
+        module = new_module()
+        n = initializations(t, module.net.spec.h1_kind) if k == 0 else n
+        fitted = fit(module, train_ds, val_ds, t, out_dir)
+        runs.append((min(h["val_loss"] for h in fitted.history), k, module, fitted))
+        k += 1
+    _, chosen, module, fitted = min(runs, key=lambda r: (r[0], r[1]))
+    if n > 1:
+        torch.save({"epoch": fitted.best_epoch, "state_dict": module.state_dict()}, out_dir / "best.ckpt")
+    inits = tuple({"seed": int(t.seed) + k, "val_rmse_mm": math.sqrt(loss), "epochs": f.epochs,
+                   "best_epoch": f.best_epoch, "stopped_by": f.stopped_by} for loss, k, _, f in runs)
+    return module, dataclasses.replace(
+        fitted, seconds=sum(f.seconds for *_, f in runs), cpu_seconds=sum(f.cpu_seconds for *_, f in runs),
+        optimizer_steps=sum(f.optimizer_steps for *_, f in runs), inits=inits, chosen_init=chosen)
+
+
 def fit_metrics(fitted: FitResult) -> dict[str, float]:
     return {"train_seconds": fitted.seconds, "train_cpu_seconds": fitted.cpu_seconds, "epochs": float(fitted.epochs),
             "best_epoch": float(fitted.best_epoch),
             "stopped_by_early_stopping": float(fitted.stopped_by == EARLY_STOPPING),
-            "optimizer_steps": float(fitted.optimizer_steps), "train_samples_per_s": fitted.samples_per_s}
+            "optimizer_steps": float(fitted.optimizer_steps), "train_samples_per_s": fitted.samples_per_s,
+            "inits": float(max(1, len(fitted.inits))), "init_seed_offset": float(fitted.chosen_init)}
 
 
 def load_training_data(cfg: DictConfig) -> tuple[dict, ArchSpec, Normalization, dict[str, WindowDataset]]:
@@ -353,7 +398,6 @@ def train_one(cfg: DictConfig) -> dict:
     from smasense.tracking.mlflow_utils import run_tags
 
     t, wire = cfg.train, str(cfg.wire.name)
-    torch.manual_seed(int(t.seed))          # the initial weights; the epochs' draws have their own generator
     torch.set_num_threads(int(t.num_threads))
     torch.use_deterministic_algorithms(True)
     spec, arch, norm, data = load_training_data(cfg)
@@ -369,9 +413,11 @@ def train_one(cfg: DictConfig) -> dict:
         files={"training": processed / "train.parquet", "validation": processed / "val.parquet"},
         sha256=spec["sha256"], name_prefix=wire))
 
-    module = SelfSensingModule(arch, lr=float(t.lr), betas=tuple(t.betas),
-                               output_bias_mm=float(data["train"].target.mean()))
-    fitted = fit(module, data["train"], data["val"], t, out_dir)
+    # the initial weights from train.seed (and the next seeds, where several starts are fitted); the epochs' draws
+    # have their own generator
+    module, fitted = fit_from_inits(lambda: SelfSensingModule(arch, lr=float(t.lr), betas=tuple(t.betas),
+                                                              output_bias_mm=float(data["train"].target.mean())),
+                                    data["train"], data["val"], t, out_dir)
     net = module.net.eval()
     metrics = fit_metrics(fitted)
     split_metrics, predictions = score_splits(net, data, float(spec["target_max_mm"]), int(t.eval_batch_size))
@@ -383,7 +429,7 @@ def train_one(cfg: DictConfig) -> dict:
     for split, (ends, true, pred) in predictions.items():
         np.savez_compressed(out_dir / f"predictions_{split}.npz", window_end=ends, d_true_mm=true, d_pred_mm=pred)
     card = {**model_card(cfg, spec, arch, norm, metrics, tags), "stopped_by": fitted.stopped_by,
-            "optimizer": fitted.optimizer}
+            "optimizer": fitted.optimizer, "inits": list(fitted.inits)}
     atomic_write_bytes(out_dir / "model_card.json", json.dumps(card, indent=2).encode())
     figure = prediction_vs_laser(predictions, spec, out_dir / "prediction_vs_laser.png", f"{wire} {arch.name}")
     if mlflow_run:
