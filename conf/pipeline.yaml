@@ -97,9 +97,9 @@ train:
     iterations_per_epoch: 25  # lbfgs: iterations between two validations (an "epoch" for early stopping)
     history_size: 50          # lbfgs: curvature pairs kept
     # starts per network, by optimizer (the lowest validation loss kept; nets/train.py initializations): full-batch
-    # L-BFGS goes where its start leads: type 1, 5 seeds each, NN06 0.039-0.062 mm and NN08 0.040-0.069 mm (val),
-    # about one start in five stuck near the linear baseline; which one depends on the CPU's floating-point
-    # rounding (NN08's seed 0 failed on one machine, not on another). Adam: its minibatch draws; one start.
+    # L-BFGS goes where its start leads, and a start can stop near the linear baseline; which one depends on the
+    # CPU's floating-point rounding (NN08's seed 0 did on one machine, not on another). Table 1 shows every
+    # network's spread over its starts. Adam: its minibatch draws; one start.
     inits_by_kind: {lbfgs: '${profile.train.lbfgs_inits}', adam: 1}
   lr: 2.0e-3                  # seed: Adam, alpha 0.001 at batch 256; x sqrt(4) for the 4x batch (bench_training.py)
   betas: [0.9, 0.999]         # seed: beta1 0.9, beta2 0.999
@@ -108,7 +108,9 @@ train:
   # the profile's early-stopping patience 40: the validation loss of NN10 swings +-15 % from epoch to epoch, so the
   # plateau rule halved the rate too early and patience 12 stopped mid-plateau while the training loss still fell
   # (type 1, val / test mm: plateau + patience 12 0.0274 / 0.048, 24 CPU s; constant + 12 0.0214 / 0.038, 40 s;
-  # constant + 40 0.0173 / 0.037 and 0.0171 / 0.033 on seeds 0 and 1, 69-87 s; NN05 0.0683 -> 0.0453 mm)
+  # constant + 40 0.0173 / 0.037 and 0.0171 / 0.033 on seeds 0 and 1, 69-87 s; NN05 0.0683 -> 0.0453 mm;
+  # docs/measurements/training_convergence). Every trainer over `train` takes it: the sweep, crosswire's per-wire and
+  # few-shot fits, calibrate's per-wire references, aggregate's retraining (calibrate's pooled and scratch: their own)
   lr_schedule:
     kind: constant
     factor: 0.5

@@ -60,8 +60,8 @@ VARIANTS: dict[str, dict] = {
     "batch1024": {"few_shot_train.batch_size": 1024, "few_shot_train.lr": 2.0e-3},
     "plateau": {"few_shot_train.lr_schedule": {"kind": "plateau", "factor": 0.5, "patience": 3},
                 "few_shot_train.patience": 10, "few_shot_train.max_epochs": 200},
-    "per_wire_rules": {"few_shot_train.lr_schedule": {"kind": "plateau", "factor": 0.5, "patience": 5},  # as train:
-                       "few_shot_train.patience": 12, "few_shot_train.max_epochs": 400},          # profile full
+    "per_wire_rules": {"few_shot_train.lr_schedule": {"kind": "plateau", "factor": 0.5, "patience": 5},  # train at
+                       "few_shot_train.patience": 12, "few_shot_train.max_epochs": 400},          # full until 3baf817
     "epochs40": {"few_shot_train.max_epochs": 40, "few_shot_train.patience": 5},
     "epochs200": {"few_shot_train.max_epochs": 200, "few_shot_train.patience": 10},
     "source_normalization": {"source_normalization": True},  # fine-tuned: the source's units, no refit

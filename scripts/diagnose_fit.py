@@ -152,19 +152,18 @@ def pipeline_training(cfg_overrides: list[str], models: list[str], whiten: bool 
     import tempfile
 
     from smasense.nets.module import SelfSensingModule
-    from smasense.nets.train import fit, score_splits
+    from smasense.nets.train import fit_from_inits, score_splits
 
     for name in models:
         cfg = compose_config("train", [f"model={name}", "wire=type1", "tracking.enabled=false", *cfg_overrides])
         t = cfg.train
-        torch.manual_seed(int(t.seed))
         spec, arch, _, data = load_training_data(cfg)
         if whiten:
             data = zca_whitened(data)
-        module = SelfSensingModule(arch, lr=float(t.lr), betas=tuple(t.betas),
-                                   output_bias_mm=float(data["train"].target.mean()))
-        with tempfile.TemporaryDirectory() as tmp:
-            r = fit(module, data["train"], data["val"], t, Path(tmp))
+        with tempfile.TemporaryDirectory() as tmp:  # as train_one: every start the pipeline fits, the best kept
+            module, r = fit_from_inits(lambda: SelfSensingModule(arch, lr=float(t.lr), betas=tuple(t.betas),
+                                                                 output_bias_mm=float(data["train"].target.mean())),
+                                       data["train"], data["val"], t, Path(tmp))
         scores, _ = score_splits(module.net.eval(), {"val": data["val"]}, float(spec["target_max_mm"]), 8192)
         xv, _ = windows_and_targets(data["val"], 10)
         with torch.no_grad():

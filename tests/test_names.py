@@ -183,3 +183,14 @@ def test_an_omegaconf_error_in_a_stage_is_one_line_saying_what_it_is(caplog, fau
     assert exit_.value.code == 2
     assert f"configuration error: {said}" in caplog.text and "Traceback" not in caplog.text
     assert "missing key" not in caplog.text
+
+
+def test_an_omegaconf_message_that_names_its_key_does_not_repeat_it():
+    from smasense.cli import omegaconf_message
+
+    class Named(Exception):
+        full_key = "train.lr"
+
+    assert omegaconf_message(Named("Value 'x' of 'train.lr' is not a float")) == \
+        "Value 'x' of 'train.lr' is not a float"
+    assert omegaconf_message(Named("Value 'x' is not a float")) == "Value 'x' is not a float (at 'train.lr')"

@@ -29,7 +29,8 @@ calibrate:
   blind_wires: [flexinol_25um_150mm, flexinol_50um_100mm]   # calibrate.blind_wires (committed before scored)
   windows_per_epoch: 100000
   max_epochs: 300          # a guard: with 8 training wires the shared model stops early at ~100 epochs
-  patience: 12             # as train (6 stopped it at 60-80 epochs, 0.05-0.1 higher few-shot ratios)
+  patience: 12             # with its plateau schedule (calibrate.shared_train; 6 stopped it at 60-80 epochs, 0.05-0.1
+                           # higher few-shot ratios); train's was 12 too until it went to a constant rate and 40
   compared_few_shot_steps: 300
   few_shot_max_windows: 4000
   scratch_max_epochs: 40

@@ -211,6 +211,64 @@ def test_several_starts_keep_the_lowest_validation_loss_and_one_start_is_fit(tmp
     assert all(torch.equal(v, plain.state_dict()[k]) for k, v in single.state_dict().items())
 
 
+def test_several_starts_sum_their_cost_report_the_kept_one_and_survive_a_diverged_start(monkeypatch, tmp_path):
+    """The costs add over the starts, the metrics name the start kept (not always the first), and a start whose
+    loss is never finite is recorded as diverged while the others are still fitted; all diverged: the error."""
+    import dataclasses
+
+    from smasense.nets import train as train_mod
+
+    t = train_config(optimizer={**LBFGS, "inits_by_kind": {"lbfgs": 4}})
+    val_losses = {0: 0.09, 1: None, 2: 0.04, 3: 0.05}  # start 1 diverges, start 2 is the best
+    calls = []
+
+    def fake_fit(module, train_ds, val_ds, t, out_dir):
+        k = len(calls)
+        calls.append(k)
+        if val_losses[k] is None:
+            raise train_mod.TrainingDiverged("training diverged: never finite")
+        history = [{"train_loss": 1.0, "val_loss": float("nan"), "lr": 1.0},
+                   {"train_loss": 1.0, "val_loss": val_losses[k], "lr": 1.0}]
+        return train_mod.FitResult(2, 2, train_mod.EARLY_STOPPING, 10.0 + k, 1.0 + k, 100 + k, 5.0, "lbfgs", history)
+
+    monkeypatch.setattr(train_mod, "fit", fake_fit)
+    from smasense.nets.module import SelfSensingModule
+
+    new = lambda: SelfSensingModule(arch("nn06"), output_bias_mm=2.0)  # noqa: E731
+    out = tmp_path / "m"
+    out.mkdir()
+    _, result = train_mod.fit_from_inits(new, None, None, t, out)
+    assert calls == [0, 1, 2, 3] and result.chosen_init == 2
+    assert result.seconds == 10 + 12 + 13 and result.cpu_seconds == 1 + 3 + 4
+    assert result.optimizer_steps == 100 + 102 + 103
+    assert result.inits[1] == {"seed": int(t.seed) + 1, "val_rmse_mm": None, "diverged": True}
+    assert result.inits[2]["val_rmse_mm"] == pytest.approx(0.2)  # sqrt of its kept (finite) loss, not the NaN
+    metrics = train_mod.fit_metrics(result)
+    assert metrics["init_seed_offset"] == 2 and metrics["inits"] == 4
+    val_losses.update({0: None, 2: None, 3: None})
+    calls.clear()
+    with pytest.raises(train_mod.TrainingDiverged):
+        train_mod.fit_from_inits(new, None, None, t, out)
+
+
+def test_table1_rows_carry_the_starts_of_a_model_card(tmp_path):
+    import json
+
+    from smasense.nets.table1 import _stop_cell, collect_rows
+
+    card = {"name": "nn08", "architecture": {"inputs": ["R_ohm", "P_W"], "h1_units": 16, "h1_kind": "simple",
+                                             "h2_units": 8, "h2_kind": "simple"},
+            "cost": {"parameters": 193, "macs": 168}, "stopped_by": "early stopping",
+            "inits": [{"val_rmse_mm": 0.05}, {"val_rmse_mm": 0.04}, {"val_rmse_mm": None, "diverged": True}],
+            "metrics": {"torch_latency_us": 1.0, "onnxruntime_latency_us": 1.0, "embedded_estimate_ms": 0.01,
+                        "train_rmse_mm": 0.05, "val_rmse_mm": 0.04, "val_rmse_pct_of_max": 1.3, "epochs": 30.0,
+                        "train_seconds": 2.0, "init_seed_offset": 1.0}}
+    (tmp_path / "type1" / "nn08").mkdir(parents=True)
+    (tmp_path / "type1" / "nn08" / "model_card.json").write_text(json.dumps(card))
+    row, = collect_rows(tmp_path, "type1")
+    assert _stop_cell(row) == "30 (early stopping); start 2 of 3, val 0.0400-0.0500, 1 diverged"
+
+
 def test_the_sweep_fits_lbfgs_networks_from_several_starts_and_adam_ones_from_one():
     from smasense.config import compose_config
     from smasense.nets.train import initializations

@@ -7,6 +7,8 @@ import subprocess
 import sys
 import textwrap
 
+import pytest
+
 
 def test_a_job_without_torch_does_not_load_it_and_gets_one_thread_if_it_does():
     # in a fresh interpreter (a new worker's state): no torch import for a job that never uses it (about 2 s a
@@ -21,3 +23,12 @@ def test_a_job_without_torch_does_not_load_it_and_gets_one_thread_if_it_does():
     env = {k: v for k, v in os.environ.items() if k != "OMP_NUM_THREADS"}
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert result.returncode == 0, result.stderr[-2000:]
+
+
+@pytest.mark.parametrize("n_jobs", [0, -1])
+def test_n_jobs_below_one_is_a_config_error_naming_the_value(n_jobs):
+    from smasense.errors import ConfigError
+    from smasense.util.parallel import map_jobs
+
+    with pytest.raises(ConfigError, match=f"n_jobs must be >= 1 .*got {n_jobs}"):
+        map_jobs(abs, [(1,), (2,)], n_jobs)

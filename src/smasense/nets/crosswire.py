@@ -21,7 +21,8 @@ measures each): the widest-spread 60 s of type 3 are full strokes only, cells of
 the log's samples; the networks fit them (0.012 mm) and fail in between (0.106 mm on validation windows inside
 the slice's R, P range, the line 0.049), so ``spread`` takes the 60 s as 6 pieces evenly over the log (91 %);
 a constant rate with patience 5 stopped on validation noise (kept epoch 2-3) and the 40-epoch cap stopped
-type 2's scratch model, so the fits take the per-wire training's plateau schedule and patience; and on the
+type 2's scratch model, so the fits take the per-wire training's schedule and patience (``train``; at profile full a
+constant rate and patience 40 since 3baf817, a plateau schedule and 12 before); and on the
 spread slice a fresh network's ReLU output started negative on every window (:func:`start_alive`).
 Known limit: which 60 s decides much; on five wires no rule (spread in 3, 6 or 12 pieces, covering) passes every
 wire, and a ReLU output can still die during the first epoch (type 3, spread in 3 pieces).

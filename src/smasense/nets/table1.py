@@ -141,8 +141,10 @@ def _stop_cell(r: dict) -> str:
     cell = f"{r['epochs']:.0f} ({r['stopped_by'] or '?'})"
     inits = r.get("inits") or []
     if len(inits) > 1:
-        vals = [i["val_rmse_mm"] for i in inits]
+        vals = [i["val_rmse_mm"] for i in inits if i.get("val_rmse_mm") is not None]
         cell += f"; start {r['chosen_init'] + 1} of {len(inits)}, val {min(vals):.4f}-{max(vals):.4f}"
+        if len(vals) < len(inits):
+            cell += f", {len(inits) - len(vals)} diverged"
     return cell
 
 
@@ -174,7 +176,8 @@ def markdown(rows: list[dict], wire: str, check_rows: list[dict], profile: str, 
              "line*): one that beats that line but not the R and P line has learned R well, but R alone does not "
              "carry the displacement. A network trained by full-batch L-BFGS (simple H1) is fitted from several starts "
              "(`train.optimizer.inits_by_kind`) and the one with the lowest validation loss kept: *epochs* says which, "
-             "and the validation RMSE over all its starts.", "",
+             "and the validation RMSE over all its starts (on the validation windows early stopping reads, every "
+             "`train.val_stride`-th: the val column scores them all).", "",
              "| NN | inputs | H1 sigmoid | H2 ReLU | params | MACs | torch [µs] | onnxruntime [µs] | embedded [ms] (est.) | "
              "train RMSE [mm] | val RMSE [mm] | val [% max] | epochs (stopped by) | constant train / val [mm] | "
              f"linear (R, P) train / val [mm] | R-only line train / val [mm] | model / linear ({split}) | "

@@ -7,7 +7,7 @@ of the maximum displacement, host latency, the prediction-vs-laser figure and th
 The training loop is plain torch on tensors already in memory: for networks of 25-641 parameters the
 cost of a step is per-operation overhead, not arithmetic, so the loop keeps the operations per step few
 (one gather per batch, no DataLoader, no framework callbacks, one host read per epoch), and the batch is
-large with the learning rate scaled to it and halved on plateaus (``train.lr_schedule``);
+large with the learning rate scaled to it (``train.lr_schedule``: constant, or halved on plateaus);
 ``benchmarks/bench_training.py`` measures each of these against the former Lightning loop.
 
 ``train.optimizer`` chooses how the weights move between two validations: ``adam`` (the seed's, minibatches) or
@@ -78,6 +78,10 @@ def load_net(model_dir: Path) -> tuple[SelfSensingNet, dict]:
     return net.eval(), card
 
 
+class TrainingDiverged(SmasenseError):
+    """A fit whose validation loss was never finite."""
+
+
 @dataclass(frozen=True)
 class FitResult:
     best_epoch: int            # 1-based epoch whose weights were kept (lowest validation loss)
@@ -89,8 +93,11 @@ class FitResult:
     samples_per_s: float       # training windows (forward and backward) per second of the fit (validation included)
     optimizer: str             # train.optimizer's kind for this network (adam or lbfgs)
     history: list[dict] = field(repr=False)   # per epoch: train_loss, val_loss, lr
-    inits: tuple = ()          # fit_from_inits: every start's seed, best validation RMSE, epochs, stop
-    chosen_init: int = 0       # the start kept (index into inits)
+    inits: tuple = ()          # fit_from_inits: every start's seed, best validation RMSE (on the validation windows
+                               # early stopping reads: every val_stride-th), epochs, stop; or diverged
+    chosen_init: int = 0       # the start kept (index into inits: its seed offset from train.seed)
+    # fit_from_inits sums seconds, cpu_seconds and optimizer_steps over every start (what the model cost); the
+    # epochs, best epoch, stop, history and samples_per_s are the kept start's
 
 
 def check_training_config(t: DictConfig, n_train_windows: int) -> None:
@@ -250,7 +257,7 @@ def fit(module: SelfSensingModule, train_ds: WindowDataset, val_ds: WindowDatase
         runner.after_validation(val_loss)
     seconds, cpu_seconds = time.perf_counter() - started, time.process_time() - cpu_started
     if best_state is None:
-        raise SmasenseError(f"training diverged: the validation loss was never finite ({history[0]['val_loss']}); "
+        raise TrainingDiverged(f"training diverged: the validation loss was never finite ({history[0]['val_loss']}); "
                             f"lower train.lr ({float(t.lr)})")
     module.load_state_dict(best_state)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -279,21 +286,31 @@ def fit_from_inits(new_module: Callable[[], SelfSensingModule], train_ds: Window
     ``out_dir/best.ckpt``). One start is exactly :func:`fit` after ``torch.manual_seed(t.seed)``. The result's
     ``inits`` lists every start (seed, best validation RMSE, epochs, how it stopped); its seconds are all of
     them: what the model cost."""
-    runs = []
+    runs, diverged = [], []
     n = 1
     k = 0
     while k < n:
         torch.manual_seed(int(t.seed) + k)
         module = new_module()
         n = initializations(t, module.net.spec.h1_kind) if k == 0 else n
-        fitted = fit(module, train_ds, val_ds, t, out_dir)
-        runs.append((min(h["val_loss"] for h in fitted.history), k, module, fitted))
+        try:
+            fitted = fit(module, train_ds, val_ds, t, out_dir)
+        except TrainingDiverged as exc:  # one bad start is what several starts are for; all of them: the error
+            diverged.append(exc)
+            k += 1
+            continue
+        # the kept weights' loss (a NaN epoch is never kept: fit keeps the lowest finite one)
+        runs.append((fitted.history[fitted.best_epoch - 1]["val_loss"], k, module, fitted))
         k += 1
+    if not runs:
+        raise diverged[0]
     _, chosen, module, fitted = min(runs, key=lambda r: (r[0], r[1]))
     if n > 1:
         torch.save({"epoch": fitted.best_epoch, "state_dict": module.state_dict()}, out_dir / "best.ckpt")
-    inits = tuple({"seed": int(t.seed) + k, "val_rmse_mm": math.sqrt(loss), "epochs": f.epochs,
-                   "best_epoch": f.best_epoch, "stopped_by": f.stopped_by} for loss, k, _, f in runs)
+    kept = {k: (loss, f) for loss, k, _, f in runs}
+    inits = tuple({"seed": int(t.seed) + k, "val_rmse_mm": math.sqrt(kept[k][0]), "epochs": kept[k][1].epochs,
+                   "best_epoch": kept[k][1].best_epoch, "stopped_by": kept[k][1].stopped_by} if k in kept else
+                  {"seed": int(t.seed) + k, "val_rmse_mm": None, "diverged": True} for k in range(n))
     return module, dataclasses.replace(
         fitted, seconds=sum(f.seconds for *_, f in runs), cpu_seconds=sum(f.cpu_seconds for *_, f in runs),
         optimizer_steps=sum(f.optimizer_steps for *_, f in runs), inits=inits, chosen_init=chosen)

@@ -30,6 +30,10 @@ def map_jobs(fn: Callable, jobs: Iterable[tuple], n_jobs: int, progress: str | N
     ``progress``: a progress bar with this label, advanced as jobs finish."""
     from tqdm.auto import tqdm
 
+    if int(n_jobs) < 1:  # joblib would say so with a traceback (its -1 and below, all cores, are not ours)
+        from smasense.errors import ConfigError
+
+        raise ConfigError(f"n_jobs must be >= 1 (processes, one core each), got {n_jobs}")
     jobs = list(jobs)
     bar = tqdm(total=len(jobs), desc=progress, unit="job", disable=progress is None)
     if int(n_jobs) == 1 or len(jobs) <= 1:
