@@ -286,34 +286,36 @@ def fit_from_inits(new_module: Callable[[], SelfSensingModule], train_ds: Window
     ``out_dir/best.ckpt``). One start is exactly :func:`fit` after ``torch.manual_seed(t.seed)``. The result's
     ``inits`` lists every start (seed, best validation RMSE, epochs, how it stopped); its seconds are all of
     them: what the model cost."""
-    runs, diverged = [], []
-    n = 1
-    k = 0
-    while k < n:
+    def build(k: int) -> SelfSensingModule:
         torch.manual_seed(int(t.seed) + k)
-        module = new_module()
-        n = initializations(t, module.net.spec.h1_kind) if k == 0 else n
+        return new_module()
+
+    module = build(0)
+    n = initializations(t, module.net.spec.h1_kind)
+    fits: dict[int, tuple[float, SelfSensingModule, FitResult]] = {}  # start -> (kept weights' loss, module, fit)
+    first_error = None
+    for k in range(n):
+        module = module if k == 0 else build(k)
         try:
             fitted = fit(module, train_ds, val_ds, t, out_dir)
         except TrainingDiverged as exc:  # one bad start is what several starts are for; all of them: the error
-            diverged.append(exc)
-            k += 1
+            first_error = first_error or exc
             continue
         # the kept weights' loss (a NaN epoch is never kept: fit keeps the lowest finite one)
-        runs.append((fitted.history[fitted.best_epoch - 1]["val_loss"], k, module, fitted))
-        k += 1
-    if not runs:
-        raise diverged[0]
-    _, chosen, module, fitted = min(runs, key=lambda r: (r[0], r[1]))
+        fits[k] = (fitted.history[fitted.best_epoch - 1]["val_loss"], module, fitted)
+    if not fits:
+        raise first_error
+    chosen = min(fits, key=lambda k: (fits[k][0], k))
+    _, module, fitted = fits[chosen]
     if n > 1:
         torch.save({"epoch": fitted.best_epoch, "state_dict": module.state_dict()}, out_dir / "best.ckpt")
-    kept = {k: (loss, f) for loss, k, _, f in runs}
-    inits = tuple({"seed": int(t.seed) + k, "val_rmse_mm": math.sqrt(kept[k][0]), "epochs": kept[k][1].epochs,
-                   "best_epoch": kept[k][1].best_epoch, "stopped_by": kept[k][1].stopped_by} if k in kept else
+    inits = tuple({"seed": int(t.seed) + k, "val_rmse_mm": math.sqrt(fits[k][0]), "epochs": fits[k][2].epochs,
+                   "best_epoch": fits[k][2].best_epoch, "stopped_by": fits[k][2].stopped_by} if k in fits else
                   {"seed": int(t.seed) + k, "val_rmse_mm": None, "diverged": True} for k in range(n))
+    done = [f for *_, f in fits.values()]
     return module, dataclasses.replace(
-        fitted, seconds=sum(f.seconds for *_, f in runs), cpu_seconds=sum(f.cpu_seconds for *_, f in runs),
-        optimizer_steps=sum(f.optimizer_steps for *_, f in runs), inits=inits, chosen_init=chosen)
+        fitted, seconds=sum(f.seconds for f in done), cpu_seconds=sum(f.cpu_seconds for f in done),
+        optimizer_steps=sum(f.optimizer_steps for f in done), inits=inits, chosen_init=chosen)
 
 
 def fit_metrics(fitted: FitResult) -> dict[str, float]:
